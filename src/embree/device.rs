@@ -1,0 +1,270 @@
+//! The Embree device: creation, the error callback, memory accounting, properties.
+
+use super::sys;
+use super::{Error, ErrorCode, Result};
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::sync::atomic::{AtomicI64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::ThreadId;
+
+/// What the callbacks write to. Boxed so that its address, handed to Embree as `userPtr`,
+/// stays fixed for the device's life.
+#[derive(Default)]
+struct CallbackState {
+    /// Messages from the error callback, by the thread that made the failing call (Embree
+    /// reports an API error on the calling thread, so a thread only ever reads its own).
+    errors: Mutex<Vec<(ThreadId, ErrorCode, String)>>,
+    /// Bytes Embree currently has allocated on this device (from the memory monitor).
+    bytes: AtomicI64,
+}
+
+struct DeviceInner {
+    raw: sys::RTCDevice,
+    state: Box<CallbackState>,
+}
+
+impl Drop for DeviceInner {
+    fn drop(&mut self) {
+        // SAFETY: `raw` came from a successful `rtcNewDevice` and this is its only owner
+        // (every `Device` clone shares this one `DeviceInner`), so it is released once.
+        // Scenes retain the device in Embree's own refcount and keep a `Device` clone, so
+        // no scene outlives it; `state` is dropped after the release, when no callback can
+        // run any more.
+        unsafe { sys::rtcReleaseDevice(self.raw) };
+    }
+}
+
+// SAFETY: Embree devices are thread-safe: any thread may create scenes and geometries on a
+// device and release it ("all API calls on a device are thread safe" except modifying one
+// scene or geometry concurrently, which the builder types prevent). The callback state is
+// behind a Mutex and an atomic.
+unsafe impl Send for DeviceInner {}
+// SAFETY: as above; `&DeviceInner` only allows thread-safe Embree calls.
+unsafe impl Sync for DeviceInner {}
+
+/// An Embree device. Cloning is cheap (`Arc`); the device is released when the last clone and
+/// the last scene made from it are gone.
+#[derive(Clone)]
+pub struct Device {
+    inner: Arc<DeviceInner>,
+}
+
+impl std::fmt::Debug for Device {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Device")
+            .field("memory_bytes", &self.memory_bytes())
+            .finish()
+    }
+}
+
+/// What Embree reports about itself.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DeviceInfo {
+    /// Library version, e.g. "4.3.3" (what the loaded library says, not the headers).
+    pub version: String,
+    /// Native packet widths the library was compiled for and the CPU supports.
+    pub native_packets: Vec<u32>,
+    /// The widest SIMD ISA implied by the native packet width.
+    pub isa: &'static str,
+    /// Whether the library was built with ray masks, backface culling and filter functions.
+    pub ray_mask: bool,
+    /// Backface culling compiled in.
+    pub backface_culling: bool,
+    /// The tasking system (0 internal, 1 TBB, 2 PPL).
+    pub tasking_system: &'static str,
+}
+
+/// The error callback. Never unwinds: a panic in here would cross the FFI boundary.
+unsafe extern "C" fn error_callback(
+    user: *mut c_void,
+    code: sys::RTCError,
+    message: *const c_char,
+) {
+    let result = std::panic::catch_unwind(|| {
+        // SAFETY: `user` is the `CallbackState` pointer registered with this callback; it lives
+        // as long as the device (see `DeviceInner::drop`).
+        let state = unsafe { &*(user as *const CallbackState) };
+        let text = if message.is_null() {
+            String::new()
+        } else {
+            // SAFETY: Embree passes a NUL-terminated string valid for the call.
+            unsafe { CStr::from_ptr(message) }
+                .to_string_lossy()
+                .into_owned()
+        };
+        let code = ErrorCode::from_raw(code).unwrap_or(ErrorCode::Unknown);
+        if let Ok(mut errors) = state.errors.lock() {
+            errors.push((std::thread::current().id(), code, text));
+        }
+    });
+    // Nothing sensible can be done with a panic here; dropping it keeps it on this side.
+    drop(result);
+}
+
+/// The memory monitor: counts the bytes Embree holds. Never refuses an allocation.
+unsafe extern "C" fn memory_callback(user: *mut c_void, bytes: isize, _post: bool) -> bool {
+    // SAFETY: as in `error_callback`, `user` is the device's live `CallbackState`.
+    let state = unsafe { &*(user as *const CallbackState) };
+    state.bytes.fetch_add(bytes as i64, Ordering::Relaxed);
+    true
+}
+
+/// The message Embree keeps for the last error on `device` (or device creation, when null).
+fn last_error_message(device: sys::RTCDevice) -> Option<String> {
+    #[cfg(embree_last_error_message)]
+    {
+        // SAFETY: Embree 4.3+ returns a pointer to a NUL-terminated string it owns (or null);
+        // we copy it at once. A null device asks about device creation, which is allowed.
+        let p = unsafe { sys::rtcGetDeviceLastErrorMessage(device) };
+        if !p.is_null() {
+            // SAFETY: non-null, NUL-terminated, valid until the next Embree call.
+            let s = unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+            if !s.is_empty() {
+                return Some(s);
+            }
+        }
+    }
+    #[cfg(not(embree_last_error_message))]
+    let _ = device;
+    None
+}
+
+impl Device {
+    /// Creates a device with Embree's default configuration.
+    pub fn new() -> Result<Self> {
+        Self::with_config(None)
+    }
+
+    /// Creates a device from an Embree configuration string such as `"threads=2,verbose=1"`
+    /// (see Embree's `rtcNewDevice`). A bad string gives [`Error::Embree`] with Embree's
+    /// message.
+    pub fn with_config(config: Option<&str>) -> Result<Self> {
+        let c_config = match config {
+            None => None,
+            Some(s) => Some(CString::new(s).map_err(|e| Error::ConfigNul {
+                config: s.to_string(),
+                position: e.nul_position(),
+            })?),
+        };
+        let ptr = c_config.as_ref().map_or(std::ptr::null(), |c| c.as_ptr());
+        // SAFETY: `ptr` is null or a NUL-terminated string that outlives the call.
+        let raw = unsafe { sys::rtcNewDevice(ptr) };
+        if raw.is_null() {
+            // SAFETY: a null device asks for the error of the failed device creation.
+            let code = unsafe { sys::rtcGetDeviceError(std::ptr::null_mut()) };
+            let message = last_error_message(std::ptr::null_mut())
+                .unwrap_or_else(|| format!("rtcNewDevice({config:?}) returned no device"));
+            return Err(Error::Embree {
+                call: "rtcNewDevice",
+                code: ErrorCode::from_raw(code).unwrap_or(ErrorCode::Unknown),
+                message,
+            });
+        }
+        // Owned from here on: an early return below releases it.
+        let inner = DeviceInner {
+            raw,
+            state: Box::default(),
+        };
+        let user = &*inner.state as *const CallbackState as *mut c_void;
+        // SAFETY: `raw` is a live device; the callbacks match Embree's signatures, never
+        // unwind, and `user` points to state that outlives the device (see `Drop`).
+        unsafe {
+            sys::rtcSetDeviceErrorFunction(raw, Some(error_callback), user);
+            sys::rtcSetDeviceMemoryMonitorFunction(raw, Some(memory_callback), user);
+        }
+        let device = Device {
+            inner: Arc::new(inner),
+        };
+        device.check("rtcSetDeviceErrorFunction")?;
+        Ok(device)
+    }
+
+    pub(super) fn raw(&self) -> sys::RTCDevice {
+        self.inner.raw
+    }
+
+    /// Returns the pending Embree error of this thread, if any, as `Err`. Called after every
+    /// setup call; never per ray.
+    pub(super) fn check(&self, call: &'static str) -> Result<()> {
+        // SAFETY: `raw` is a live device; `rtcGetDeviceError` reads and clears this thread's
+        // error code.
+        let code = unsafe { sys::rtcGetDeviceError(self.raw()) };
+        let from_callback = self.take_callback_error();
+        match (ErrorCode::from_raw(code), from_callback) {
+            (None, None) => Ok(()),
+            (Some(code), cb) => Err(Error::Embree {
+                call,
+                code,
+                message: cb
+                    .map(|(_, m)| m)
+                    .or_else(|| last_error_message(self.raw()))
+                    .unwrap_or_default(),
+            }),
+            (None, Some((code, message))) => Err(Error::Embree {
+                call,
+                code,
+                message,
+            }),
+        }
+    }
+
+    fn take_callback_error(&self) -> Option<(ErrorCode, String)> {
+        let me = std::thread::current().id();
+        let mut errors = self.inner.state.errors.lock().ok()?;
+        let first = errors.iter().position(|(t, _, _)| *t == me)?;
+        let (_, code, message) = errors.remove(first);
+        errors.retain(|(t, _, _)| *t != me);
+        Some((code, message))
+    }
+
+    /// Bytes Embree currently holds on this device (all its scenes), from Embree's memory
+    /// monitor callback.
+    pub fn memory_bytes(&self) -> i64 {
+        self.inner.state.bytes.load(Ordering::Relaxed)
+    }
+
+    fn property(&self, p: sys::RTCDeviceProperty) -> isize {
+        // SAFETY: `raw` is a live device and `p` a property of this Embree version.
+        unsafe { sys::rtcGetDeviceProperty(self.raw(), p) }
+    }
+
+    /// The native packet widths (4, 8, 16) Embree supports here, narrowest first.
+    pub fn native_packet_widths(&self) -> Vec<u32> {
+        use sys::RTCDeviceProperty as P;
+        [
+            (4, P::NATIVE_RAY4_SUPPORTED),
+            (8, P::NATIVE_RAY8_SUPPORTED),
+            (16, P::NATIVE_RAY16_SUPPORTED),
+        ]
+        .into_iter()
+        .filter(|&(_, p)| self.property(p) != 0)
+        .map(|(w, _)| w)
+        .collect()
+    }
+
+    /// What the loaded Embree library reports about itself.
+    pub fn info(&self) -> DeviceInfo {
+        use sys::RTCDeviceProperty as P;
+        let v = self.property(P::VERSION);
+        let native_packets = self.native_packet_widths();
+        let isa = match native_packets.last() {
+            Some(16) => "AVX-512",
+            Some(8) => "AVX/AVX2",
+            Some(4) => "SSE",
+            _ => "scalar",
+        };
+        DeviceInfo {
+            version: format!("{}.{}.{}", v / 10000, (v / 100) % 100, v % 100),
+            native_packets,
+            isa,
+            ray_mask: self.property(P::RAY_MASK_SUPPORTED) != 0,
+            backface_culling: self.property(P::BACKFACE_CULLING_ENABLED) != 0,
+            tasking_system: match self.property(P::TASKING_SYSTEM) {
+                0 => "internal",
+                1 => "TBB",
+                2 => "PPL",
+                _ => "unknown",
+            },
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! whitted: a Whitted-style ray tracer on Embree 4 with a pluggable intersector.
+//!
+//! All `unsafe` code lives in [`embree`]; the rest of the crate forbids it.
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod embree;
+pub mod mesh;
+pub mod procedural;
+pub mod ray;
+
+pub use ray::{Hit, Ray};

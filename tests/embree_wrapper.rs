@@ -1,0 +1,331 @@
+//! The safe Embree wrapper: errors, exact single-triangle answers, batched == single,
+//! concurrent queries, mesh validation before FFI.
+
+use glam::Vec3;
+use rayon::prelude::*;
+use whitted::embree::{
+    BuildQuality, Coherence, CommittedScene, Device, Error, ErrorCode, PacketWidth, SceneBuilder,
+    SceneFlags,
+};
+use whitted::mesh::MeshError;
+use whitted::procedural::{icosphere, SplitMix64};
+use whitted::{Hit, Ray};
+
+const TRI: [Vec3; 3] = [
+    Vec3::new(-1.0, -1.0, 0.0),
+    Vec3::new(1.0, -1.0, 0.0),
+    Vec3::new(0.0, 1.0, 0.0),
+];
+
+fn triangle_scene() -> CommittedScene {
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    assert_eq!(
+        b.attach_triangle_mesh("tri", &TRI, &[[0, 1, 2]]).unwrap(),
+        0
+    );
+    b.commit().unwrap()
+}
+
+#[test]
+fn bad_config_is_a_typed_error_with_embrees_message() {
+    match Device::with_config(Some("threads=abc")) {
+        Err(Error::Embree {
+            call,
+            code,
+            message,
+        }) => {
+            assert_eq!(call, "rtcNewDevice");
+            assert_eq!(code, ErrorCode::Unknown);
+            assert!(
+                message.contains("integer expected"),
+                "message was {message:?}"
+            );
+        }
+        other => panic!("expected an Embree error, got {other:?}"),
+    }
+    match Device::with_config(Some("threads=2\0verbose=1")) {
+        Err(e @ Error::ConfigNul { position: 9, .. }) => assert!(e.to_string().contains("NUL")),
+        other => panic!("expected ConfigNul, got {other:?}"),
+    }
+    assert!(Device::with_config(Some("threads=2")).is_ok());
+}
+
+#[test]
+fn one_triangle_exact_answers() {
+    let s = triangle_scene();
+    // Through (0, 0, 0): p = (1-u-v)v0 + u v1 + v v2 gives u = 1/4, v = 1/2 exactly.
+    let hit = s
+        .intersect(&Ray::new(Vec3::new(0.0, 0.0, -1.0), Vec3::Z))
+        .expect("hit");
+    assert_eq!(
+        hit,
+        Hit {
+            t: 1.0,
+            geom_id: 0,
+            prim_id: 0,
+            u: 0.25,
+            v: 0.5,
+            normal: Vec3::Z
+        }
+    );
+    // From behind, with a non-unit direction: t is in units of dir.
+    let hit = s
+        .intersect(&Ray::new(
+            Vec3::new(0.0, 0.0, 4.0),
+            Vec3::new(0.0, 0.0, -2.0),
+        ))
+        .unwrap();
+    assert_eq!((hit.t, hit.u, hit.v), (2.0, 0.25, 0.5));
+    assert_eq!(
+        hit.normal,
+        Vec3::Z,
+        "the normal follows the winding, not the ray"
+    );
+    // A miss beside the triangle, and one behind the origin.
+    assert_eq!(
+        s.intersect(&Ray::new(Vec3::new(2.0, 0.0, -1.0), Vec3::Z)),
+        None
+    );
+    assert_eq!(
+        s.intersect(&Ray::new(Vec3::new(0.0, 0.0, 1.0), Vec3::Z)),
+        None
+    );
+
+    let o = Vec3::new(0.0, 0.0, -1.0);
+    // t = 1 exactly; 1e-6 relative is 8 ulps either side.
+    assert!(!s.occluded(&Ray::segment(o, Vec3::Z, 0.0, 1.0 - 1e-6)));
+    assert!(s.occluded(&Ray::segment(o, Vec3::Z, 0.0, 1.0 + 1e-6)));
+    assert!(
+        !s.occluded(&Ray::segment(o, Vec3::Z, 1.0 + 1e-6, 10.0)),
+        "tmin beyond the hit"
+    );
+    assert!(s
+        .intersect(&Ray::segment(o, Vec3::Z, 0.0, 1.0 - 1e-6))
+        .is_none());
+    assert!(s
+        .intersect(&Ray::segment(o, Vec3::Z, 0.0, 1.0 + 1e-6))
+        .is_some());
+}
+
+fn sphere_scene(flags: SceneFlags, quality: BuildQuality) -> CommittedScene {
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    let m = icosphere(3);
+    b.attach_triangle_mesh("sphere", &m.positions, &m.triangles)
+        .unwrap();
+    let m2 = icosphere(1).transformed(0.3, Vec3::new(1.5, 0.0, 0.0));
+    assert_eq!(
+        b.attach_triangle_mesh("small", &m2.positions, &m2.triangles)
+            .unwrap(),
+        1
+    );
+    b.set_flags(flags).set_build_quality(quality);
+    let s = b.commit().unwrap();
+    assert_eq!(s.geometry_count(), 2);
+    assert_eq!(s.triangle_count(), m.triangles.len() + m2.triangles.len());
+    s
+}
+
+/// Rays from random points in a box around the spheres towards random directions, with
+/// random [tmin, tmax]: about half hit.
+fn random_rays(n: usize, seed: u64) -> Vec<Ray> {
+    let mut rng = SplitMix64(seed);
+    (0..n)
+        .map(|_| {
+            let o = rng.in_box(Vec3::splat(-3.0), Vec3::splat(3.0));
+            let target = rng.in_box(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(2.0, 1.0, 1.0));
+            let tmin = if rng.next_f32() < 0.2 {
+                rng.next_f32() * 0.5
+            } else {
+                0.0
+            };
+            let tmax = if rng.next_f32() < 0.2 {
+                0.5 + rng.next_f32()
+            } else {
+                f32::INFINITY
+            };
+            Ray::segment(o, target - o, tmin, tmax)
+        })
+        .collect()
+}
+
+#[test]
+fn batched_queries_equal_single_ray_answers() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Medium);
+    let rays = random_rays(1000, 1);
+    let single: Vec<Option<Hit>> = rays.iter().map(|r| s.intersect(r)).collect();
+    let single_occ: Vec<bool> = rays.iter().map(|r| s.occluded(r)).collect();
+    let hits = single.iter().filter(|h| h.is_some()).count();
+    assert!(
+        hits > 200 && hits < 900,
+        "the ray set must mix hits and misses ({hits})"
+    );
+    for (h, &o) in single.iter().zip(&single_occ) {
+        assert_eq!(h.is_some(), o, "occluded must agree with intersect");
+    }
+    for width in [
+        PacketWidth::One,
+        PacketWidth::Four,
+        PacketWidth::Eight,
+        PacketWidth::Sixteen,
+    ] {
+        for coherence in [Coherence::Coherent, Coherence::Incoherent] {
+            // Every length from 0 to 40 exercises ragged last packets for all widths.
+            for len in (0..=40).chain([999, 1000]) {
+                let mut out = vec![None; len];
+                s.intersect_batch_width(&rays[..len], &mut out, width, coherence);
+                assert_eq!(
+                    out,
+                    single[..len],
+                    "intersect {width:?} {coherence:?} len {len}"
+                );
+                let mut occ = vec![false; len];
+                s.occluded_batch_width(&rays[..len], &mut occ, width, coherence);
+                assert_eq!(
+                    occ,
+                    single_occ[..len],
+                    "occluded {width:?} {coherence:?} len {len}"
+                );
+            }
+        }
+    }
+    let mut out = vec![None; rays.len()];
+    s.intersect_batch(&rays, &mut out, Coherence::Incoherent);
+    assert_eq!(out, single);
+}
+
+#[test]
+fn many_threads_get_the_single_threaded_answers() {
+    for flags in [
+        SceneFlags::default(),
+        SceneFlags {
+            robust: true,
+            compact: true,
+        },
+    ] {
+        let s = sphere_scene(flags, BuildQuality::High);
+        let rays = random_rays(20_000, 2);
+        let serial: Vec<Option<Hit>> = rays.iter().map(|r| s.intersect(r)).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(8)
+            .build()
+            .unwrap();
+        let parallel: Vec<Option<Hit>> =
+            pool.install(|| rays.par_iter().map(|r| s.intersect(r)).collect());
+        assert_eq!(parallel, serial);
+        let batched: Vec<Option<Hit>> = pool.install(|| {
+            rays.par_chunks(37)
+                .flat_map_iter(|c| {
+                    let mut out = vec![None; c.len()];
+                    s.intersect_batch(c, &mut out, Coherence::Incoherent);
+                    out
+                })
+                .collect()
+        });
+        assert_eq!(batched, serial);
+    }
+}
+
+#[test]
+fn hits_are_geometrically_right_on_a_sphere() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
+    let m = icosphere(3);
+    for r in random_rays(2000, 3) {
+        let Some(h) = s.intersect(&r) else { continue };
+        if h.geom_id != 0 {
+            continue;
+        }
+        let [a, b, c] = m.triangles[h.prim_id as usize].map(|i| m.positions[i as usize]);
+        let p = a * (1.0 - h.u - h.v) + b * h.u + c * h.v;
+        // Barycentric and parametric hit points agree to float rounding at unit scale.
+        assert!((p - r.at(h.t)).length() < 1e-4 * (1.0 + r.dir.length() * h.t));
+        let n = (b - a).cross(c - a).normalize();
+        assert!(
+            h.normal.dot(n) > 0.99999,
+            "normal {:?} vs winding {:?}",
+            h.normal,
+            n
+        );
+        assert!(h.t >= r.tmin && h.t <= r.tmax);
+    }
+}
+
+#[test]
+fn invalid_meshes_are_rejected_before_embree() {
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    let bytes = device.memory_bytes();
+    let nan = [Vec3::ZERO, Vec3::X, Vec3::new(0.0, f32::NAN, 0.0)];
+    match b.attach_triangle_mesh("bad-nan", &nan, &[[0, 1, 2]]) {
+        Err(Error::InvalidMesh(MeshError::NonFiniteVertex {
+            mesh, vertex: 2, ..
+        })) => assert_eq!(mesh, "bad-nan"),
+        other => panic!("{other:?}"),
+    }
+    let inf = [Vec3::ZERO, Vec3::new(f32::INFINITY, 0.0, 0.0), Vec3::Y];
+    assert!(matches!(
+        b.attach_triangle_mesh("bad-inf", &inf, &[[0, 1, 2]]),
+        Err(Error::InvalidMesh(MeshError::NonFiniteVertex {
+            vertex: 1,
+            ..
+        }))
+    ));
+    let e = b
+        .attach_triangle_mesh("bad-index", &TRI, &[[0, 1, 2], [0, 3, 1]])
+        .unwrap_err();
+    assert_eq!(
+        e,
+        Error::InvalidMesh(MeshError::IndexOutOfRange {
+            mesh: "bad-index".into(),
+            triangle: 1,
+            index: 3,
+            vertices: 3
+        })
+    );
+    assert!(
+        e.to_string().contains("triangle 1 uses vertex index 3") && e.to_string().contains("0..=2"),
+        "{e}"
+    );
+    assert!(matches!(
+        b.attach_triangle_mesh("empty", &[], &[]),
+        Err(Error::InvalidMesh(MeshError::Empty {
+            vertices: 0,
+            triangles: 0,
+            ..
+        }))
+    ));
+    assert!(matches!(
+        b.attach_triangle_mesh("no-tris", &TRI, &[]),
+        Err(Error::InvalidMesh(MeshError::Empty { .. }))
+    ));
+    // No geometry was created for any of them: Embree allocated nothing, and the first good
+    // mesh still gets id 0.
+    assert_eq!(device.memory_bytes(), bytes);
+    assert_eq!(
+        b.attach_triangle_mesh("good", &TRI, &[[0, 1, 2]]).unwrap(),
+        0
+    );
+    let s = b.commit().unwrap();
+    assert_eq!(s.geometry_count(), 1);
+}
+
+#[test]
+fn build_reports_time_memory_bounds_and_settings() {
+    let s = sphere_scene(
+        SceneFlags {
+            robust: true,
+            compact: false,
+        },
+        BuildQuality::High,
+    );
+    assert!(
+        s.memory_bytes() > 1280 * 12,
+        "a 1.3k-triangle BVH needs more than its vertices"
+    );
+    let (lo, hi) = s.bounds();
+    assert!((lo - Vec3::splat(-1.0)).abs().max_element() < 1e-5);
+    assert!((hi - Vec3::new(1.8, 1.0, 1.0)).abs().max_element() < 1e-5);
+    assert!(s.flags().robust && s.build_quality() == BuildQuality::High);
+    assert!(s.device().info().version.starts_with('4'));
+}
