@@ -4,9 +4,11 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod accel;
 pub mod embree;
 pub mod mesh;
 pub mod procedural;
 pub mod ray;
+pub mod scene;
 
 pub use ray::{Hit, Ray};

@@ -70,3 +70,13 @@ pub struct Hit {
     /// not the ray, so it may face away from the ray's origin.
     pub normal: Vec3,
 }
+
+/// A hint to a backend about the rays of one batch.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Coherence {
+    /// Rays in the batch start close together and point roughly the same way (camera rays).
+    Coherent,
+    /// No assumption (bounce and shadow rays).
+    #[default]
+    Incoherent,
+}

@@ -18,8 +18,9 @@ pub mod sys;
 #[cfg(test)]
 mod tests;
 
+pub use crate::ray::Coherence;
 pub use device::{Device, DeviceInfo};
-pub use scene::{BuildQuality, Coherence, CommittedScene, PacketWidth, SceneBuilder, SceneFlags};
+pub use scene::{BuildQuality, CommittedScene, PacketWidth, SceneBuilder, SceneFlags};
 
 use crate::mesh::MeshError;
 

@@ -3,7 +3,7 @@
 use super::sys;
 use super::{Device, Result};
 use crate::mesh::validate_triangles;
-use crate::ray::{Hit, Ray};
+use crate::ray::{Coherence, Hit, Ray};
 use glam::Vec3;
 use std::cell::Cell;
 use std::marker::PhantomData;
@@ -11,7 +11,10 @@ use std::os::raw::c_int;
 use std::time::{Duration, Instant};
 
 /// Embree's BVH build quality.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
+#[serde(rename_all = "kebab-case")]
 pub enum BuildQuality {
     /// Fastest build (Morton code builder), slower traversal.
     Low,
@@ -80,22 +83,10 @@ impl PacketWidth {
     }
 }
 
-/// A hint for Embree's traversal about the rays of a batch.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Coherence {
-    /// Rays in a batch point roughly the same way from nearby origins (camera rays).
-    Coherent,
-    /// No assumption (bounce and shadow rays).
-    #[default]
-    Incoherent,
-}
-
-impl Coherence {
-    fn raw(self) -> sys::RTCRayQueryFlags {
-        match self {
-            Self::Coherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT,
-            Self::Incoherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
-        }
+fn coherence_flags(c: Coherence) -> sys::RTCRayQueryFlags {
+    match c {
+        Coherence::Coherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT,
+        Coherence::Incoherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
     }
 }
 
@@ -508,7 +499,7 @@ impl CommittedScene {
             rays.len(),
             out.len()
         );
-        let mut args = sys::intersect_arguments(coherence.raw());
+        let mut args = sys::intersect_arguments(coherence_flags(coherence));
         match width {
             PacketWidth::One => {
                 for (r, o) in rays.iter().zip(out) {
@@ -536,7 +527,7 @@ impl CommittedScene {
             rays.len(),
             out.len()
         );
-        let mut args = sys::occluded_arguments(coherence.raw());
+        let mut args = sys::occluded_arguments(coherence_flags(coherence));
         match width {
             PacketWidth::One => {
                 for (r, o) in rays.iter().zip(out) {

@@ -1,0 +1,86 @@
+//! The reference backend: every ray against every triangle with the watertight test.
+//!
+//! No acceleration at all, so it is slow (O(triangles) per ray) and obviously right: the
+//! ground truth that the tests hold every fast backend to.
+
+use super::watertight::{triangle_normal, ShearedRay};
+use super::{BuildStats, Geometry, Hit, Intersector, Ray};
+use glam::Vec3;
+use std::time::Instant;
+
+/// All triangles, flattened, with their mesh and primitive ids.
+pub struct BruteForce {
+    triangles: Vec<[Vec3; 3]>,
+    ids: Vec<(u32, u32)>,
+    stats: BuildStats,
+}
+
+impl BruteForce {
+    /// Copies the triangles of `meshes` (already validated by [`super::build`]).
+    pub fn build(meshes: &[Geometry<'_>]) -> Self {
+        let start = Instant::now();
+        let mut triangles = Vec::new();
+        let mut ids = Vec::new();
+        for (g, m) in meshes.iter().enumerate() {
+            for (p, t) in m.triangles.iter().enumerate() {
+                triangles.push(t.map(|i| m.positions[i as usize]));
+                ids.push((g as u32, p as u32));
+            }
+        }
+        let memory_bytes = triangles.len() * std::mem::size_of::<[Vec3; 3]>() + ids.len() * 8;
+        let stats = BuildStats {
+            build_time: start.elapsed(),
+            memory_bytes,
+            triangles: triangles.len(),
+        };
+        Self {
+            triangles,
+            ids,
+            stats,
+        }
+    }
+}
+
+impl Intersector for BruteForce {
+    fn name(&self) -> &str {
+        "brute"
+    }
+
+    fn stats(&self) -> BuildStats {
+        self.stats.clone()
+    }
+
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let s = ShearedRay::new(ray);
+        let mut best: Option<(usize, super::watertight::TriangleHit)> = None;
+        let mut tmax = ray.tmax;
+        for (i, [a, b, c]) in self.triangles.iter().enumerate() {
+            // Strictly closer only, so that ties keep the lowest index: deterministic.
+            if let Some(h) = s.intersect_until(*a, *b, *c, tmax) {
+                if best.is_none() || h.t < tmax {
+                    tmax = h.t;
+                    best = Some((i, h));
+                }
+            }
+        }
+        best.map(|(i, h)| {
+            let (geom_id, prim_id) = self.ids[i];
+            let [a, b, c] = self.triangles[i];
+            Hit {
+                t: h.t,
+                geom_id,
+                prim_id,
+                u: h.u,
+                v: h.v,
+                normal: triangle_normal(a, b, c),
+            }
+        })
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        let s = ShearedRay::new(ray);
+        self.triangles
+            .iter()
+            .any(|[a, b, c]| s.intersect(*a, *b, *c).is_some())
+    }
+}

@@ -1,0 +1,292 @@
+//! The obvhs backends (BVH2 and CWBVH from the pure-Rust `obvhs` 0.4 crate), made correct.
+//!
+//! obvhs 0.4.0 has defects that a naive use inherits (`../shared/DESIGN.md`); each is
+//! handled here and has a regression test in `tests/obvhs_defects.rs`:
+//!
+//! 1. `Triangle::compute_barycentric` scales u, v by the triangle's doubled area. We never
+//!    call it: leaves are tested with our own watertight test ([`super::watertight`]),
+//!    which returns correct barycentrics.
+//! 2. The CWBVH node test clamps the entry distance to `1e-4`, losing hits closer than that.
+//!    We hand obvhs a direction scaled by an exact power of two so that its largest component
+//!    is `2^-40`; distances in obvhs's units are then `2^40` times larger (exactly), and only
+//!    hits closer than about `1e-16 · |dir|` could be lost.
+//! 3. `ray::safe_inverse` turns a zero direction component into `±1/f32::EPSILON` (8.4e6),
+//!    too small to exclude or include a slab correctly, and the slab tests are not
+//!    conservative for rays that run inside a box face. We compute the inverse ourselves
+//!    (finite, ±2^100 for zero components, with the sign the CWBVH octant test expects) and
+//!    pad every primitive's box by `2^-20` of the scene's coordinate magnitude, so rays on a
+//!    box face, or grazing it within rounding error, still enter it.
+//! 4. Leaf ids passed to the traversal closure are BVH slots, not triangle numbers; we store
+//!    the triangles in slot order so the closure reads them directly.
+
+use super::watertight::{triangle_normal, ShearedRay, TriangleHit};
+use super::{BackendOptions, BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray};
+use glam::{Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray as ORay, RayHit};
+use obvhs::BvhBuildParams;
+use std::time::{Duration, Instant};
+
+/// Which obvhs structure.
+enum Tree {
+    Bvh2(Bvh2),
+    Cwbvh(CwBvh),
+}
+
+/// An obvhs BVH2 or CWBVH behind the [`Intersector`] trait.
+pub struct ObvhsBackend {
+    tree: Tree,
+    /// Triangle vertices by BVH slot (a triangle split by spatial splits appears more than once).
+    slot_tris: Vec<[Vec3; 3]>,
+    /// `(geometry id, primitive id)` by BVH slot.
+    slot_ids: Vec<(u32, u32)>,
+    stats: BuildStats,
+    name: &'static str,
+}
+
+fn params(p: ObvhsPreset) -> BvhBuildParams {
+    match p {
+        ObvhsPreset::Fastest => BvhBuildParams::fastest_build(),
+        ObvhsPreset::VeryFast => BvhBuildParams::very_fast_build(),
+        ObvhsPreset::Fast => BvhBuildParams::fast_build(),
+        ObvhsPreset::Medium => BvhBuildParams::medium_build(),
+        ObvhsPreset::Slow => BvhBuildParams::slow_build(),
+        ObvhsPreset::VerySlow => BvhBuildParams::very_slow_build(),
+    }
+}
+
+/// The largest direction component obvhs sees (see defect 2 in the module docs).
+const DIR_EXPONENT: i32 = -40;
+/// Stand-in for 1/0 in slab tests: finite, so `0 · inv` is 0, not NaN; large enough that a
+/// slab containing the origin spans every distance obvhs can see.
+const INV_LIMIT: f32 = 1.2676506e30; // 2^100
+
+#[inline]
+fn inverse(d: f32) -> f32 {
+    let inv = 1.0 / d;
+    if inv.is_finite() && inv.abs() <= INV_LIMIT {
+        inv
+    } else if d < 0.0 {
+        -INV_LIMIT
+    } else {
+        // Also for -0.0: CWBVH picks slab sides with `direction < 0.0`, which is false for -0.0.
+        INV_LIMIT
+    }
+}
+
+/// The ray as obvhs sees it, and the factor `k` with `t = k · t_obvhs` (a power of two).
+#[inline]
+fn to_obvhs(r: &Ray) -> (ORay, f32) {
+    let m = r.dir.abs().max_element();
+    // k = 2^(DIR_EXPONENT - exponent(m)), exact; for m = 0 or non-finite, 1.
+    let k = if m.is_normal() {
+        let e = ((m.to_bits() >> 23) & 0xff) as i32 - 127;
+        f32::from_bits(((DIR_EXPONENT - e + 127).clamp(1, 254) as u32) << 23)
+    } else {
+        1.0
+    };
+    let d = Vec3A::from(r.dir * k);
+    let ray = ORay {
+        origin: Vec3A::from(r.origin),
+        direction: d,
+        inv_direction: Vec3A::new(inverse(d.x), inverse(d.y), inverse(d.z)),
+        tmin: r.tmin / k,
+        tmax: r.tmax / k,
+    };
+    (ray, k)
+}
+
+impl ObvhsBackend {
+    /// Builds an obvhs BVH2 with the preset in `options`.
+    pub fn build_bvh2(options: &BackendOptions, meshes: &[Geometry<'_>]) -> Self {
+        Self::build(options.obvhs_preset, meshes, false)
+    }
+
+    /// Builds an obvhs CWBVH with the preset in `options`.
+    pub fn build_cwbvh(options: &BackendOptions, meshes: &[Geometry<'_>]) -> Self {
+        Self::build(options.obvhs_preset, meshes, true)
+    }
+
+    fn build(preset: ObvhsPreset, meshes: &[Geometry<'_>], wide: bool) -> Self {
+        let start = Instant::now();
+        let config = params(preset);
+        let mut tris = Vec::new();
+        let mut ids = Vec::new();
+        for (g, m) in meshes.iter().enumerate() {
+            for (p, t) in m.triangles.iter().enumerate() {
+                tris.push(t.map(|i| m.positions[i as usize]));
+                ids.push((g as u32, p as u32));
+            }
+        }
+        let otris: Vec<obvhs::triangle::Triangle> = tris
+            .iter()
+            .map(|[a, b, c]| obvhs::triangle::Triangle {
+                v0: (*a).into(),
+                v1: (*b).into(),
+                v2: (*c).into(),
+            })
+            .collect();
+        let mut aabbs: Vec<Aabb> = otris.iter().map(|t| t.aabb()).collect();
+        let mut indices: Vec<u32> = (0..otris.len() as u32).collect();
+        if config.pre_split {
+            let (mut largest, mut avg) = (0.0f32, 0.0f32);
+            for a in &aabbs {
+                let h = a.half_area();
+                largest = largest.max(h);
+                avg += h;
+            }
+            avg /= aabbs.len() as f32;
+            obvhs::splits::split_aabbs_preset(&mut aabbs, &mut indices, &otris, avg, largest);
+        }
+        // Defect 3: pad boxes by 2^-20 of the coordinate magnitude (about 8 ulps).
+        let magnitude = aabbs.iter().fold(0.0f32, |m, a| {
+            m.max(a.min.abs().max_element())
+                .max(a.max.abs().max_element())
+        });
+        let pad = Vec3A::splat(magnitude * f32::powi(2.0, -20) + f32::MIN_POSITIVE);
+        for a in &mut aabbs {
+            a.min -= pad;
+            a.max += pad;
+        }
+        let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(aabbs.len()).build(
+            config.ploc_search_distance,
+            &aabbs,
+            indices,
+            config.sort_precision,
+            config.search_depth_threshold,
+        );
+        bvh2.uses_spatial_splits = config.pre_split;
+        let mut reinsertion = obvhs::bvh2::reinsertion::ReinsertionOptimizer::default();
+        reinsertion.run(&mut bvh2, config.reinsertion_batch_ratio, None);
+        let (tree, slots, node_bytes, name) = if wide {
+            let cw = obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh(
+                &bvh2,
+                config.max_prims_per_leaf.clamp(1, 3),
+                true,
+                false,
+            );
+            let slots = cw.primitive_indices.clone();
+            let bytes = cw.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>();
+            (Tree::Cwbvh(cw), slots, bytes, "obvhs-cwbvh")
+        } else {
+            obvhs::bvh2::leaf_collapser::collapse(
+                &mut bvh2,
+                config.max_prims_per_leaf.clamp(1, 255),
+                config.collapse_traversal_cost,
+            );
+            reinsertion.run(
+                &mut bvh2,
+                config.reinsertion_batch_ratio
+                    * config.post_collapse_reinsertion_batch_ratio_multiplier,
+                None,
+            );
+            let slots = bvh2.primitive_indices.clone();
+            let bytes = bvh2.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>();
+            (Tree::Bvh2(bvh2), slots, bytes, "obvhs-bvh2")
+        };
+        let slot_tris: Vec<[Vec3; 3]> = slots.iter().map(|&i| tris[i as usize]).collect();
+        let slot_ids: Vec<(u32, u32)> = slots.iter().map(|&i| ids[i as usize]).collect();
+        let memory_bytes = node_bytes + slots.len() * (4 + 36 + 8);
+        let build_time: Duration = start.elapsed();
+        Self {
+            tree,
+            slot_tris,
+            slot_ids,
+            stats: BuildStats {
+                build_time,
+                memory_bytes,
+                triangles: tris.len(),
+            },
+            name,
+        }
+    }
+
+    fn hit(&self, slot: usize, h: TriangleHit) -> Hit {
+        let (geom_id, prim_id) = self.slot_ids[slot];
+        let [a, b, c] = self.slot_tris[slot];
+        Hit {
+            t: h.t,
+            geom_id,
+            prim_id,
+            u: h.u,
+            v: h.v,
+            normal: triangle_normal(a, b, c),
+        }
+    }
+}
+
+impl Intersector for ObvhsBackend {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn stats(&self) -> BuildStats {
+        self.stats.clone()
+    }
+
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let s = ShearedRay::new(ray);
+        let (oray, k) = to_obvhs(ray);
+        let mut best: Option<(usize, TriangleHit)> = None;
+        let mut closure = |tr: &ORay, slot: usize| -> f32 {
+            let [a, b, c] = self.slot_tris[slot];
+            // tr.tmax is the closest hit so far in obvhs units; k·tmax is exact.
+            match s.intersect_until(a, b, c, (tr.tmax * k).min(ray.tmax)) {
+                Some(h) if best.is_none_or(|(_, b)| h.t < b.t) => {
+                    best = Some((slot, h));
+                    h.t / k
+                }
+                _ => f32::INFINITY,
+            }
+        };
+        let mut rh = RayHit::none();
+        match &self.tree {
+            Tree::Bvh2(b) => b.ray_traverse(oray, &mut rh, &mut closure),
+            Tree::Cwbvh(b) => b.ray_traverse(oray, &mut rh, &mut closure),
+        };
+        best.map(|(slot, h)| self.hit(slot, h))
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        let s = ShearedRay::new(ray);
+        let (oray, _) = to_obvhs(ray);
+        let closure = |_: &ORay, slot: usize| -> f32 {
+            let [a, b, c] = self.slot_tris[slot];
+            if s.intersect(a, b, c).is_some() {
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            }
+        };
+        let missed = match &self.tree {
+            Tree::Bvh2(b) => b.ray_traverse_miss(oray, closure),
+            Tree::Cwbvh(b) => b.ray_traverse_miss(oray, closure),
+        };
+        !missed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scaled_direction_is_exact_and_small() {
+        let r = Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.3, -5.0, 0.0));
+        let (o, k) = to_obvhs(&r);
+        assert_eq!(
+            o.direction.abs().max_element().log2().floor(),
+            DIR_EXPONENT as f32
+        );
+        assert_eq!(
+            Vec3::from(o.direction) / k,
+            r.dir,
+            "a power-of-two scale is exact"
+        );
+        assert_eq!(o.inv_direction.z, INV_LIMIT);
+        assert_eq!(inverse(-0.0), INV_LIMIT);
+        assert_eq!(inverse(-1e-45), -INV_LIMIT);
+    }
+}

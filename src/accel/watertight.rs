@@ -1,0 +1,225 @@
+//! The watertight ray/triangle test of Woop, Benthin and Wald (JCGT 2013).
+//!
+//! The ray is sheared so that it points along +z from the origin; each triangle is then a 2D
+//! problem whose edge functions are evaluated identically for the two triangles that share an
+//! edge, so no ray can slip between them. When an edge function comes out exactly zero the
+//! three are recomputed in f64, which settles the sign for rays through edges and vertices.
+
+use crate::ray::Ray;
+use glam::Vec3;
+
+/// Per-ray constants of the test, computed once per ray.
+#[derive(Clone, Copy, Debug)]
+pub struct ShearedRay {
+    origin: Vec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+    /// The ray's `[tmin, tmax]`.
+    pub tmin: f32,
+    /// See `tmin`.
+    pub tmax: f32,
+}
+
+/// Where a ray meets a triangle: `t`, and barycentrics `u` (of the second vertex) and `v`
+/// (of the third).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    /// Distance in units of the ray direction.
+    pub t: f32,
+    /// Weight of the second vertex.
+    pub u: f32,
+    /// Weight of the third vertex.
+    pub v: f32,
+}
+
+impl ShearedRay {
+    /// Precomputes the shear for `ray`. The direction must be non-zero.
+    #[inline]
+    pub fn new(ray: &Ray) -> Self {
+        let d = ray.dir;
+        let a = d.abs();
+        // kz: the dominant axis; kx, ky the others, swapped to keep the winding.
+        let kz = if a.x > a.y {
+            if a.x > a.z {
+                0
+            } else {
+                2
+            }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        Self {
+            origin: ray.origin,
+            kx,
+            ky,
+            kz,
+            sx: d[kx] / d[kz],
+            sy: d[ky] / d[kz],
+            sz: 1.0 / d[kz],
+            tmin: ray.tmin,
+            tmax: ray.tmax,
+        }
+    }
+
+    /// Intersects the triangle `(p0, p1, p2)`. Both sides count. Returns a hit with
+    /// `t` in `[tmin, tmax]`, or `None`.
+    #[inline]
+    pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3) -> Option<TriangleHit> {
+        self.intersect_until(p0, p1, p2, self.tmax)
+    }
+
+    /// As [`intersect`](Self::intersect) but with `t <= tmax` replaced by `t <= tmax_now` (the
+    /// closest hit so far, during a traversal).
+    #[inline]
+    pub fn intersect_until(
+        &self,
+        p0: Vec3,
+        p1: Vec3,
+        p2: Vec3,
+        tmax_now: f32,
+    ) -> Option<TriangleHit> {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let a = p0 - self.origin;
+        let b = p1 - self.origin;
+        let c = p2 - self.origin;
+        let ax = a[kx] - self.sx * a[kz];
+        let ay = a[ky] - self.sy * a[kz];
+        let bx = b[kx] - self.sx * b[kz];
+        let by = b[ky] - self.sy * b[kz];
+        let cx = c[kx] - self.sx * c[kz];
+        let cy = c[ky] - self.sy * c[kz];
+
+        let mut e0 = bx * cy - by * cx;
+        let mut e1 = cx * ay - cy * ax;
+        let mut e2 = ax * by - ay * bx;
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            // On an edge (or vertex) in f32: decide in f64, where the products are exact.
+            let (ax, ay, bx, by, cx, cy) = (
+                ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64,
+            );
+            e0 = (bx * cy - by * cx) as f32;
+            e1 = (cx * ay - cy * ax) as f32;
+            e2 = (ax * by - ay * bx) as f32;
+        }
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if det == 0.0 {
+            return None;
+        }
+        let az = self.sz * a[kz];
+        let bz = self.sz * b[kz];
+        let cz = self.sz * c[kz];
+        let t_scaled = e0 * az + e1 * bz + e2 * cz;
+        // Compare before dividing: t in [tmin, tmax_now] with the sign of det folded in.
+        let (ts, ds) = if det < 0.0 {
+            (-t_scaled, -det)
+        } else {
+            (t_scaled, det)
+        };
+        if ts < self.tmin * ds || ts > tmax_now * ds {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let t = t_scaled * inv;
+        if !(t >= self.tmin && t <= tmax_now) {
+            // The division rounded across a bound.
+            return None;
+        }
+        Some(TriangleHit {
+            t,
+            u: e1 * inv,
+            v: e2 * inv,
+        })
+    }
+}
+
+/// The unit normal `normalize((p1 - p0) × (p2 - p0))` of a triangle, or zero if degenerate.
+#[inline]
+pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
+    (p1 - p0).cross(p2 - p0).normalize_or_zero()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_hit_and_barycentrics() {
+        let r = Ray::new(Vec3::new(0.0, 0.0, -1.0), Vec3::Z);
+        let s = ShearedRay::new(&r);
+        let h = s
+            .intersect(
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            )
+            .unwrap();
+        assert_eq!(
+            h,
+            TriangleHit {
+                t: 1.0,
+                u: 0.25,
+                v: 0.5
+            }
+        );
+        // Reversed winding: same t, barycentrics follow the vertex order.
+        let h = s
+            .intersect(
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+            )
+            .unwrap();
+        assert_eq!(
+            h,
+            TriangleHit {
+                t: 1.0,
+                u: 0.5,
+                v: 0.25
+            }
+        );
+    }
+
+    #[test]
+    fn shared_edge_is_hit_by_exactly_one_or_both_never_neither() {
+        // Two triangles sharing the diagonal of the unit square; rays exactly on the diagonal.
+        let (a, b, c, d) = (Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y);
+        for k in 0..=64 {
+            let x = k as f32 / 64.0;
+            let r = Ray::new(Vec3::new(x, x, 1.0), Vec3::new(0.0, 0.0, -1.0));
+            let s = ShearedRay::new(&r);
+            let hits = [
+                s.intersect(a, b, c).is_some(),
+                s.intersect(a, c, d).is_some(),
+            ];
+            assert!(
+                hits.iter().any(|&h| h),
+                "ray at ({x}, {x}) leaked through the shared edge"
+            );
+        }
+    }
+
+    #[test]
+    fn range_is_inclusive_and_respected() {
+        let r = Ray::segment(Vec3::new(0.2, 0.2, -1.0), Vec3::Z, 0.0, 1.0);
+        let tri = (Vec3::ZERO, Vec3::X, Vec3::Y);
+        assert!(ShearedRay::new(&r).intersect(tri.0, tri.1, tri.2).is_some());
+        let r = Ray::segment(Vec3::new(0.2, 0.2, -1.0), Vec3::Z, 0.0, 0.999_999);
+        assert!(ShearedRay::new(&r).intersect(tri.0, tri.1, tri.2).is_none());
+        let r = Ray::segment(Vec3::new(0.2, 0.2, -1.0), Vec3::Z, 1.000_001, 5.0);
+        assert!(ShearedRay::new(&r).intersect(tri.0, tri.1, tri.2).is_none());
+    }
+}

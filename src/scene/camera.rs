@@ -1,0 +1,114 @@
+//! The pinhole camera: position, look-at, up, vertical field of view, image size.
+
+use crate::ray::Ray;
+use glam::Vec3;
+
+/// A pinhole camera as the scene file describes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub position: Vec3,
+    /// The point at the image centre.
+    pub look_at: Vec3,
+    /// Roughly up; need not be perpendicular to the view direction, must not be parallel.
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_degrees: f32,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+}
+
+/// The camera's precomputed orthonormal frame, for generating rays quickly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraFrame {
+    origin: Vec3,
+    /// Direction through the image's top-left corner.
+    corner: Vec3,
+    /// Step in direction per pixel to the right.
+    dx: Vec3,
+    /// Step in direction per pixel downwards.
+    dy: Vec3,
+}
+
+impl Camera {
+    /// The orthonormal frame; `None` if the camera is degenerate (look-at at the eye, up
+    /// parallel to the view direction, or non-finite values).
+    pub fn frame(&self) -> Option<CameraFrame> {
+        let forward = (self.look_at - self.position).try_normalize()?;
+        let right = forward.cross(self.up).try_normalize()?;
+        let up = right.cross(forward);
+        let half_h = (self.fov_y_degrees.to_radians() * 0.5).tan();
+        if !(half_h.is_finite() && half_h > 0.0) || self.width == 0 || self.height == 0 {
+            return None;
+        }
+        let aspect = self.width as f32 / self.height as f32;
+        let half_w = half_h * aspect;
+        let dx = right * (2.0 * half_w / self.width as f32);
+        let dy = -up * (2.0 * half_h / self.height as f32);
+        let corner = forward - right * half_w + up * half_h;
+        Some(CameraFrame {
+            origin: self.position,
+            corner,
+            dx,
+            dy,
+        })
+    }
+}
+
+impl CameraFrame {
+    /// The ray through image position `(x, y)` in pixels from the top-left corner
+    /// (pixel `(i, j)` covers `[i, i+1) × [j, j+1)`). The direction is unit length, so `t`
+    /// is a distance.
+    #[inline]
+    pub fn ray(&self, x: f32, y: f32) -> Ray {
+        let d = (self.corner + self.dx * x + self.dy * y).normalize();
+        Ray::new(self.origin, d)
+    }
+
+    /// The eye position.
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam(w: u32, h: u32, fov: f32) -> Camera {
+        Camera {
+            position: Vec3::new(0.0, 0.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_degrees: fov,
+            width: w,
+            height: h,
+        }
+    }
+
+    #[test]
+    fn centre_ray_looks_at_target_and_edges_span_the_fov() {
+        let f = cam(200, 100, 90.0).frame().unwrap();
+        let c = f.ray(100.0, 50.0);
+        assert!((c.dir - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6);
+        // Top edge centre is 45° up; right edge centre is atan(2) to the right (aspect 2).
+        let top = f.ray(100.0, 0.0).dir;
+        assert!((top.y.atan2(-top.z).to_degrees() - 45.0).abs() < 1e-4);
+        let right = f.ray(200.0, 50.0).dir;
+        assert!((right.x.atan2(-right.z) - 2f32.atan()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn degenerate_cameras_have_no_frame() {
+        let mut c = cam(10, 10, 45.0);
+        c.up = Vec3::new(0.0, 0.0, 1.0);
+        assert!(c.frame().is_none());
+        let mut c = cam(10, 10, 45.0);
+        c.look_at = c.position;
+        assert!(c.frame().is_none());
+        assert!(cam(0, 10, 45.0).frame().is_none());
+        assert!(cam(10, 10, 180.0).frame().is_none());
+    }
+}

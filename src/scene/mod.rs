@@ -1,0 +1,282 @@
+//! The scene as plain, validated data: camera, lights, Phong materials, triangle meshes and
+//! render settings.
+//!
+//! Everything downstream (backends, integrator, renderer) reads these types and nothing
+//! else. A `Scene` is either loaded from a scene file (TOML + OBJ/MTL) or built in code;
+//! either way it should pass [`Scene::validate`] before it is rendered.
+
+mod camera;
+
+pub use camera::{Camera, CameraFrame};
+
+use crate::accel::{BackendKind, BackendOptions, Geometry};
+use glam::Vec3;
+
+/// Index into [`Scene::materials`].
+pub type MaterialId = u32;
+
+/// Distance attenuation of a point light:
+/// `f_att = 1 / (c1 + c2·d + c3·d²)`, and `min(f_att, 1)` when `clamp` is on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attenuation {
+    /// c1
+    pub constant: f32,
+    /// c2
+    pub linear: f32,
+    /// c3
+    pub quadratic: f32,
+    /// Clamp the factor to at most 1 (the lecture's `min(·, 1)`).
+    pub clamp: bool,
+}
+
+impl Default for Attenuation {
+    /// No attenuation: `(1, 0, 0)`.
+    fn default() -> Self {
+        Self {
+            constant: 1.0,
+            linear: 0.0,
+            quadratic: 0.0,
+            clamp: true,
+        }
+    }
+}
+
+impl Attenuation {
+    /// Physical inverse-square falloff: `(0, 0, 1)` without clamping.
+    pub const INVERSE_SQUARE: Self = Self {
+        constant: 0.0,
+        linear: 0.0,
+        quadratic: 1.0,
+        clamp: false,
+    };
+
+    /// `true` for `(1, 0, 0)`, whose factor is 1 at every distance: no arithmetic needed.
+    pub fn is_none(&self) -> bool {
+        self.constant == 1.0 && self.linear == 0.0 && self.quadratic == 0.0
+    }
+
+    /// The attenuation factor at distance `d`. Finite for every `d >= 0` of a validated light
+    /// except `d = 0` with `c1 = 0`, where it is `+inf` unless clamped (callers guard that).
+    #[inline]
+    pub fn factor(&self, d: f32) -> f32 {
+        let f = 1.0 / (self.constant + d * (self.linear + d * self.quadratic));
+        if self.clamp {
+            f.min(1.0)
+        } else {
+            f
+        }
+    }
+}
+
+/// A point light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointLight {
+    /// Shown in reports.
+    pub name: String,
+    /// Where it is.
+    pub position: Vec3,
+    /// Radiant intensity per RGB channel, W/sr (the lecture's I_p).
+    pub intensity: Vec3,
+    /// Distance falloff.
+    pub attenuation: Attenuation,
+    /// Whether this light casts shadows (traces shadow rays).
+    pub shadows: bool,
+}
+
+/// A Phong material (the lecture's k_a, k_d, k_s, n, O_d, O_s) plus Whitted's k_r, k_t, η.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Its name (from the scene file or the MTL).
+    pub name: String,
+    /// Ambient coefficient k_a.
+    pub ka: f32,
+    /// Diffuse coefficient k_d.
+    pub kd: f32,
+    /// Specular coefficient k_s.
+    pub ks: f32,
+    /// Phong exponent n.
+    pub shininess: f32,
+    /// Object (diffuse) colour O_d.
+    pub diffuse_color: Vec3,
+    /// Specular colour O_s.
+    pub specular_color: Vec3,
+    /// Mirror reflectance k_r.
+    pub kr: f32,
+    /// Transmittance k_t.
+    pub kt: f32,
+    /// Index of refraction η of the material (the outside is η = 1).
+    pub ior: f32,
+    /// Emitted radiance L_e (W/(sr·m²)); seen directly, and the source of area lights.
+    pub emission: Vec3,
+}
+
+impl Default for Material {
+    /// A matte grey: k_a = 0.1, k_d = 0.7, no specular, no mirror, no glass.
+    fn default() -> Self {
+        Self {
+            name: "default".into(),
+            ka: 0.1,
+            kd: 0.7,
+            ks: 0.0,
+            shininess: 32.0,
+            diffuse_color: Vec3::splat(0.8),
+            specular_color: Vec3::ONE,
+            kr: 0.0,
+            kt: 0.0,
+            ior: 1.5,
+            emission: Vec3::ZERO,
+        }
+    }
+}
+
+/// A triangle mesh with one material.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Shown in errors and reports, e.g. `"bunny.obj/bunny"`.
+    pub name: String,
+    /// Vertex positions (after the scene file's transform).
+    pub positions: Vec<Vec3>,
+    /// Per-vertex unit normals, indexed like `positions` (smooth shading), if the file had them.
+    pub normals: Option<Vec<Vec3>>,
+    /// Triangles as indices into `positions` (degenerate ones already removed).
+    pub triangles: Vec<[u32; 3]>,
+    /// Index into [`Scene::materials`].
+    pub material: MaterialId,
+}
+
+/// Which specular lobe the Phong model uses.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadingModel {
+    /// `(R·V)^n` with `R = 2N(N·L) − L`.
+    #[default]
+    Phong,
+    /// `(N·H)^n` with `H = (L+V)/|L+V|`.
+    Blinn,
+}
+
+/// Explicit effect switches from the scene file: an effect that is switched off is never
+/// simulated; one that is on is simulated only if the scene can produce it (see
+/// `integrator::Effects`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct EffectSwitches {
+    /// The ambient term I_a k_a O_d.
+    pub ambient: bool,
+    /// The diffuse term.
+    pub diffuse: bool,
+    /// The specular term.
+    pub specular: bool,
+    /// Light attenuation with distance.
+    pub attenuation: bool,
+    /// Shadow rays (for lights that have `shadows` on).
+    pub shadows: bool,
+    /// Mirror reflection rays.
+    pub reflection: bool,
+    /// Refraction rays.
+    pub refraction: bool,
+    /// More than one (stratified, jittered) sample per pixel.
+    pub antialiasing: bool,
+    /// Emitted radiance of emissive materials.
+    pub emission: bool,
+}
+
+impl Default for EffectSwitches {
+    fn default() -> Self {
+        Self {
+            ambient: true,
+            diffuse: true,
+            specular: true,
+            attenuation: true,
+            shadows: true,
+            reflection: true,
+            refraction: true,
+            antialiasing: true,
+            emission: true,
+        }
+    }
+}
+
+/// How to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Samples per pixel (a perfect square is stratified as √n × √n; otherwise n × 1 strata).
+    pub spp: u32,
+    /// Maximum recursion depth: 0 traces camera rays only, 1 adds one bounce, ...
+    pub max_depth: u32,
+    /// Phong or Blinn-Phong.
+    pub model: ShadingModel,
+    /// Which intersector.
+    pub backend: BackendKind,
+    /// Its build options.
+    pub backend_options: BackendOptions,
+    /// Seed for the sample jitter.
+    pub seed: u64,
+    /// Explicit effect switches.
+    pub effects: EffectSwitches,
+    /// Exposure in stops for 8-bit output (the film is scaled by 2^exposure).
+    pub exposure: f32,
+    /// A path whose weight (the product of k_r / k_t along it) falls below this is not traced
+    /// further.
+    pub min_weight: f32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            spp: 4,
+            max_depth: 5,
+            model: ShadingModel::Phong,
+            backend: BackendKind::Embree,
+            backend_options: BackendOptions::default(),
+            seed: 0,
+            effects: EffectSwitches::default(),
+            exposure: 0.0,
+            min_weight: 1e-3,
+        }
+    }
+}
+
+/// A complete, renderable scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// Ambient intensity I_a per RGB channel.
+    pub ambient: Vec3,
+    /// Point lights.
+    pub lights: Vec<PointLight>,
+    /// Materials; meshes refer to them by index.
+    pub materials: Vec<Material>,
+    /// Triangle meshes.
+    pub meshes: Vec<Mesh>,
+    /// Render settings.
+    pub render: RenderSettings,
+}
+
+impl Scene {
+    /// The meshes as the backends see them (geometry id = index in `meshes`).
+    pub fn geometries(&self) -> Vec<Geometry<'_>> {
+        self.meshes
+            .iter()
+            .map(|m| Geometry {
+                name: &m.name,
+                positions: &m.positions,
+                triangles: &m.triangles,
+            })
+            .collect()
+    }
+
+    /// Triangles over all meshes.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.triangles.len()).sum()
+    }
+
+    /// Axis-aligned bounds `(lower, upper)` of every vertex, or `None` without geometry.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut it = self.meshes.iter().flat_map(|m| m.positions.iter().copied());
+        let first = it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+}
