@@ -11,4 +11,4 @@ pub mod procedural;
 pub mod ray;
 pub mod scene;
 
-pub use ray::{Hit, Ray};
+pub use ray::{Coherence, Hit, Ray};

@@ -1,0 +1,171 @@
+//! Helpers shared by the integration tests: shared meshes, ray sets, backend lists.
+#![allow(dead_code)]
+
+use glam::Vec3;
+use std::path::PathBuf;
+use whitted::accel::{self, BackendKind, BackendOptions, Geometry, Intersector};
+use whitted::procedural::{SplitMix64, TriMesh};
+use whitted::Ray;
+
+/// `../shared/scenes/meshes` next to the repository, if it is there.
+pub fn shared_meshes() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/meshes");
+    p.is_dir().then_some(p)
+}
+
+/// Loads positions and triangles of a shared OBJ (all objects merged), or `None` (with a
+/// message) when `../shared/scenes/meshes` is absent.
+pub fn shared_obj(name: &str) -> Option<TriMesh> {
+    let Some(dir) = shared_meshes() else {
+        eprintln!("skipped {name}: ../shared/scenes/meshes is absent");
+        return None;
+    };
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj(dir.join(name), &opts).expect("shared OBJ loads");
+    let mut out = TriMesh::default();
+    for m in models {
+        let base = out.positions.len() as u32;
+        out.positions.extend(
+            m.mesh
+                .positions
+                .chunks(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        out.triangles.extend(
+            m.mesh
+                .indices
+                .chunks(3)
+                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+        );
+    }
+    // Drop degenerate triangles as the scene loader does: no backend ever sees them.
+    let pos = out.positions.clone();
+    out.triangles.retain(|t| {
+        let [a, b, c] = t.map(|i| pos[i as usize]);
+        t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0
+    });
+    Some(out)
+}
+
+pub fn geometry<'a>(name: &'a str, m: &'a TriMesh) -> Geometry<'a> {
+    Geometry {
+        name,
+        positions: &m.positions,
+        triangles: &m.triangles,
+    }
+}
+
+pub fn bounds(m: &TriMesh) -> (Vec3, Vec3) {
+    m.positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+/// The fast backends under test, each with a label.
+pub fn fast_backends(meshes: &[Geometry<'_>]) -> Vec<Box<dyn Intersector>> {
+    let robust = BackendOptions {
+        embree_robust: true,
+        ..Default::default()
+    };
+    vec![
+        accel::build(BackendKind::Embree, &BackendOptions::default(), meshes).unwrap(),
+        accel::build(BackendKind::Embree, &robust, meshes).unwrap(),
+        accel::build(BackendKind::ObvhsBvh2, &BackendOptions::default(), meshes).unwrap(),
+        accel::build(BackendKind::ObvhsCwbvh, &BackendOptions::default(), meshes).unwrap(),
+    ]
+}
+
+/// Pinhole camera rays from 1.5 bounding-box diagonals away, looking at the centre.
+pub fn camera_rays(lo: Vec3, hi: Vec3, n: u32, from: Vec3) -> Vec<Ray> {
+    let centre = (lo + hi) * 0.5;
+    let diag = (hi - lo).length();
+    let eye = centre + from.normalize() * 1.5 * diag;
+    let cam = whitted::scene::Camera {
+        position: eye,
+        look_at: centre,
+        up: Vec3::Y,
+        fov_y_degrees: 45.0,
+        width: n,
+        height: n,
+    };
+    let f = cam.frame().expect("camera frame");
+    (0..n * n)
+        .map(|i| f.ray((i % n) as f32 + 0.5, (i / n) as f32 + 0.5))
+        .collect()
+}
+
+/// Rays from uniform points inside the box in uniform directions.
+pub fn random_rays(lo: Vec3, hi: Vec3, n: usize, seed: u64) -> Vec<Ray> {
+    let mut rng = SplitMix64(seed);
+    (0..n)
+        .map(|_| Ray::new(rng.in_box(lo, hi), rng.direction()))
+        .collect()
+}
+
+/// Edges used by two or more triangles, and vertices all of whose edges are such: the places
+/// where a watertight test must hit one of the neighbours.
+pub fn interior_edges_and_vertices(m: &TriMesh) -> (Vec<(u32, u32)>, Vec<u32>) {
+    use std::collections::HashMap;
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    for t in &m.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    let mut boundary_vertex = vec![false; m.positions.len()];
+    for (&(a, b), &n) in &edges {
+        if n < 2 {
+            boundary_vertex[a as usize] = true;
+            boundary_vertex[b as usize] = true;
+        }
+    }
+    let mut shared: Vec<(u32, u32)> = edges
+        .iter()
+        .filter(|&(_, &n)| n >= 2)
+        .map(|(&e, _)| e)
+        .collect();
+    shared.sort_unstable();
+    let mut used = vec![false; m.positions.len()];
+    for t in &m.triangles {
+        for &i in t {
+            used[i as usize] = true;
+        }
+    }
+    let vertices = (0..m.positions.len() as u32)
+        .filter(|&i| used[i as usize] && !boundary_vertex[i as usize])
+        .collect();
+    (shared, vertices)
+}
+
+/// Rays from outside the bounding box aimed exactly at interior vertices and at midpoints of
+/// shared edges (so they pass through them up to float rounding); `t = 1` is the target.
+/// Boundary edges are left out: there a hit or a miss are both right.
+pub fn vertex_edge_rays(m: &TriMesh, n: usize, seed: u64) -> Vec<Ray> {
+    let (lo, hi) = bounds(m);
+    let centre = (lo + hi) * 0.5;
+    let r = (hi - lo).length();
+    let (edges, vertices) = interior_edges_and_vertices(m);
+    assert!(
+        !edges.is_empty() && !vertices.is_empty(),
+        "mesh has no interior edges and vertices"
+    );
+    let mut rng = SplitMix64(seed);
+    (0..n)
+        .map(|i| {
+            let target = if i % 2 == 0 {
+                m.positions[vertices[(rng.next_u64() % vertices.len() as u64) as usize] as usize]
+            } else {
+                let (a, b) = edges[(rng.next_u64() % edges.len() as u64) as usize];
+                (m.positions[a as usize] + m.positions[b as usize]) * 0.5
+            };
+            let o = centre + rng.direction() * r;
+            Ray::new(o, target - o)
+        })
+        .collect()
+}
