@@ -88,7 +88,7 @@ fn cwbvh_keeps_hits_closer_than_1e_4() {
     let naive = obvhs::cwbvh::builder::build_cwbvh_from_tris(
         &tris,
         BvhBuildParams::medium_build(),
-        &mut Duration::ZERO,
+        &mut Duration::default(),
     );
     // Rays that start 5e-5 in front of a triangle's centroid, pointing at it.
     let [_, cw] = both(&m);
@@ -136,7 +136,7 @@ fn axis_parallel_rays_near_box_faces_hit() {
     let naive = obvhs::bvh2::builder::build_bvh2_from_tris(
         &tris,
         BvhBuildParams::medium_build(),
-        &mut Duration::ZERO,
+        &mut Duration::default(),
     );
     let xs = [1.0 - 1e-7, 1.0 - 6e-8, 1.0];
     let mut naive_missed = 0;
@@ -184,7 +184,7 @@ fn slot_ids_are_mapped_to_triangles() {
     let naive = obvhs::bvh2::builder::build_bvh2_from_tris(
         &tris,
         BvhBuildParams::medium_build(),
-        &mut Duration::ZERO,
+        &mut Duration::default(),
     );
     let g = [geometry("m", &m)];
     let brute = accel::build(BackendKind::Brute, &BackendOptions::default(), &g).unwrap();
