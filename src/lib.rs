@@ -6,9 +6,13 @@
 
 pub mod accel;
 pub mod embree;
+pub mod film;
+pub mod integrator;
 pub mod mesh;
 pub mod procedural;
 pub mod ray;
+pub mod render;
 pub mod scene;
+pub mod shading;
 
 pub use ray::{Coherence, Hit, Ray};

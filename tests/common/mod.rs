@@ -169,3 +169,86 @@ pub fn vertex_edge_rays(m: &TriMesh, n: usize, seed: u64) -> Vec<Ray> {
         })
         .collect()
 }
+
+use whitted::scene::{Attenuation, Camera, Material, Mesh, PointLight, RenderSettings, Scene};
+
+/// A quad `c ± u ± v` as two triangles, facing `u × v`.
+pub fn quad(name: &str, c: Vec3, u: Vec3, v: Vec3, material: u32) -> Mesh {
+    Mesh {
+        name: name.into(),
+        positions: vec![c - u - v, c + u - v, c + u + v, c - u + v],
+        normals: None,
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        material,
+    }
+}
+
+/// A material with only the given coefficients non-zero.
+pub fn material(name: &str) -> Material {
+    Material {
+        name: name.into(),
+        ka: 0.0,
+        kd: 0.0,
+        ks: 0.0,
+        shininess: 1.0,
+        diffuse_color: Vec3::ONE,
+        specular_color: Vec3::ONE,
+        kr: 0.0,
+        kt: 0.0,
+        ior: 1.0,
+        emission: Vec3::ZERO,
+    }
+}
+
+pub fn point_light(position: Vec3, intensity: f32, attenuation: Attenuation) -> PointLight {
+    PointLight {
+        name: format!("light@{position}"),
+        position,
+        intensity: Vec3::splat(intensity),
+        attenuation,
+        shadows: true,
+    }
+}
+
+pub fn camera(position: Vec3, look_at: Vec3, up: Vec3, fov: f32, w: u32, h: u32) -> Camera {
+    Camera {
+        position,
+        look_at,
+        up,
+        fov_y_degrees: fov,
+        width: w,
+        height: h,
+    }
+}
+
+/// A scene with one sample per pixel, no antialiasing jitter, seed 0.
+pub fn scene(
+    camera: Camera,
+    lights: Vec<PointLight>,
+    materials: Vec<Material>,
+    meshes: Vec<Mesh>,
+) -> Scene {
+    Scene {
+        camera,
+        ambient: Vec3::ZERO,
+        lights,
+        materials,
+        meshes,
+        render: RenderSettings {
+            spp: 1,
+            max_depth: 5,
+            ..Default::default()
+        },
+    }
+}
+
+/// Renders with the default options on the given backend.
+pub fn render_with(s: &Scene, kind: BackendKind) -> whitted::render::RenderOutput {
+    let accel = accel::build(kind, &s.render.backend_options, &s.geometries()).expect("build");
+    whitted::render::render(
+        s,
+        accel.as_ref(),
+        &whitted::render::RenderOptions::default(),
+    )
+    .expect("render")
+}

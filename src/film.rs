@@ -1,0 +1,273 @@
+//! The film (linear f32 RGB and optional depth, normal and albedo layers) and image output.
+//!
+//! The format follows the file extension: `.png` is 8-bit sRGB after an exposure of
+//! `2^exposure`; `.exr` is linear 32-bit float RGB plus, when present, the layers
+//! `Z`, `normal.{X,Y,Z}` and `albedo.{R,G,B}`. Files are written to a temporary file beside the
+//! target and renamed over it, so a failed or interrupted write never leaves a broken image.
+
+use glam::Vec3;
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Errors from writing images.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// The extension is not one we write.
+    #[error("cannot write '{path}': unknown image format '{ext}'; use a .png or .exr file name")]
+    UnknownFormat {
+        /// The path given.
+        path: PathBuf,
+        /// Its extension.
+        ext: String,
+    },
+    /// The folder does not exist or cannot be written.
+    #[error("cannot write '{path}': {reason}")]
+    NotWritable {
+        /// The path given.
+        path: PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
+    /// Encoding or writing failed.
+    #[error("writing '{path}' failed: {reason}")]
+    Write {
+        /// The path given.
+        path: PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// The image formats we write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// 8-bit sRGB PNG.
+    Png,
+    /// 32-bit float OpenEXR.
+    Exr,
+}
+
+impl Format {
+    /// The format for a path's extension.
+    pub fn from_path(path: &Path) -> Result<Self, OutputError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => Ok(Self::Png),
+            "exr" => Ok(Self::Exr),
+            _ => Err(OutputError::UnknownFormat {
+                path: path.to_path_buf(),
+                ext,
+            }),
+        }
+    }
+}
+
+/// Checks, before any rendering, that `path` has a known format and that its folder exists and
+/// accepts a new file (by creating and removing a probe file there).
+pub fn check_output_path(path: &Path) -> Result<Format, OutputError> {
+    let format = Format::from_path(path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let not_writable = |reason: String| OutputError::NotWritable {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if !dir.is_dir() {
+        return Err(not_writable(format!(
+            "the folder '{}' does not exist",
+            dir.display()
+        )));
+    }
+    if path.is_dir() {
+        return Err(not_writable("it is a folder".into()));
+    }
+    let probe = temp_path(path, "probe");
+    fs::File::create(&probe).map_err(|e| {
+        not_writable(format!(
+            "the folder '{}' is not writable ({e})",
+            dir.display()
+        ))
+    })?;
+    let _ = fs::remove_file(&probe);
+    Ok(format)
+}
+
+fn temp_path(path: &Path, what: &str) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{what}-{}.tmp", std::process::id()))
+}
+
+/// A rendered image: linear radiance per pixel, row-major from the top-left.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear RGB radiance, `width × height`.
+    pub rgb: Vec<Vec3>,
+    /// Optional layers for EXR output.
+    pub aovs: Option<Aovs>,
+}
+
+/// Extra per-pixel layers, averaged over the camera samples of each pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Aovs {
+    /// Distance to the first hit (0 where nothing was hit).
+    pub depth: Vec<f32>,
+    /// Geometric normal at the first hit, facing the camera.
+    pub normal: Vec<Vec3>,
+    /// Diffuse albedo `k_d O_d` at the first hit.
+    pub albedo: Vec<Vec3>,
+}
+
+/// The sRGB transfer function for a linear value in [0, 1].
+#[inline]
+pub fn linear_to_srgb(x: f32) -> f32 {
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+impl Film {
+    /// A black film.
+    pub fn new(width: u32, height: u32) -> Self {
+        Self {
+            width,
+            height,
+            rgb: vec![Vec3::ZERO; (width as usize) * (height as usize)],
+            aovs: None,
+        }
+    }
+
+    /// The pixel at `(x, y)`.
+    pub fn get(&self, x: u32, y: u32) -> Vec3 {
+        self.rgb[(y * self.width + x) as usize]
+    }
+
+    /// 8-bit sRGB bytes (RGB, row-major) after scaling by `2^exposure` and clamping to [0, 1].
+    pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
+        let scale = exposure.exp2();
+        self.rgb
+            .iter()
+            .flat_map(|c| {
+                let c = *c * scale;
+                [c.x, c.y, c.z].map(|v| {
+                    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+                    (linear_to_srgb(v) * 255.0 + 0.5) as u8
+                })
+            })
+            .collect()
+    }
+
+    /// Writes the film to `path` in the format of its extension (see the module docs), via a
+    /// temporary file and a rename.
+    pub fn write(&self, path: &Path, exposure: f32) -> Result<(), OutputError> {
+        let format = Format::from_path(path)?;
+        let tmp = temp_path(path, "partial");
+        let fail = |reason: String| OutputError::Write {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let result = (|| -> Result<(), String> {
+            let file = fs::File::create(&tmp).map_err(|e| e.to_string())?;
+            let mut w = BufWriter::new(file);
+            match format {
+                Format::Png => self.encode_png(&mut w, exposure)?,
+                Format::Exr => self.encode_exr(&mut w)?,
+            }
+            let file = w.into_inner().map_err(|e| e.to_string())?;
+            file.sync_all().map_err(|e| e.to_string())?;
+            fs::rename(&tmp, path).map_err(|e| e.to_string())
+        })();
+        if let Err(e) = result {
+            let _ = fs::remove_file(&tmp);
+            return Err(fail(e));
+        }
+        Ok(())
+    }
+
+    fn encode_png<W: Write>(&self, w: &mut W, exposure: f32) -> Result<(), String> {
+        use image::ImageEncoder;
+        let bytes = self.to_srgb8(exposure);
+        image::codecs::png::PngEncoder::new(w)
+            .write_image(
+                &bytes,
+                self.width,
+                self.height,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| e.to_string())
+    }
+
+    fn encode_exr<W: Write + std::io::Seek>(&self, w: &mut W) -> Result<(), String> {
+        use exr::prelude::*;
+        let size = (self.width as usize, self.height as usize);
+        let chan = |name: &str, f: &dyn Fn(usize) -> f32| {
+            AnyChannel::new(name, FlatSamples::F32((0..self.rgb.len()).map(f).collect()))
+        };
+        let mut channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
+        channels.push(chan("R", &|i| self.rgb[i].x));
+        channels.push(chan("G", &|i| self.rgb[i].y));
+        channels.push(chan("B", &|i| self.rgb[i].z));
+        if let Some(a) = &self.aovs {
+            channels.push(chan("Z", &|i| a.depth[i]));
+            channels.push(chan("normal.X", &|i| a.normal[i].x));
+            channels.push(chan("normal.Y", &|i| a.normal[i].y));
+            channels.push(chan("normal.Z", &|i| a.normal[i].z));
+            channels.push(chan("albedo.R", &|i| a.albedo[i].x));
+            channels.push(chan("albedo.G", &|i| a.albedo[i].y));
+            channels.push(chan("albedo.B", &|i| a.albedo[i].z));
+        }
+        let layer = Layer::new(
+            size,
+            LayerAttributes::named("whitted"),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(channels),
+        );
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(w)
+            .map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_endpoints_and_exposure() {
+        let mut f = Film::new(2, 1);
+        f.rgb[0] = Vec3::new(0.0, 1.0, 0.5);
+        f.rgb[1] = Vec3::new(f32::NAN, 2.0, 0.25);
+        let b = f.to_srgb8(0.0);
+        assert_eq!(&b[..3], &[0, 255, 188]);
+        assert_eq!(&b[3..], &[0, 255, 137]);
+        // One stop up: 0.25 becomes 0.5.
+        assert_eq!(f.to_srgb8(1.0)[5], 188);
+    }
+
+    #[test]
+    fn unknown_extension_and_missing_folder_are_errors() {
+        assert!(matches!(
+            check_output_path(Path::new("out.jpg")),
+            Err(OutputError::UnknownFormat { .. })
+        ));
+        let e = check_output_path(Path::new("/nonexistent-folder-xyz/out.png")).unwrap_err();
+        assert!(e.to_string().contains("does not exist"), "{e}");
+    }
+}

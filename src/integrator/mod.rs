@@ -1,0 +1,64 @@
+//! Whitted's recursive ray tracing, traced in batches: the effects analysis ([`effects`]),
+//! the per-tile wavefront integrator ([`whitted`]) and the ray counters it reports.
+
+pub mod effects;
+pub mod whitted;
+
+pub use effects::{Decision, Effect, Effects};
+pub use whitted::{Scratch, TileIntegrator, TileOutput};
+
+/// Rays traced, by kind, counted exactly.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Primary rays from the camera.
+    pub camera: u64,
+    /// Shadow rays, per light (index as in `Scene::lights`).
+    pub shadow: Vec<u64>,
+    /// Mirror reflection rays (including those that total internal reflection produced).
+    pub reflection: u64,
+    /// Refraction rays.
+    pub refraction: u64,
+    /// Refractions that turned into reflections (beyond the critical angle).
+    pub total_internal_reflections: u64,
+    /// Reflection or refraction rays not traced because their weight fell below the cutoff.
+    pub cut_off: u64,
+    /// Contributions that were not finite and were saturated or dropped before reaching the
+    /// film (should stay 0; tests assert it).
+    pub nonfinite: u64,
+}
+
+impl RayCounts {
+    /// Counters for a scene with `lights` lights.
+    pub fn new(lights: usize) -> Self {
+        Self {
+            shadow: vec![0; lights],
+            ..Default::default()
+        }
+    }
+
+    /// Adds another set of counters (same light count) to this one.
+    pub fn add(&mut self, o: &RayCounts) {
+        self.camera += o.camera;
+        if self.shadow.len() < o.shadow.len() {
+            self.shadow.resize(o.shadow.len(), 0);
+        }
+        for (a, b) in self.shadow.iter_mut().zip(&o.shadow) {
+            *a += b;
+        }
+        self.reflection += o.reflection;
+        self.refraction += o.refraction;
+        self.total_internal_reflections += o.total_internal_reflections;
+        self.cut_off += o.cut_off;
+        self.nonfinite += o.nonfinite;
+    }
+
+    /// All shadow rays.
+    pub fn shadow_total(&self) -> u64 {
+        self.shadow.iter().sum()
+    }
+
+    /// Every ray traced.
+    pub fn total(&self) -> u64 {
+        self.camera + self.shadow_total() + self.reflection + self.refraction
+    }
+}

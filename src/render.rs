@@ -1,0 +1,210 @@
+//! Rendering a scene: tiles in parallel (rayon), deterministic assembly into a [`Film`].
+//!
+//! Each tile is traced independently by the wavefront integrator with its own reusable
+//! scratch buffers, and written to its own place in the film; sample jitter depends only on
+//! the seed, the pixel and the sample index. So the image is bit-identical for any number of
+//! threads and any tile schedule.
+
+use crate::accel::Intersector;
+use crate::film::{Aovs, Film};
+use crate::integrator::whitted::Tile;
+use crate::integrator::{Effects, RayCounts, Scratch, TileIntegrator, TileOutput};
+use crate::scene::Scene;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Errors that stop a render before it starts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// The camera has no valid frame.
+    #[error("the camera is degenerate: look_at equals the position, up is parallel to the view direction, fov is outside (0, 180) or the image is empty")]
+    DegenerateCamera,
+    /// The thread pool could not be built.
+    #[error("could not start {threads} render threads: {reason}")]
+    Threads {
+        /// Requested count.
+        threads: usize,
+        /// Why it failed.
+        reason: String,
+    },
+}
+
+/// How to run a render (the scene's own `[render]` settings say what to render).
+pub struct RenderOptions<'a> {
+    /// Worker threads; `None` uses rayon's global pool (one per core).
+    pub threads: Option<usize>,
+    /// Tile edge in pixels.
+    pub tile_size: u32,
+    /// Also produce depth / normal / albedo layers.
+    pub aovs: bool,
+    /// Simulate only the effects the scene needs (the default); `false` forces every
+    /// switched-on effect, for tests that show the gating changes nothing.
+    pub gated: bool,
+    /// Called after each finished tile with (tiles done, tiles in all).
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// When set, no new tile is started; the film holds the finished tiles.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Default for RenderOptions<'_> {
+    fn default() -> Self {
+        Self {
+            threads: None,
+            tile_size: 16,
+            aovs: false,
+            gated: true,
+            progress: None,
+            cancel: None,
+        }
+    }
+}
+
+/// What a render produced.
+#[derive(Clone, Debug)]
+pub struct RenderOutput {
+    /// The image.
+    pub film: Film,
+    /// Rays by kind.
+    pub counts: RayCounts,
+    /// The effects that were simulated, and why.
+    pub effects: Effects,
+    /// Wall-clock time of the render.
+    pub render_time: Duration,
+    /// Time spent inside intersector calls, summed over threads.
+    pub trace_time: Duration,
+    /// Time spent in tiles (tracing and shading), summed over threads.
+    pub tile_time: Duration,
+    /// Tiles finished.
+    pub tiles_done: usize,
+    /// Tiles in all.
+    pub tiles_total: usize,
+}
+
+impl RenderOutput {
+    /// Whether every tile was rendered (a cancelled render is partial).
+    pub fn complete(&self) -> bool {
+        self.tiles_done == self.tiles_total
+    }
+
+    /// Rays per second of wall-clock time, in millions.
+    pub fn mrays_per_second(&self) -> f64 {
+        self.counts.total() as f64 / self.render_time.as_secs_f64().max(1e-9) / 1e6
+    }
+}
+
+fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
+    let size = size.max(1);
+    let mut out = Vec::new();
+    for y0 in (0..height).step_by(size as usize) {
+        for x0 in (0..width).step_by(size as usize) {
+            out.push(Tile {
+                x0,
+                y0,
+                w: size.min(width - x0),
+                h: size.min(height - y0),
+            });
+        }
+    }
+    out
+}
+
+/// Renders `scene` with `accel`.
+pub fn render(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    opts: &RenderOptions<'_>,
+) -> Result<RenderOutput, RenderError> {
+    match opts.threads {
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| RenderError::Threads {
+                    threads: n,
+                    reason: e.to_string(),
+                })?;
+            pool.install(|| render_in_pool(scene, accel, opts))
+        }
+        None => render_in_pool(scene, accel, opts),
+    }
+}
+
+fn render_in_pool(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    opts: &RenderOptions<'_>,
+) -> Result<RenderOutput, RenderError> {
+    let start = Instant::now();
+    let effects = if opts.gated {
+        Effects::analyse(scene)
+    } else {
+        Effects::ungated(scene)
+    };
+    let mut integrator =
+        TileIntegrator::new(scene, accel, &effects).ok_or(RenderError::DegenerateCamera)?;
+    integrator.aovs = opts.aovs;
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let tiles = tiles(w, h, opts.tile_size);
+    let done = AtomicUsize::new(0);
+    let total = tiles.len();
+
+    let outputs: Vec<Option<(Tile, TileOutput, Duration)>> = tiles
+        .par_iter()
+        .map_init(Scratch::default, |scratch, &tile| {
+            if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return None;
+            }
+            let t0 = Instant::now();
+            let mut out = TileOutput::default();
+            integrator.trace_tile(tile, scratch, &mut out);
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = opts.progress {
+                p(n, total);
+            }
+            Some((tile, out, t0.elapsed()))
+        })
+        .collect();
+
+    let mut film = Film::new(w, h);
+    let npix = film.rgb.len();
+    let mut aovs = opts.aovs.then(|| Aovs {
+        depth: vec![0.0; npix],
+        normal: vec![Vec3::ZERO; npix],
+        albedo: vec![Vec3::ZERO; npix],
+    });
+    let mut counts = RayCounts::new(scene.lights.len());
+    let (mut trace_time, mut tile_time, mut tiles_done) = (Duration::ZERO, Duration::ZERO, 0);
+    let inv_spp = 1.0 / effects.spp as f32;
+    for (tile, out, dt) in outputs.into_iter().flatten() {
+        tiles_done += 1;
+        counts.add(&out.counts);
+        trace_time += out.trace_time;
+        tile_time += dt;
+        for y in 0..tile.h {
+            for x in 0..tile.w {
+                let src = (y * tile.w + x) as usize;
+                let dst = ((tile.y0 + y) * w + tile.x0 + x) as usize;
+                film.rgb[dst] = out.radiance[src] * inv_spp;
+                if let Some(a) = aovs.as_mut() {
+                    a.depth[dst] = out.depth[src] * inv_spp;
+                    a.normal[dst] = out.normal[src].normalize_or_zero();
+                    a.albedo[dst] = out.albedo[src] * inv_spp;
+                }
+            }
+        }
+    }
+    film.aovs = aovs;
+    Ok(RenderOutput {
+        film,
+        counts,
+        effects,
+        render_time: start.elapsed(),
+        trace_time,
+        tile_time,
+        tiles_done,
+        tiles_total: total,
+    })
+}

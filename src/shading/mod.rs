@@ -1,0 +1,186 @@
+//! The lecture's local illumination model and the geometry of spawned rays.
+//!
+//! Per RGB channel, for one light (see `../shared/DESIGN.md`, "Radiometry"):
+//!
+//! `f_att · I_p · [k_d O_d (N·L) + k_s O_s (R·V)^n]`, with `R = 2N(N·L) − L`, or `(N·H)^n`
+//! with `H = (L+V)/|L+V|` for Blinn-Phong, plus the ambient term `I_a k_a O_d` once per hit.
+//!
+//! Also here: mirror reflection, Snell refraction with total internal reflection, and the
+//! robust origin offset for spawned rays (no fixed epsilon).
+
+use crate::scene::{Material, ShadingModel};
+use glam::Vec3;
+
+/// Moves a point off a surface along `n` by an amount that scales with the point's magnitude
+/// (Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray
+/// Tracing Gems ch. 6): per coordinate, 256·n ulps away from the surface, or `n / 65536`
+/// absolute for coordinates within 1/32 of zero, where ulps are too small to help.
+///
+/// `n` is the geometric normal on the side the new ray leaves towards. `p` should be the hit
+/// point reconstructed from barycentrics, whose error is a few ulps of the vertex magnitude
+/// (`origin + t·dir` has error proportional to `t` instead).
+#[inline]
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    let axis = |p: f32, n: f32| -> f32 {
+        if p.abs() < ORIGIN {
+            return p + FLOAT_SCALE * n;
+        }
+        let of = (INT_SCALE * n) as i32;
+        // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
+        // p and n agree in sign, towards it otherwise.
+        let bits = p.to_bits() as i32;
+        let moved = if p < 0.0 {
+            bits.wrapping_sub(of)
+        } else {
+            bits.wrapping_add(of)
+        };
+        let q = f32::from_bits(moved as u32);
+        if q.is_finite() {
+            q
+        } else {
+            p
+        }
+    };
+    Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+}
+
+/// The mirror direction of `d` about the unit normal `n` (either side).
+#[inline]
+pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// The refracted direction of the unit direction `d` through a surface with unit normal `n`
+/// facing against `d` (`d·n < 0`), for the ratio `eta = η_incident / η_transmitted`.
+/// `None` on total internal reflection. The result is unit length.
+#[inline]
+pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
+}
+
+/// The specular lobe value `(R·V)^n` (Phong) or `(N·H)^n` (Blinn), clamped to non-negative
+/// bases so that fractional exponents never take the power of a negative number.
+///
+/// All vectors are unit length; `l` points to the light and `v` to the viewer.
+#[inline]
+pub fn specular_lobe(
+    model: ShadingModel,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+    n_dot_l: f32,
+    shininess: f32,
+) -> f32 {
+    let base = match model {
+        ShadingModel::Phong => {
+            let r = 2.0 * n_dot_l * n - l;
+            r.dot(v)
+        }
+        ShadingModel::Blinn => {
+            let h = (l + v).normalize_or_zero();
+            n.dot(h)
+        }
+    };
+    base.clamp(0.0, 1.0).powf(shininess)
+}
+
+/// Which terms of the local model to evaluate: the integrator switches off what the scene
+/// cannot produce.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terms {
+    /// Evaluate `k_d O_d (N·L)`.
+    pub diffuse: bool,
+    /// Evaluate `k_s O_s (lobe)^n`.
+    pub specular: bool,
+}
+
+/// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel, before
+/// `f_att · I_p`. `n_dot_l` must be positive (the caller rejects lights below the surface).
+#[inline]
+pub fn local_brdf_term(
+    m: &Material,
+    model: ShadingModel,
+    terms: Terms,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+    n_dot_l: f32,
+) -> Vec3 {
+    let mut c = Vec3::ZERO;
+    if terms.diffuse && m.kd > 0.0 {
+        c += (m.kd * n_dot_l) * m.diffuse_color;
+    }
+    if terms.specular && m.ks > 0.0 {
+        c += (m.ks * specular_lobe(model, n, l, v, n_dot_l, m.shininess)) * m.specular_color;
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offset_moves_to_the_right_side_at_every_scale() {
+        for scale in [1e-3f32, 1.0, 1e2, 1e4, 1e6, 1e9] {
+            for n in [
+                Vec3::X,
+                -Vec3::Y,
+                Vec3::new(0.6, -0.8, 0.0),
+                Vec3::new(0.0, 0.0, -1.0),
+            ] {
+                let p = Vec3::new(0.7, -0.3, 0.2) * scale;
+                let q = offset_ray_origin(p, n);
+                assert!((q - p).dot(n) > 0.0, "scale {scale} n {n}: {p} -> {q}");
+                // ... and by a small amount relative to the magnitude (at most ~256 ulps).
+                assert!(
+                    (q - p).length() <= p.abs().max_element() * 256.0 * f32::EPSILON * 2.0 + 1e-4
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn reflect_and_refract() {
+        let d = Vec3::new(1.0, -1.0, 0.0).normalize();
+        assert!((reflect(d, Vec3::Y) - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-6);
+        // ior 1: no bending.
+        assert!((refract(d, Vec3::Y, 1.0).unwrap() - d).length() < 1e-6);
+        // Snell: sin θt = sin θi / 1.5.
+        let t = refract(d, Vec3::Y, 1.0 / 1.5).unwrap();
+        assert!((t.x - (45f32.to_radians().sin() / 1.5)).abs() < 1e-6);
+        // From glass to air beyond the critical angle (41.8° for 1.5): TIR.
+        let steep = Vec3::new(45f32.to_radians().sin(), -45f32.to_radians().cos(), 0.0);
+        assert!(refract(steep, Vec3::Y, 1.5).is_none());
+    }
+
+    #[test]
+    fn specular_lobe_is_finite_for_extreme_exponents() {
+        let (n, l) = (Vec3::Y, Vec3::new(1.0, 1.0, 0.0).normalize());
+        let v_away = Vec3::new(1.0, 0.2, 0.0).normalize(); // R·V < 0
+        for s in [0.0, 1e-3, 0.5, 1.0, 1e6] {
+            for v in [Vec3::new(-1.0, 1.0, 0.0).normalize(), v_away] {
+                for model in [ShadingModel::Phong, ShadingModel::Blinn] {
+                    let x = specular_lobe(model, n, l, v, n.dot(l), s);
+                    assert!(
+                        x.is_finite() && (0.0..=1.0).contains(&x),
+                        "{model:?} n={s}: {x}"
+                    );
+                }
+            }
+        }
+        // At the mirror direction the Phong lobe is 1 up to rounding of R·V (an ulp below 1
+        // raised to 1e3 is still within 1e-4 of 1).
+        let v = Vec3::new(-1.0, 1.0, 0.0).normalize();
+        assert!((specular_lobe(ShadingModel::Phong, n, l, v, n.dot(l), 1e3) - 1.0).abs() < 1e-4);
+    }
+}

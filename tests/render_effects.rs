@@ -1,0 +1,247 @@
+//! Effects gating, exact ray counts, determinism across threads, backends agreeing on images.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use whitted::accel::{self, BackendKind};
+use whitted::render::{render, RenderOptions};
+use whitted::scene::{Attenuation, Mesh, Scene};
+
+fn sphere(name: &str, level: u32, r: f32, c: Vec3, material: u32, smooth: bool) -> Mesh {
+    let m = whitted::procedural::icosphere(level);
+    Mesh {
+        name: name.into(),
+        normals: smooth.then(|| m.positions.clone()),
+        positions: m.positions.iter().map(|p| *p * r + c).collect(),
+        triangles: m.triangles,
+        material,
+    }
+}
+
+/// A floor, a diffuse sphere and a small sphere, two lights, ambient: diffuse only.
+fn diffuse_scene() -> Scene {
+    let mut floor = material("floor");
+    floor.kd = 0.8;
+    floor.ka = 0.2;
+    floor.diffuse_color = Vec3::new(0.7, 0.7, 0.6);
+    let mut ball = material("ball");
+    ball.kd = 0.9;
+    ball.ka = 0.1;
+    ball.diffuse_color = Vec3::new(0.8, 0.2, 0.1);
+    let mut s = scene(
+        camera(
+            Vec3::new(0.0, -5.0, 2.5),
+            Vec3::new(0.0, 0.0, 0.7),
+            Vec3::Z,
+            45.0,
+            64,
+            48,
+        ),
+        vec![
+            point_light(
+                Vec3::new(2.0, -2.0, 4.0),
+                20.0,
+                Attenuation {
+                    constant: 1.0,
+                    linear: 0.1,
+                    quadratic: 0.05,
+                    clamp: true,
+                },
+            ),
+            point_light(Vec3::new(-3.0, -1.0, 3.0), 8.0, Attenuation::default()),
+        ],
+        vec![floor, ball],
+        vec![
+            quad("floor", Vec3::ZERO, Vec3::X * 6.0, Vec3::Y * 6.0, 0),
+            sphere("ball", 3, 1.0, Vec3::new(0.0, 0.0, 1.0), 1, true),
+            sphere("pebble", 1, 0.3, Vec3::new(1.4, -0.8, 0.3), 1, false),
+        ],
+    );
+    s.ambient = Vec3::splat(0.3);
+    s.render.spp = 4;
+    s
+}
+
+fn run(s: &Scene, opts: &RenderOptions<'_>) -> whitted::render::RenderOutput {
+    let a = accel::build(
+        BackendKind::Embree,
+        &s.render.backend_options,
+        &s.geometries(),
+    )
+    .unwrap();
+    render(s, a.as_ref(), opts).unwrap()
+}
+
+#[test]
+fn diffuse_scene_traces_no_bounce_rays_and_gating_changes_no_pixel() {
+    let s = diffuse_scene();
+    let gated = run(&s, &RenderOptions::default());
+    let ungated = run(
+        &s,
+        &RenderOptions {
+            gated: false,
+            ..Default::default()
+        },
+    );
+    assert_eq!(gated.counts.reflection, 0);
+    assert_eq!(gated.counts.refraction, 0);
+    assert!(!gated.effects.specular && !gated.effects.reflection && !gated.effects.refraction);
+    // Ungated traces reflection and refraction rays (with weight 0) and evaluates specular
+    // and attenuation (1, 0, 0) everywhere ...
+    assert!(ungated.counts.reflection > 0 && ungated.counts.refraction > 0);
+    assert!(ungated.effects.specular && ungated.effects.attenuation[1]);
+    // ... and yet produces the same bits.
+    assert!(gated
+        .film
+        .rgb
+        .iter()
+        .zip(&ungated.film.rgb)
+        .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
+    assert!(ungated.counts.shadow_total() >= gated.counts.shadow_total());
+}
+
+#[test]
+fn ray_counts_are_what_the_scene_implies() {
+    let mut s = diffuse_scene();
+    let out = run(&s, &RenderOptions::default());
+    assert_eq!(out.counts.camera, 64 * 48 * 4);
+    // With antialiasing off every sample would be the same ray: one per pixel is traced.
+    s.render.effects.antialiasing = false;
+    let one = run(&s, &RenderOptions::default());
+    assert_eq!(one.counts.camera, 64 * 48);
+
+    // Switching one light's shadows off removes exactly that light's shadow rays.
+    let mut s = diffuse_scene();
+    s.lights[1].shadows = false;
+    let off = run(&s, &RenderOptions::default());
+    assert_eq!(off.counts.shadow[0], out.counts.shadow[0]);
+    assert_eq!(off.counts.shadow[1], 0);
+    assert!(out.counts.shadow[1] > 0);
+    assert_eq!(off.counts.camera, out.counts.camera);
+    // The global switch removes them all.
+    s.render.effects.shadows = false;
+    assert_eq!(run(&s, &RenderOptions::default()).counts.shadow_total(), 0);
+}
+
+/// A mirror and a glass sphere: reflection and refraction rays are traced, and each kind's
+/// count is bounded by what the depth allows.
+#[test]
+fn whitted_scene_counts_and_depth() {
+    let mut s = diffuse_scene();
+    let mut mirror = material("mirror");
+    mirror.kr = 0.8;
+    mirror.ks = 0.5;
+    mirror.shininess = 50.0;
+    let mut glass = material("glass");
+    glass.kt = 0.9;
+    glass.kr = 0.1;
+    glass.ior = 1.5;
+    s.materials.push(mirror);
+    s.materials.push(glass);
+    s.meshes[1].material = 2;
+    s.meshes[2].material = 3;
+    for depth in [0, 1, 3] {
+        s.render.max_depth = depth;
+        let out = run(&s, &RenderOptions::default());
+        if depth == 0 {
+            assert_eq!(out.counts.reflection + out.counts.refraction, 0);
+        } else {
+            assert!(out.counts.reflection > 0 && out.counts.refraction > 0);
+        }
+        // Each ray spawns at most two more (reflection + refraction) per level.
+        let bound: u64 = (1..=depth).map(|d| out.counts.camera << d).sum();
+        assert!(out.counts.reflection + out.counts.refraction <= bound);
+        assert!(out
+            .film
+            .rgb
+            .iter()
+            .all(|c| c.is_finite() && c.min_element() >= 0.0));
+        assert_eq!(out.counts.nonfinite, 0);
+    }
+}
+
+#[test]
+fn same_image_for_any_thread_count_and_tile_size() {
+    let s = diffuse_scene();
+    let reference = run(
+        &s,
+        &RenderOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    );
+    for (threads, tile) in [(2, 16), (3, 7), (5, 64)] {
+        let out = run(
+            &s,
+            &RenderOptions {
+                threads: Some(threads),
+                tile_size: tile,
+                ..Default::default()
+            },
+        );
+        assert_eq!(out.film, reference.film, "{threads} threads, tile {tile}");
+        assert_eq!(out.counts, reference.counts);
+    }
+}
+
+/// Embree and obvhs render the same image; only pixels on silhouette edges may differ (a
+/// ray through an edge may hit or miss depending on rounding in each backend).
+#[test]
+fn embree_and_obvhs_images_agree() {
+    let s = diffuse_scene();
+    let reference = render_with(&s, BackendKind::Embree);
+    for kind in [BackendKind::ObvhsBvh2, BackendKind::ObvhsCwbvh] {
+        let out = render_with(&s, kind);
+        let mut differing = 0;
+        for (a, b) in reference.film.rgb.iter().zip(&out.film.rgb) {
+            // Same hits give the same shading up to rounding of t (1e-5 relative).
+            if (*a - *b).abs().max_element() > 1e-4 * a.max_element().max(1e-3) {
+                differing += 1;
+            }
+        }
+        // 4 samples per pixel: a pixel differs only where a sample ray grazes an edge.
+        assert!(
+            differing <= reference.film.rgb.len() / 200,
+            "{kind}: {differing} pixels differ"
+        );
+        eprintln!(
+            "{kind}: {differing} of {} pixels differ from Embree",
+            out.film.rgb.len()
+        );
+    }
+}
+
+#[test]
+fn no_nan_or_inf_reaches_the_film_with_extreme_values() {
+    let mut s = diffuse_scene();
+    s.lights[0].intensity = Vec3::splat(1e30);
+    s.lights[1].intensity = Vec3::splat(1e-30);
+    s.lights[0].attenuation = Attenuation {
+        constant: 0.0,
+        linear: 0.0,
+        quadratic: 1.0,
+        clamp: false,
+    };
+    // A light exactly on the floor and one at a vertex of the pebble.
+    s.lights.push(point_light(
+        Vec3::new(0.5, 0.5, 0.0),
+        1e10,
+        Attenuation::INVERSE_SQUARE,
+    ));
+    s.lights.push(point_light(
+        s.meshes[2].positions[0],
+        1e10,
+        Attenuation::INVERSE_SQUARE,
+    ));
+    s.materials[1].ks = 1.0;
+    s.materials[1].shininess = 1e6;
+    s.materials[0].ks = 0.5;
+    s.materials[0].shininess = 1e-3;
+    let out = run(&s, &RenderOptions::default());
+    assert!(out
+        .film
+        .rgb
+        .iter()
+        .all(|c| c.is_finite() && c.min_element() >= 0.0));
+}
