@@ -98,6 +98,8 @@ pub struct TileIntegrator<'a> {
     max_depth: u32,
     min_weight: f32,
     seed: u64,
+    /// Strata per axis: `√n × √n` for a square sample count `n`, otherwise `n × 1`.
+    strata: (u32, u32),
     /// Whether to fill the depth / normal / albedo sums.
     pub aovs: bool,
 }
@@ -152,32 +154,45 @@ impl<'a> TileIntegrator<'a> {
             max_depth: scene.render.max_depth,
             min_weight: scene.render.min_weight,
             seed: scene.render.seed,
+            strata: {
+                let n = effects.spp.max(1);
+                let r = (n as f64).sqrt() as u32;
+                if r * r == n {
+                    (r, r)
+                } else {
+                    (n, 1)
+                }
+            },
             aovs: false,
         })
     }
 
-    /// Sample position `k` of pixel `(px, py)` in image coordinates.
+    /// Pushes the camera rays of pixel `(px, py)` (tile pixel index `pixel`): `spp` jittered,
+    /// stratified samples, or the pixel centre without antialiasing. Directions are not
+    /// normalised here (the backends do not need it); shading normalises at hits only.
     #[inline]
-    fn sample_position(&self, px: u32, py: u32, k: u32) -> (f32, f32) {
+    fn push_camera_rays(&self, px: u32, py: u32, pixel: u32, s: &mut Scratch) {
+        let path = Path { pixel, weight: 1.0 };
         if !self.effects.antialiasing {
-            return (px as f32 + 0.5, py as f32 + 0.5);
+            s.rays.push(self.frame.ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5));
+            s.paths.push(path);
+            return;
         }
         let n = self.effects.spp;
-        let pixel_id = py as u64 * self.scene.camera.width as u64 + px as u64;
-        let (jx, jy) = unit_floats(hash(
-            self.seed ^ hash(pixel_id.wrapping_mul(0x1_0000_0001) ^ k as u64),
-        ));
-        let s = (n as f32).sqrt() as u32;
-        if s * s == n {
-            // √n × √n strata.
-            let (cx, cy) = (k % s, k / s);
-            (
-                px as f32 + (cx as f32 + jx) / s as f32,
-                py as f32 + (cy as f32 + jy) / s as f32,
-            )
-        } else {
-            // n × 1 strata.
-            (px as f32 + (k as f32 + jx) / n as f32, py as f32 + jy)
+        let (sx, sy) = self.strata;
+        let (inv_x, inv_y) = (1.0 / sx as f32, 1.0 / sy as f32);
+        // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
+        let base = (py as u64 * self.scene.camera.width as u64 + px as u64) * n as u64;
+        let mut k = 0u64;
+        for cy in 0..sy {
+            for cx in 0..sx {
+                let (jx, jy) = unit_floats(hash(self.seed ^ (base + k)));
+                let x = px as f32 + (cx as f32 + jx) * inv_x;
+                let y = py as f32 + (cy as f32 + jy) * inv_y;
+                s.rays.push(self.frame.ray_unnormalized(x, y));
+                s.paths.push(path);
+                k += 1;
+            }
         }
     }
 
@@ -201,20 +216,11 @@ impl<'a> TileIntegrator<'a> {
         let s = scratch;
         s.rays.clear();
         s.paths.clear();
-        let spp = self.effects.spp;
         for by in (0..tile.h).step_by(4) {
             for bx in (0..tile.w).step_by(4) {
                 for y in by..(by + 4).min(tile.h) {
                     for x in bx..(bx + 4).min(tile.w) {
-                        let (px, py) = (tile.x0 + x, tile.y0 + y);
-                        for k in 0..spp {
-                            let (sx, sy) = self.sample_position(px, py, k);
-                            s.rays.push(self.frame.ray(sx, sy));
-                            s.paths.push(Path {
-                                pixel: y * tile.w + x,
-                                weight: 1.0,
-                            });
-                        }
+                        self.push_camera_rays(tile.x0 + x, tile.y0 + y, y * tile.w + x, s);
                     }
                 }
             }
@@ -288,7 +294,7 @@ impl<'a> TileIntegrator<'a> {
         } else {
             hit.normal
         };
-        out.depth[pixel] += hit.t;
+        out.depth[pixel] += hit.t * ray.dir.length();
         out.normal[pixel] += n;
         out.albedo[pixel] += m.kd * m.diffuse_color;
     }
@@ -307,7 +313,7 @@ impl<'a> TileIntegrator<'a> {
         let p = mesh.positions[i0 as usize] * b0
             + mesh.positions[i1 as usize] * b1
             + mesh.positions[i2 as usize] * b2;
-        let dir = ray.dir;
+        let dir = ray.dir.normalize();
         let front = hit.normal.dot(dir) < 0.0;
         // Geometric normal on the side the ray came from.
         let ng = if front { hit.normal } else { -hit.normal };

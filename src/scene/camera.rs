@@ -67,6 +67,13 @@ impl CameraFrame {
         Ray::new(self.origin, d)
     }
 
+    /// As [`ray`](Self::ray) but without normalising the direction (`t` is then not a
+    /// distance): cheaper, for renderers that normalise only at hits.
+    #[inline]
+    pub fn ray_unnormalized(&self, x: f32, y: f32) -> Ray {
+        Ray::new(self.origin, self.corner + self.dx * x + self.dy * y)
+    }
+
     /// The eye position.
     pub fn origin(&self) -> Vec3 {
         self.origin
