@@ -2,12 +2,50 @@
 //! render settings.
 //!
 //! Everything downstream (backends, integrator, renderer) reads these types and nothing
-//! else. A `Scene` is either loaded from a scene file (TOML + OBJ/MTL) or built in code;
-//! either way it should pass [`Scene::validate`] before it is rendered.
+//! else. A `Scene` is either loaded from a scene file (TOML + OBJ/MTL, see
+//! `docs/scene-format.md`) with [`load`] or [`load_str`], built in code (then it should pass
+//! [`Scene::validate`] before it is rendered), or the built-in Cornell box,
+//! [`default_scene`].
 
+mod builtin;
 mod camera;
+mod error;
+mod file;
+mod mtl;
+mod obj;
+mod transform;
+mod validate;
 
+pub use builtin::default_scene;
 pub use camera::{Camera, CameraFrame};
+pub use error::{Location, SceneError};
+pub use file::{LoadStats, LoadedScene};
+pub use transform::Transform;
+pub use validate::{MAX_DEPTH, MAX_PIXELS, MAX_SPP};
+
+use std::path::Path;
+
+/// Loads a scene file and the OBJ/MTL files it names (paths relative to the scene file's
+/// folder), and validates the result. Warnings are returned, not printed.
+pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
+    let text = file::Disk
+        .read_scene(path)
+        .map_err(|source| SceneError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let base_dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    file::load_with(&file::Disk, &text, base_dir, &path.display().to_string())
+}
+
+/// Loads a scene from TOML text; OBJ paths are relative to `base_dir`, and `label` names the
+/// text in messages (usually its file name).
+pub fn load_str(toml_text: &str, base_dir: &Path, label: &str) -> Result<LoadedScene, SceneError> {
+    file::load_with(&file::Disk, toml_text, base_dir, label)
+}
 
 use crate::accel::{BackendKind, BackendOptions, Geometry};
 use glam::Vec3;

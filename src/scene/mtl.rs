@@ -1,0 +1,375 @@
+//! MTL files: a pre-pass that keeps tobj's MTL parser away from inputs that would make it
+//! panic (a colour with fewer than three numbers) and remembers the line of every key, and
+//! the mapping from MTL's Ka/Kd/Ks/Ns/Ni/d/Tr/Tf/illum/Ke to our Phong [`Material`].
+//!
+//! The mapping (documented with its reasons in `docs/scene-format.md`):
+//!
+//! | MTL | Phong |
+//! |---|---|
+//! | `Kd` | `k_d = max(Kd)`, `O_d = Kd / max(Kd)` (so `k_d·O_d = Kd`) |
+//! | `Ka` | `k_a` = least-squares fit of `k_a·O_d` to `Ka`; `Ka > 1` is emission, not a reflectance |
+//! | `Ks`, `Ns` | `k_s = max(Ks)`, `O_s = Ks / max(Ks)`, `n = Ns`; `Ns < 1` means no highlight (`k_s = 0`) |
+//! | `illum` 3–7 | mirror `k_r = min(max(Ks), 1)` ("reflection: ray trace on") |
+//! | `illum` 4, 6, 7, 9 or `d < 1` | `k_t = 1 − d` (or `max(Tf)`, or `1 − k_r`), `η = Ni` |
+//! | `illum` 0 / 1 | no ambient and no specular / no specular |
+//! | `Ke` | emission |
+
+use super::error::Location;
+use super::validate::{fmt_vec3, NON_NEGATIVE, RGB_NON_NEGATIVE, UNIT};
+use super::Material;
+use glam::Vec3;
+use std::collections::HashMap;
+
+/// Where each MTL key was written, for messages.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct MtlIndex {
+    /// `(material, key)` → 1-based line.
+    keys: HashMap<(String, String), usize>,
+    /// material → line of its `newmtl`.
+    newmtl: HashMap<String, usize>,
+}
+
+impl MtlIndex {
+    fn line_of(&self, material: &str, key: &str) -> Option<usize> {
+        self.keys
+            .get(&(material.to_string(), key.to_string()))
+            .or_else(|| self.newmtl.get(material))
+            .copied()
+    }
+}
+
+/// An MTL text that tobj can parse without panicking, and where its keys are.
+pub(crate) struct CheckedMtl {
+    pub text: String,
+    pub index: MtlIndex,
+}
+
+const COLOUR_KEYS: [&str; 4] = ["Ka", "Kd", "Ks", "Ke"];
+
+/// Checks an MTL file line by line. Returns the text to hand to tobj (single-number colours
+/// `Ka r` expanded to `Ka r r r` as the MTL specification defines them; texture statements
+/// blanked, since textures are not used) or a message naming the first line tobj could not
+/// parse and what it would accept.
+pub(crate) fn check(label: &str, text: &str) -> Result<CheckedMtl, String> {
+    let mut out = String::with_capacity(text.len() + 64);
+    let mut index = MtlIndex::default();
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let n = i + 1;
+        let at = Location::line(label, n);
+        let trimmed = line.trim();
+        let mut words = trimmed.split_whitespace();
+        let key = words.next().unwrap_or("");
+        let rest: Vec<&str> = words.collect();
+        let number = |w: &str| w.parse::<f32>().is_ok();
+        match key {
+            "newmtl" => {
+                let name = trimmed["newmtl".len()..].trim();
+                if name.is_empty() {
+                    return Err(format!(
+                        "{at}: `newmtl` without a name; expected `newmtl NAME`"
+                    ));
+                }
+                current = name.to_string();
+                index.newmtl.insert(current.clone(), n);
+            }
+            k if COLOUR_KEYS.contains(&k) => {
+                if rest
+                    .first()
+                    .is_some_and(|w| *w == "spectral" || *w == "xyz")
+                {
+                    return Err(format!(
+                        "{at}: `{k} {}` (spectral or CIE XYZ colour) is not supported; expected `{k} r g b` or `{k} r`",
+                        rest[0]
+                    ));
+                }
+                let ok = match rest.len() {
+                    1 | 3.. => rest.iter().take(3).all(|w| number(w)),
+                    _ => false,
+                };
+                if !ok {
+                    return Err(format!(
+                        "{at}: `{trimmed}` is not a colour; expected `{k} r g b` (or `{k} r` for grey) with numbers"
+                    ));
+                }
+                index.keys.insert((current.clone(), k.to_string()), n);
+                if rest.len() == 1 {
+                    let v = rest[0];
+                    out.push_str(&format!("{k} {v} {v} {v}\n"));
+                    continue;
+                }
+            }
+            k @ ("Ns" | "Ni" | "d") => {
+                if !rest.first().is_some_and(|w| number(w)) {
+                    return Err(format!(
+                        "{at}: `{trimmed}` has no number; expected `{k} VALUE`"
+                    ));
+                }
+                index.keys.insert((current.clone(), k.to_string()), n);
+            }
+            "illum" => {
+                if rest.first().is_none_or(|w| w.parse::<u8>().is_err()) {
+                    return Err(format!(
+                        "{at}: `{trimmed}` is not an illumination model; expected `illum N` with N from 0 to 10"
+                    ));
+                }
+                index.keys.insert((current.clone(), "illum".to_string()), n);
+            }
+            k @ ("Tr" | "Tf") => {
+                index.keys.insert((current.clone(), k.to_string()), n);
+            }
+            k if k.starts_with("map_")
+                || matches!(k, "bump" | "disp" | "decal" | "refl" | "norm") =>
+            {
+                // Textures are not used; blanking the line keeps the line numbers and spares
+                // tobj's checks of texture statements.
+                out.push('\n');
+                continue;
+            }
+            _ => {}
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    Ok(CheckedMtl { text: out, index })
+}
+
+/// MTL illumination models whose reflection is "ray trace on": a mirror term.
+const MIRROR_ILLUM: [u8; 5] = [3, 4, 5, 6, 7];
+/// MTL illumination models with transparency (glass or refraction).
+const GLASS_ILLUM: [u8; 4] = [4, 6, 7, 9];
+
+fn vec(c: [f32; 3]) -> Vec3 {
+    Vec3::from_array(c)
+}
+
+/// Parses a three-number (or one-number) value that tobj left as text (`Tf`).
+fn parse_rgb_text(s: &str) -> Option<Vec3> {
+    let v: Vec<f32> = s
+        .split_whitespace()
+        .map(|w| w.parse::<f32>())
+        .collect::<Result<_, _>>()
+        .ok()?;
+    match v.as_slice() {
+        [g] => Some(Vec3::splat(*g)),
+        [r, g, b, ..] => Some(Vec3::new(*r, *g, *b)),
+        _ => None,
+    }
+}
+
+/// Maps one tobj material to ours. `Ok` carries notes (for the warnings list) about values
+/// that were interpreted rather than taken literally; `Err` is a warning naming the key, its
+/// line and what is accepted, after which the caller uses the default material instead.
+pub(crate) fn map_material(
+    m: &tobj::Material,
+    label: &str,
+    index: &MtlIndex,
+) -> Result<(Material, Vec<String>), String> {
+    let name = m.name.as_str();
+    let at = |key: &str| match index.line_of(name, key) {
+        Some(n) => Location::line(label, n),
+        None => Location::file(label),
+    };
+    let bad = |key: &str, value: String, expected: &str| {
+        format!(
+            "{}: material '{name}': `{key}` = {value} is not accepted; expected {expected}; using the default material instead",
+            at(key)
+        )
+    };
+    let colour = |key: &str, c: Option<[f32; 3]>, default: Vec3| -> Result<Vec3, String> {
+        let v = c.map(vec).unwrap_or(default);
+        if v.is_finite() && v.cmpge(Vec3::ZERO).all() {
+            Ok(v)
+        } else {
+            Err(bad(key, fmt_vec3(v), RGB_NON_NEGATIVE))
+        }
+    };
+    let ka_c = colour("Ka", m.ambient, Vec3::ZERO)?;
+    let kd_c = colour("Kd", m.diffuse, Vec3::splat(0.8))?;
+    let ks_c = colour("Ks", m.specular, Vec3::ZERO)?;
+    let ke_c = colour("Ke", m.emissive, Vec3::ZERO)?;
+    let ns = m.shininess.unwrap_or(0.0);
+    if !(ns.is_finite() && ns >= 0.0) {
+        return Err(bad("Ns", ns.to_string(), NON_NEGATIVE));
+    }
+    let tf = match m.unknown_param.get("Tf") {
+        None => None,
+        Some(s) => match parse_rgb_text(s) {
+            Some(v) if v.is_finite() && v.cmpge(Vec3::ZERO).all() => Some(v),
+            _ => return Err(bad("Tf", format!("\"{s}\""), RGB_NON_NEGATIVE)),
+        },
+    };
+    // d (dissolve, 1 = opaque) wins over Tr (= 1 − d) when both are given.
+    let dissolve = match (m.dissolve, m.unknown_param.get("Tr")) {
+        (Some(d), _) => {
+            if !(d.is_finite() && (0.0..=1.0).contains(&d)) {
+                return Err(bad("d", d.to_string(), UNIT));
+            }
+            d
+        }
+        (None, Some(tr)) => match tr.trim().parse::<f32>() {
+            Ok(t) if t.is_finite() && (0.0..=1.0).contains(&t) => 1.0 - t,
+            _ => return Err(bad("Tr", format!("\"{tr}\""), UNIT)),
+        },
+        (None, None) => 1.0,
+    };
+    let illum = m.illumination_model.unwrap_or(2);
+    let mut notes = Vec::new();
+
+    let mut material = Material {
+        name: name.to_string(),
+        ..Material::default()
+    };
+
+    // Diffuse: k_d carries the strength, O_d the hue, so k_d·O_d = Kd exactly.
+    let kd = kd_c.max_element();
+    let ka_max = ka_c.max_element();
+    material.kd = kd;
+    material.diffuse_color = if kd > 0.0 {
+        kd_c / kd
+    } else if ka_max > 0.0 && ka_max <= 1.0 {
+        ka_c / ka_max
+    } else {
+        Vec3::ONE
+    };
+
+    // Ambient: the best scalar k_a with k_a·O_d ≈ Ka. A Ka above 1 is no reflectance (the
+    // Cornell box's light has `Ka 20`): it is the author's way of saying "this glows".
+    if ka_max > 1.0 {
+        material.ka = 0.0;
+        if ke_c == Vec3::ZERO {
+            material.emission = ka_c;
+            notes.push(format!(
+                "{}: material '{name}': Ka {} exceeds 1, which no reflectance can; taken as emission (Ke)",
+                at("Ka"),
+                fmt_vec3(ka_c)
+            ));
+        } else {
+            notes.push(format!(
+                "{}: material '{name}': Ka {} exceeds 1, which no reflectance can; ignored (k_a = 0), Ke gives the emission",
+                at("Ka"),
+                fmt_vec3(ka_c)
+            ));
+        }
+    } else {
+        let od = material.diffuse_color;
+        material.ka = (ka_c.dot(od) / od.length_squared()).max(0.0);
+    }
+    if ke_c != Vec3::ZERO {
+        material.emission = ke_c;
+    }
+
+    // Specular: exponents below 1 describe a lobe wider than the cosine (Blender writes
+    // Ns 0 for roughness 1): no highlight.
+    let ks = ks_c.max_element();
+    material.shininess = ns;
+    material.ks = if ns < 1.0 { 0.0 } else { ks };
+    material.specular_color = if ks > 0.0 { ks_c / ks } else { Vec3::ONE };
+    match illum {
+        0 => {
+            material.ka = 0.0;
+            material.ks = 0.0;
+        }
+        1 => material.ks = 0.0,
+        _ => {}
+    }
+
+    if MIRROR_ILLUM.contains(&illum) {
+        material.kr = ks.min(1.0);
+    }
+    let glass = GLASS_ILLUM.contains(&illum);
+    if dissolve < 1.0 {
+        // Dissolve blends the surface with what lies behind it: d of the local shading,
+        // 1 − d of the transmitted light.
+        material.kt = 1.0 - dissolve;
+        material.ka *= dissolve;
+        material.kd *= dissolve;
+    } else if glass {
+        material.kt = match tf {
+            Some(tf) => tf.max_element().min(1.0),
+            None => (1.0 - material.kr).max(0.0),
+        };
+    }
+    if material.kt > 0.0 {
+        match m.optical_density {
+            Some(ni) if ni.is_finite() && ni > 0.0 => material.ior = ni,
+            Some(ni) => notes.push(format!(
+                "{}: material '{name}' is transparent but Ni = {ni} is no index of refraction (expected a number > 0); using {}",
+                at("Ni"),
+                material.ior
+            )),
+            None => {}
+        }
+    } else if let Some(ni) = m.optical_density.filter(|n| n.is_finite() && *n > 0.0) {
+        material.ior = ni;
+    }
+    if illum > 10 {
+        notes.push(format!(
+            "{}: material '{name}': illum {illum} is not an MTL illumination model (0 to 10); treated as 2",
+            at("illum")
+        ));
+    }
+    Ok((material, notes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mtl(text: &str) -> Vec<(Material, Vec<String>)> {
+        let checked = check("t.mtl", text).unwrap();
+        let (mats, _) = tobj::load_mtl_buf(&mut checked.text.as_bytes()).unwrap();
+        mats.iter()
+            .map(|m| map_material(m, "t.mtl", &checked.index).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn diffuse_keeps_kd_exactly_and_ambient_fits_ka() {
+        let m = &mtl("newmtl a\nKa 0.1 0.05 0\nKd 0.8 0.4 0\n")[0].0;
+        assert!((m.kd * m.diffuse_color - Vec3::new(0.8, 0.4, 0.0)).length() < 1e-6);
+        assert!((m.ka * m.diffuse_color - Vec3::new(0.1, 0.05, 0.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn single_number_colours_expand_instead_of_panicking() {
+        let m = &mtl("newmtl a\nKd 0.5\n")[0].0;
+        assert_eq!(m.kd, 0.5);
+        assert_eq!(m.diffuse_color, Vec3::ONE);
+        let e = check("t.mtl", "newmtl a\nKd 0.5 0.5\n").err().unwrap();
+        assert!(e.contains("t.mtl:2") && e.contains("Kd r g b"), "{e}");
+    }
+
+    #[test]
+    fn large_ka_becomes_emission() {
+        let (m, notes) = &mtl("newmtl light\nKa 20 20 20\nKd 1 1 1\n")[0];
+        assert_eq!(m.emission, Vec3::splat(20.0));
+        assert_eq!(m.ka, 0.0);
+        assert!(notes[0].contains("t.mtl:2") && notes[0].contains("emission"));
+    }
+
+    #[test]
+    fn glass_and_mirror_illum() {
+        let ms = mtl("newmtl mirror\nKs 0.9 0.9 0.9\nNs 100\nillum 3\n\
+             newmtl glass\nKs 0.1 0.1 0.1\nNi 1.33\nillum 7\n\
+             newmtl dissolve\nKd 1 0 0\nd 0.25\nNi 1.4\n");
+        assert_eq!(ms[0].0.kr, 0.9);
+        assert_eq!(ms[0].0.kt, 0.0);
+        assert!((ms[1].0.kr - 0.1).abs() < 1e-6 && (ms[1].0.kt - 0.9).abs() < 1e-6);
+        assert_eq!(ms[1].0.ior, 1.33);
+        assert_eq!(ms[2].0.kt, 0.75);
+        assert_eq!(ms[2].0.kd, 0.25);
+        assert_eq!(ms[2].0.ior, 1.4);
+    }
+
+    #[test]
+    fn nan_values_name_key_and_line() {
+        let checked = check("t.mtl", "newmtl a\nKd 0.5 0.5 0.5\nNs nan\n").unwrap();
+        let (mats, _) = tobj::load_mtl_buf(&mut checked.text.as_bytes()).unwrap();
+        let e = map_material(&mats[0], "t.mtl", &checked.index).unwrap_err();
+        assert!(
+            e.contains("t.mtl:3") && e.contains("`Ns`") && e.contains(">= 0"),
+            "{e}"
+        );
+    }
+}
