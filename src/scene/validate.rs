@@ -122,7 +122,7 @@ pub(crate) fn camera(c: &Camera) -> Result<(), Issue> {
         return Err(Issue::new(
             "camera.fov_y_degrees",
             fov.to_string(),
-            "a vertical field of view in degrees, strictly between 0 and 180",
+            "a vertical field of view in degrees in (0, 180), both ends excluded",
         ));
     }
     for (key, v) in [("camera.width", c.width), ("camera.height", c.height)] {
