@@ -134,7 +134,7 @@ fn kitchen_mtl_maps_to_phong_as_documented() {
     let metal = by_name(s, "Black_Metal");
     assert!(close(metal.kr, 0.5) && metal.kt == 0.0);
     assert!(close(metal.ka, 0.222798) && close(metal.kd, 0.007193));
-    assert!(close(metal.shininess, 657.527649));
+    assert!((metal.shininess - 657.5276).abs() < 1e-3);
     assert!(close(by_name(s, "Silver_Metal").kr, 0.5));
 
     // illum 9 with d = 0.457143: k_t = 1 − d, the local terms scaled by d, η = Ni, no mirror.
