@@ -592,6 +592,8 @@ fn obj_malformed_statements() {
     assert_has(&e, &["m.obj:2", "the weight w is 0"]);
     let e = obj_err("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0\nf 1 2 3\n");
     assert_has(&e, &["m.obj:4", "`vn x y z`"]);
+    let e = obj_err("v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n");
+    assert_has(&e, &["m.obj:2", "no vertex colour", "on every `v` line"]);
 }
 
 // --- Scenes built in code -------------------------------------------------------------------

@@ -846,6 +846,11 @@ pub(crate) fn load_with(
         )?;
     }
 
+    if scene.meshes.is_empty() {
+        warnings.push(format!(
+            "{label}: the scene has no meshes; add [[meshes]] entries with OBJ files"
+        ));
+    }
     if scene.lights.is_empty() {
         warnings.push(format!(
             "{label}: the scene has no [[lights]]; only ambient light and emission will show"

@@ -201,6 +201,10 @@ fn diagnose(label: &str, text: &str, err: tobj::LoadError) -> SceneError {
         E::NormalParseError => ("vn", "`vn x y z` with three numbers"),
         E::TexcoordParseError => ("vt", "`vt u v` with at least two numbers"),
         E::MaterialParseError => ("usemtl", "`usemtl NAME` with a name"),
+        E::FaceColorOutOfBounds => (
+            "v",
+            "vertex colours on every `v` line (`v x y z r g b`) or on none",
+        ),
         _ => ("", ""),
     };
     for (i, line) in text.lines().enumerate() {
@@ -210,6 +214,9 @@ fn diagnose(label: &str, text: &str, err: tobj::LoadError) -> SceneError {
         }
         let args = &words[1..];
         let problem = match key {
+            "v" if err == E::FaceColorOutOfBounds => {
+                (args.len() != 6).then_some("no vertex colour, while other vertices have one")
+            }
             "v" => parse_v(args).err(),
             "vn" => (args.len() < 3 || args[..3].iter().any(|w| w.parse::<f32>().is_err()))
                 .then_some("fewer than three numbers"),
