@@ -46,14 +46,30 @@ impl MedianBvh {
             }
         }
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
-        let mut nodes = vec![Node { lo: Vec3::ZERO, hi: Vec3::ZERO, first: 0, count: 0 }];
+        let mut nodes = vec![Node {
+            lo: Vec3::ZERO,
+            hi: Vec3::ZERO,
+            first: 0,
+            count: 0,
+        }];
         Self::split(&tris, &mut order, 0, 0, &mut nodes);
         let tris_sorted = order.iter().map(|&i| tris[i as usize]).collect();
         let ids_sorted = order.iter().map(|&i| ids[i as usize]).collect();
-        Self { nodes, tris: tris_sorted, ids: ids_sorted, build_time: start.elapsed() }
+        Self {
+            nodes,
+            tris: tris_sorted,
+            ids: ids_sorted,
+            build_time: start.elapsed(),
+        }
     }
 
-    fn split(tris: &[[Vec3; 3]], order: &mut [u32], offset: u32, node: usize, nodes: &mut Vec<Node>) {
+    fn split(
+        tris: &[[Vec3; 3]],
+        order: &mut [u32],
+        offset: u32,
+        node: usize,
+        nodes: &mut Vec<Node>,
+    ) {
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         for &i in order.iter() {
             for p in tris[i as usize] {
@@ -74,8 +90,18 @@ impl MedianBvh {
         let centroid = |i: &u32| tris[*i as usize].iter().map(|p| p[axis]).sum::<f32>();
         order.select_nth_unstable_by(mid, |a, b| centroid(a).total_cmp(&centroid(b)));
         let left = nodes.len();
-        nodes.push(Node { lo, hi, first: 0, count: 0 });
-        nodes.push(Node { lo, hi, first: 0, count: 0 });
+        nodes.push(Node {
+            lo,
+            hi,
+            first: 0,
+            count: 0,
+        });
+        nodes.push(Node {
+            lo,
+            hi,
+            first: 0,
+            count: 0,
+        });
         nodes[node].first = left as u32;
         let (a, b) = order.split_at_mut(mid);
         Self::split(tris, a, offset, left, nodes);
@@ -151,7 +177,14 @@ impl Intersector for MedianBvh {
         best.map(|(i, h)| {
             let [a, b, c] = self.tris[i];
             let (geom_id, prim_id) = self.ids[i];
-            Hit { t: h.t, geom_id, prim_id, u: h.u, v: h.v, normal: triangle_normal(a, b, c) }
+            Hit {
+                t: h.t,
+                geom_id,
+                prim_id,
+                u: h.u,
+                v: h.v,
+                normal: triangle_normal(a, b, c),
+            }
         })
     }
 
@@ -175,7 +208,10 @@ fn main() -> anyhow::Result<()> {
     };
     let bvh = MedianBvh::build(&scene.geometries());
     let out = whitted::render::render(&scene, &bvh, &whitted::render::RenderOptions::default())?;
-    out.film.write(std::path::Path::new("custom_backend.png"), scene.render.exposure)?;
+    out.film.write(
+        std::path::Path::new("custom_backend.png"),
+        scene.render.exposure,
+    )?;
     println!(
         "rendered {} triangles with the '{}' backend: {} rays in {:.2?} -> custom_backend.png",
         bvh.stats().triangles,

@@ -1,16 +1,19 @@
-//! The `whitted` command line.
-use anyhow::Result;
+//! The `whitted` command line: `render`, `info` (and the benchmark commands).
+//!
+//! Argument parsing, progress display and summaries live here; `anyhow` is used only here.
 
-fn main() -> Result<()> {
-    let device = whitted::embree::Device::new()?;
-    let info = device.info();
-    println!(
-        "Embree {} (headers {}), ISA {}, native packets {:?}, tasking {}",
-        info.version,
-        whitted::embree::sys::HEADER_VERSION,
-        info.isa,
-        info.native_packets,
-        info.tasking_system
-    );
-    Ok(())
+mod cli;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

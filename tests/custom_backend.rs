@@ -4,9 +4,8 @@
 mod common;
 
 #[allow(dead_code)]
-mod example {
-    include!("../examples/custom_backend.rs");
-}
+#[path = "../examples/custom_backend.rs"]
+mod example;
 
 use common::*;
 use example::MedianBvh;
@@ -31,7 +30,11 @@ fn a_user_backend_renders_the_same_image_as_embree() {
         .count();
     // Only rays grazing edges may differ (a different but equally valid triangle, or a hit
     // versus a miss on a silhouette), which touches well under 1% of pixels.
-    assert!(differing * 100 <= ours.film.rgb.len(), "{differing} of {} pixels differ", ours.film.rgb.len());
+    assert!(
+        differing * 100 <= ours.film.rgb.len(),
+        "{differing} of {} pixels differ",
+        ours.film.rgb.len()
+    );
 }
 
 #[test]

@@ -174,7 +174,10 @@ impl<'a> TileIntegrator<'a> {
     fn push_camera_rays(&self, px: u32, py: u32, pixel: u32, s: &mut Scratch) {
         let path = Path { pixel, weight: 1.0 };
         if !self.effects.antialiasing {
-            s.rays.push(self.frame.ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5));
+            s.rays.push(
+                self.frame
+                    .ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5),
+            );
             s.paths.push(path);
             return;
         }

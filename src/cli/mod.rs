@@ -1,0 +1,173 @@
+//! Subcommands of the `whitted` binary.
+
+mod info;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use whitted::accel::{BackendKind, EmbreeQuality, ObvhsPreset};
+
+/// A Whitted-style ray tracer on Embree 4.
+#[derive(Parser, Debug)]
+#[command(name = "whitted", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render a scene file (or the built-in Cornell box) to PNG or EXR.
+    Render(RenderArgs),
+    /// Print a scene's meshes, materials, lights and effects analysis without rendering.
+    Info {
+        /// The scene file; the built-in scene when omitted.
+        scene: Option<PathBuf>,
+    },
+}
+
+/// Overrides of a scene's settings shared by several subcommands.
+#[derive(clap::Args, Debug, Default, Clone)]
+pub struct Overrides {
+    /// Intersector: embree, obvhs-bvh2, obvhs-cwbvh or brute.
+    #[arg(long)]
+    pub backend: Option<BackendKind>,
+    /// Embree build quality: low, medium or high.
+    #[arg(long, value_parser = parse_quality)]
+    pub embree_quality: Option<EmbreeQuality>,
+    /// Embree's robust (watertight-leaning) mode.
+    #[arg(long)]
+    pub robust: bool,
+    /// obvhs build preset: fastest, very-fast, fast, medium, slow, very-slow.
+    #[arg(long, value_parser = parse_preset)]
+    pub obvhs_preset: Option<ObvhsPreset>,
+    /// Samples per pixel.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Maximum recursion depth.
+    #[arg(long)]
+    pub depth: Option<u32>,
+    /// Seed for the sample jitter.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Image width (with --height).
+    #[arg(long, requires = "height")]
+    pub width: Option<u32>,
+    /// Image height (with --width).
+    #[arg(long, requires = "width")]
+    pub height: Option<u32>,
+}
+
+fn parse_quality(s: &str) -> Result<EmbreeQuality, String> {
+    match s {
+        "low" => Ok(EmbreeQuality::Low),
+        "medium" => Ok(EmbreeQuality::Medium),
+        "high" => Ok(EmbreeQuality::High),
+        _ => Err(format!(
+            "unknown Embree build quality '{s}'; expected low, medium or high"
+        )),
+    }
+}
+
+fn parse_preset(s: &str) -> Result<ObvhsPreset, String> {
+    ObvhsPreset::ALL
+        .into_iter()
+        .find(|p| p.name() == s)
+        .ok_or_else(|| {
+            let names: Vec<_> = ObvhsPreset::ALL.iter().map(|p| p.name()).collect();
+            format!(
+                "unknown obvhs preset '{s}'; expected one of {}",
+                names.join(", ")
+            )
+        })
+}
+
+impl Overrides {
+    /// Applies the overrides to a loaded scene.
+    pub fn apply(&self, scene: &mut whitted::scene::Scene) {
+        let r = &mut scene.render;
+        if let Some(b) = self.backend {
+            r.backend = b;
+        }
+        if let Some(q) = self.embree_quality {
+            r.backend_options.embree_quality = q;
+        }
+        if self.robust {
+            r.backend_options.embree_robust = true;
+        }
+        if let Some(p) = self.obvhs_preset {
+            r.backend_options.obvhs_preset = p;
+        }
+        if let Some(n) = self.spp {
+            r.spp = n;
+        }
+        if let Some(d) = self.depth {
+            r.max_depth = d;
+        }
+        if let Some(s) = self.seed {
+            r.seed = s;
+        }
+        if let (Some(w), Some(h)) = (self.width, self.height) {
+            scene.camera.width = w;
+            scene.camera.height = h;
+        }
+    }
+}
+
+/// Render arguments.
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// The scene file; the built-in Cornell box when omitted.
+    pub scene: Option<PathBuf>,
+    /// Output image (.png or .exr); defaults to the scene's name with .png.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Exposure in stops for PNG output (overrides the scene's).
+    #[arg(long, allow_negative_numbers = true)]
+    pub exposure: Option<f32>,
+    /// Write depth, normal and albedo layers (EXR output only).
+    #[arg(long)]
+    pub aovs: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// Loads a scene file, or the built-in scene; prints load warnings to stderr.
+pub fn load_scene(
+    path: Option<&std::path::Path>,
+) -> anyhow::Result<(whitted::scene::Scene, std::time::Duration, String)> {
+    let t0 = std::time::Instant::now();
+    match path {
+        None => Ok((
+            whitted::scene::default_scene(),
+            t0.elapsed(),
+            "default".into(),
+        )),
+        Some(p) => {
+            let loaded = whitted::scene::load(p)?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {w}");
+            }
+            let name = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scene".into());
+            Ok((loaded.scene, t0.elapsed(), name))
+        }
+    }
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Render(args) => render::run(args),
+        Command::Info { scene } => info::run(scene.as_deref()),
+    }
+}
