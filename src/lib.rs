@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod accel;
+pub mod bench;
 pub mod embree;
 pub mod film;
 pub mod integrator;

@@ -1,5 +1,7 @@
 //! Subcommands of the `whitted` binary.
 
+mod bench;
+mod export;
 mod info;
 mod render;
 
@@ -25,6 +27,11 @@ enum Command {
         /// The scene file; the built-in scene when omitted.
         scene: Option<PathBuf>,
     },
+    /// Compare the intersectors (Embree qualities, robust, raw Embree, obvhs presets): builds,
+    /// ray throughput, renders; markdown, CSV and SVG charts.
+    Bench(bench::BenchArgs),
+    /// Write a direct-lighting version of a scene for whitted and Mitsuba 3 (peer benchmark).
+    ExportDirect(export::ExportArgs),
 }
 
 /// Overrides of a scene's settings shared by several subcommands.
@@ -169,5 +176,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => render::run(args),
         Command::Info { scene } => info::run(scene.as_deref()),
+        Command::Bench(args) => bench::run(args),
+        Command::ExportDirect(args) => export::run(args),
     }
 }

@@ -13,6 +13,7 @@
 #![allow(unsafe_code)]
 
 mod device;
+pub mod raw;
 mod scene;
 pub mod sys;
 #[cfg(test)]
