@@ -111,7 +111,11 @@ impl Config {
         let mut v = Vec::new();
         for raw in [false, true] {
             for robust in [false, true] {
-                for quality in [EmbreeQuality::Low, EmbreeQuality::Medium, EmbreeQuality::High] {
+                for quality in [
+                    EmbreeQuality::Low,
+                    EmbreeQuality::Medium,
+                    EmbreeQuality::High,
+                ] {
                     v.push(if raw {
                         Self::RawEmbree { quality, robust }
                     } else {
@@ -134,7 +138,11 @@ impl Config {
     pub fn default_set() -> Vec<Config> {
         let mut v = Vec::new();
         for robust in [false, true] {
-            for quality in [EmbreeQuality::Low, EmbreeQuality::Medium, EmbreeQuality::High] {
+            for quality in [
+                EmbreeQuality::Low,
+                EmbreeQuality::Medium,
+                EmbreeQuality::High,
+            ] {
                 v.push(Self::Embree { quality, robust });
             }
         }
@@ -860,11 +868,8 @@ pub fn run_scene(
     let with_raw = configs
         .iter()
         .any(|c| matches!(c, Config::RawEmbree { .. }));
-    let set = make_rays(scene, max_camera_rays, reference, opts.seed, with_raw).ok_or_else(
-        || BenchError::Camera {
-            scene: name.into(),
-        },
-    )?;
+    let set = make_rays(scene, max_camera_rays, reference, opts.seed, with_raw)
+        .ok_or_else(|| BenchError::Camera { scene: name.into() })?;
     log(&format!(
         "{name}: {} camera, {} bounce, {} shadow rays ({}x{})",
         set.count(Workload::Camera),
@@ -977,7 +982,11 @@ pub fn run_scene(
                 let share = out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-12);
                 rs[k].push((out.render_time.as_secs_f64(), share, out.counts.total()));
             }
-            log(&format!("{name}: render rep {}/{}", rep + 1, opts.render_reps));
+            log(&format!(
+                "{name}: render rep {}/{}",
+                rep + 1,
+                opts.render_reps
+            ));
         }
         for (k, &(ci, threads)) in rcases.iter().enumerate() {
             let mut v = rs[k].clone();

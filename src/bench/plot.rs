@@ -69,7 +69,10 @@ fn throughput_chart(r: &BenchReport, w: Workload, path: &Path) -> Result<(), Ben
     let names: Vec<String> = r.scenes.iter().map(|s| s.name.clone()).collect();
     let mut chart = ChartBuilder::on(&chart_area)
         .caption(
-            format!("{} rays: Mrays/s, {threads} threads, batched calls", w.name()),
+            format!(
+                "{} rays: Mrays/s, {threads} threads, batched calls",
+                w.name()
+            ),
             ("sans-serif", 20),
         )
         .margin(12)

@@ -236,7 +236,10 @@ fn ratio_tables(o: &mut String, r: &BenchReport) {
             let _ = write!(o, "| {} | {t} |", s.name);
             for w in Workload::ALL {
                 for m in [Mode::Batch, Mode::Single] {
-                    let x = ratio(mrays(s, EMBREE_MEDIUM, w, m, t), mrays(s, RAW_MEDIUM, w, m, t));
+                    let x = ratio(
+                        mrays(s, EMBREE_MEDIUM, w, m, t),
+                        mrays(s, RAW_MEDIUM, w, m, t),
+                    );
                     let _ = write!(o, " {} |", fmt_opt(x, 3));
                 }
             }
@@ -474,9 +477,8 @@ pub fn builds_csv(r: &BenchReport) -> String {
 
 /// Renders as CSV.
 pub fn renders_csv(r: &BenchReport) -> String {
-    let mut o = String::from(
-        "scene,triangles,config,threads,render_s,rays,mrays_per_s,trace_share,reps\n",
-    );
+    let mut o =
+        String::from("scene,triangles,config,threads,render_s,rays,mrays_per_s,trace_share,reps\n");
     for s in &r.scenes {
         for x in &s.renders {
             let _ = writeln!(
@@ -509,7 +511,11 @@ pub fn splice(doc: &str, tag: &str, content: &str) -> String {
             content.trim_end(),
             &doc[e..]
         ),
-        _ => format!("{}\n{begin}\n{}\n{end}\n", doc.trim_end(), content.trim_end()),
+        _ => format!(
+            "{}\n{begin}\n{}\n{end}\n",
+            doc.trim_end(),
+            content.trim_end()
+        ),
     }
 }
 
@@ -524,6 +530,9 @@ mod tests {
         assert_eq!(s, "a\n<!-- BEGIN X -->\nnew\n<!-- END X -->\nb\n");
         let t = splice("intro\n", "Y", "body\n");
         assert_eq!(t, "intro\n<!-- BEGIN Y -->\nbody\n<!-- END Y -->\n");
-        assert_eq!(splice(&t, "Y", "other"), "intro\n<!-- BEGIN Y -->\nother\n<!-- END Y -->\n");
+        assert_eq!(
+            splice(&t, "Y", "other"),
+            "intro\n<!-- BEGIN Y -->\nother\n<!-- END Y -->\n"
+        );
     }
 }

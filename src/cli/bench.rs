@@ -25,6 +25,9 @@ pub struct BenchArgs {
     /// Scene files; default: the five shipped scenes (Cornell box, bunny, dragon, buddha,
     /// kitchen). Scenes whose meshes are missing are skipped with a message.
     pub scenes: Vec<PathBuf>,
+    /// Measure only the procedural series, no scene files.
+    #[arg(long)]
+    pub series_only: bool,
     /// Tiny sizes and one repetition: checks that everything runs, measures nothing useful.
     #[arg(long)]
     pub quick: bool,
@@ -77,7 +80,7 @@ fn parse_series(s: &str) -> anyhow::Result<Vec<usize>> {
                 .parse()
                 .with_context(|| format!("--series: '{x}' is not a number (e.g. 1e5)"))?;
             anyhow::ensure!(
-                v >= 1.0 && v <= 1e8,
+                (1.0..=1e8).contains(&v),
                 "--series: {x} is outside 1 to 1e8 triangles"
             );
             Ok(v as usize)
@@ -153,7 +156,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     );
 
     let log = |s: &str| eprintln!("bench: {s}");
-    let scene_paths: Vec<PathBuf> = if args.scenes.is_empty() {
+    let scene_paths: Vec<PathBuf> = if args.series_only {
+        Vec::new()
+    } else if args.scenes.is_empty() {
         DEFAULT_SCENES.iter().map(PathBuf::from).collect()
     } else {
         args.scenes.clone()
@@ -166,13 +171,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         git_commit().map_or(String::new(), |c| format!(" ({c})"))
     );
     env.command = std::env::args()
-        .map(|a| {
-            if a.contains(' ') {
-                format!("'{a}'")
-            } else {
-                a
-            }
-        })
+        .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
         .collect::<Vec<_>>()
         .join(" ");
     env.date = utc_now();
@@ -232,7 +231,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             let base = doc.parent().unwrap_or(Path::new("."));
             for p in &plots {
                 let rel = pathdiff(p, base);
-                section.push_str(&format!("![{}]({})\n\n", p.file_stem().unwrap_or_default().to_string_lossy(), rel));
+                section.push_str(&format!(
+                    "![{}]({})\n\n",
+                    p.file_stem().unwrap_or_default().to_string_lossy(),
+                    rel
+                ));
             }
         }
         write(doc, &report::splice(&old, "RESULTS", &section))?;
