@@ -1,5 +1,5 @@
 //! Micro benchmarks of the intersectors (issue 7), single-threaded, with criterion: build time,
-//! and one 4096-ray batch of camera, bounce and shadow rays through each backend, single-ray
+//! and one 4096-ray batch (from the middle of the image) of camera, bounce and shadow rays through each backend, single-ray
 //! and batched, with raw Embree (`whitted::embree::raw`) as the ceiling. The scene is the
 //! Stanford bunny from `../shared/scenes/meshes/` when present, else 100k triangles of
 //! procedural spheres. The whole comparison (all scenes, threads, renders, plots) is
@@ -79,7 +79,11 @@ fn backends(c: &mut Criterion) {
     let set = make_rays(&scene, 256 * 256, built[0].1.as_ref(), 7, false).expect("a camera");
 
     for w in Workload::ALL {
-        let rays: Vec<_> = set.rays(w).into_iter().take(4096).collect();
+        // 4096 rays from the middle of the set (the image's middle rows for camera rays), so
+        // that the batch is not all sky.
+        let all = set.rays(w);
+        let start = (all.len() / 2).saturating_sub(2048);
+        let rays: Vec<_> = all.into_iter().skip(start).take(4096).collect();
         let raw_rays = RawRays::new(&rays);
         let coherence = if w == Workload::Camera {
             Coherence::Coherent

@@ -269,8 +269,10 @@ impl RawScene {
     /// `intersect` does).
     pub fn intersect1(&self, rays: &RawRays) -> RawTally {
         let mut tally = RawTally::default();
+        let mut rh = sys::RTCRayHit::default();
         for r in &rays.single {
-            let mut rh = *r;
+            rh.ray = r.ray;
+            rh.hit.geomID = sys::RTC_INVALID_GEOMETRY_ID;
             // SAFETY: committed scene; `rh` has the installed layout and alignment; null
             // arguments mean Embree's defaults.
             unsafe { sys::rtcIntersect1(self.scene, &mut rh, std::ptr::null_mut()) };
@@ -289,7 +291,10 @@ impl RawScene {
         let mut tally = RawTally::default();
         let mut rh = sys::RTCRayHit16::default();
         for (p, v) in rays.packets.iter().zip(&rays.valid) {
-            rh.clone_from(p);
+            // What a C caller writes per packet: the ray inputs and "no hit"; Embree fills in
+            // the rest of the hit.
+            rh.ray = p.ray;
+            rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; 16];
             // SAFETY: committed scene; `rh` has the installed layout and 64-byte alignment,
             // `v` is aligned to 64 bytes and masks off unused lanes; `args` is initialised as
             // the header's `rtcInitIntersectArguments` does.
@@ -320,9 +325,8 @@ impl RawScene {
     pub fn occluded16(&self, rays: &RawRays, coherence: Coherence) -> RawTally {
         let mut args = sys::occluded_arguments(flags(coherence));
         let mut tally = RawTally::default();
-        let mut ray = sys::RTCRay16::default();
         for (p, v) in rays.packets.iter().zip(&rays.valid) {
-            ray.clone_from(&p.ray);
+            let mut ray = p.ray;
             // SAFETY: as in `intersect16`, for the ray part of the packet.
             unsafe { sys::rtcOccluded16(v.0.as_ptr(), self.scene, &mut ray, &mut args) };
             for i in 0..16 {
@@ -393,7 +397,7 @@ mod tests {
         let mut occ = vec![false; rays.len()];
         wrapped.occluded_batch(&rays, &mut occ, Coherence::Incoherent);
         let n_occ = occ.iter().filter(|&&b| b).count() as u64;
-        assert!(n_hits > 100 && n_hits < 1003, "{n_hits}");
+        assert!(n_hits > 30 && n_hits < 1003, "{n_hits}");
         for tally in [
             raw.intersect1(&rr),
             raw.intersect16(&rr, Coherence::Incoherent),

@@ -365,6 +365,8 @@ macro_rules! packet_fns {
             args: &mut sys::RTCIntersectArguments,
         ) {
             let mut rh = <$RayHitN>::default();
+            // Embree reads but never writes time, mask and flags: set them once, not per ray.
+            rh.ray.mask = [u32::MAX; $n];
             let mut valid = Valid::<$n>([0; $n]);
             for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
                 for (i, r) in rays.iter().enumerate() {
@@ -376,34 +378,47 @@ macro_rules! packet_fns {
                     rh.ray.dir_x[i] = r.dir.x;
                     rh.ray.dir_y[i] = r.dir.y;
                     rh.ray.dir_z[i] = r.dir.z;
-                    rh.ray.time[i] = 0.0;
                     rh.ray.tfar[i] = r.tmax;
-                    rh.ray.mask[i] = u32::MAX;
-                    rh.ray.flags[i] = 0;
-                    rh.hit.geomID[i] = sys::RTC_INVALID_GEOMETRY_ID;
                 }
+                rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; $n];
                 for v in &mut valid.0[rays.len()..] {
                     *v = 0;
                 }
                 // SAFETY: committed scene; `rh` has the installed header's layout and alignment
                 // (see build.rs), `valid` is aligned to 64 bytes; inactive lanes are masked off.
                 unsafe { $rtc_i(valid.0.as_ptr(), self.scene.0, &mut rh, args) };
+                // Normal lengths for all lanes in one loop over the SoA arrays (the compiler
+                // vectorises it), instead of one scalar square root per hit.
+                let h = &rh.hit;
+                let mut rcp = [0f32; $n];
+                for i in 0..$n {
+                    let l2 = h.Ng_x[i] * h.Ng_x[i] + h.Ng_y[i] * h.Ng_y[i] + h.Ng_z[i] * h.Ng_z[i];
+                    rcp[i] = 1.0 / l2.sqrt();
+                }
                 for (i, o) in out.iter_mut().enumerate() {
-                    let h = &rh.hit;
-                    *o = hit_from(
-                        rh.ray.tfar[i],
-                        h.geomID[i],
-                        h.primID[i],
-                        h.u[i],
-                        h.v[i],
-                        Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]),
-                    );
+                    *o = (h.geomID[i] != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
+                        let k = if rcp[i].is_finite() && rcp[i] > 0.0 {
+                            rcp[i]
+                        } else {
+                            0.0
+                        };
+                        Hit {
+                            t: rh.ray.tfar[i],
+                            geom_id: h.geomID[i],
+                            prim_id: h.primID[i],
+                            u: h.u[i],
+                            v: h.v[i],
+                            normal: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]) * k,
+                        }
+                    });
                 }
             }
         }
 
         fn $occluded(&self, rays: &[Ray], out: &mut [bool], args: &mut sys::RTCOccludedArguments) {
             let mut ray = <$RayN>::default();
+            // As above: time, mask and flags are only read by Embree.
+            ray.mask = [u32::MAX; $n];
             let mut valid = Valid::<$n>([0; $n]);
             for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
                 for (i, r) in rays.iter().enumerate() {
@@ -415,10 +430,7 @@ macro_rules! packet_fns {
                     ray.dir_x[i] = r.dir.x;
                     ray.dir_y[i] = r.dir.y;
                     ray.dir_z[i] = r.dir.z;
-                    ray.time[i] = 0.0;
                     ray.tfar[i] = r.tmax;
-                    ray.mask[i] = u32::MAX;
-                    ray.flags[i] = 0;
                 }
                 for v in &mut valid.0[rays.len()..] {
                     *v = 0;
