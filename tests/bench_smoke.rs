@@ -16,6 +16,7 @@ fn tiny() -> BenchOptions {
         build_reps: 1,
         render_reps: 1,
         max_camera_rays: 24 * 24,
+        render_max_pixels: 24 * 24,
         series_camera_rays: 16 * 16,
         min_sample: Duration::ZERO,
         ..Default::default()
@@ -45,7 +46,10 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
         preset: ObvhsPreset::Fast,
     };
     let configs = [medium, raw, cw];
-    let opts = tiny();
+    let opts = BenchOptions {
+        render_configs: configs.to_vec(),
+        ..tiny()
+    };
     let r = bench::run_scene("builtin", &scene, &configs, &opts, 24 * 24, &|_| {}).unwrap();
     assert_eq!(r.builds.len(), 3);
     // Embree configurations: 3 workloads × 2 modes; obvhs: 3 × 1; on each of 2 thread counts.

@@ -326,6 +326,24 @@ fn cosine_direction(n: Vec3, rng: &mut SplitMix64) -> Vec3 {
     (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
 }
 
+/// The image size scaled down (aspect kept, at least 4×4) to at most `max_pixels`.
+fn scaled_size(width: u32, height: u32, max_pixels: usize) -> (u32, u32) {
+    let s = (max_pixels as f64 / (width as f64 * height as f64))
+        .sqrt()
+        .min(1.0);
+    (
+        ((width as f64 * s).round() as u32).max(4),
+        ((height as f64 * s).round() as u32).max(4),
+    )
+}
+
+/// `scene` with its image scaled down to at most `max_pixels`.
+fn scaled(scene: &Scene, max_pixels: usize) -> Scene {
+    let mut s = scene.clone();
+    (s.camera.width, s.camera.height) = scaled_size(s.camera.width, s.camera.height, max_pixels);
+    s
+}
+
 /// Generates the three ray sets of `scene`: camera rays through the pixel centres of the
 /// scene's camera scaled down to at most `max_camera_rays` pixels (aspect kept), in 4×4 pixel
 /// blocks; and from every camera hit (found with `reference`), one cosine-distributed bounce
@@ -339,10 +357,7 @@ pub fn make_rays(
     with_raw: bool,
 ) -> Option<RaySet> {
     let cam = &scene.camera;
-    let pixels = (cam.width as f64) * (cam.height as f64);
-    let s = (max_camera_rays as f64 / pixels).sqrt().min(1.0);
-    let width = ((cam.width as f64 * s).round() as u32).max(4);
-    let height = ((cam.height as f64 * s).round() as u32).max(4);
+    let (width, height) = scaled_size(cam.width, cam.height, max_camera_rays);
     let frame = Camera {
         width,
         height,
@@ -467,8 +482,13 @@ pub struct BenchOptions {
     pub build_reps: usize,
     /// Interleaved repetitions of every render (median reported); 0 renders nothing.
     pub render_reps: usize,
-    /// Configurations that also render on one thread (all render on all threads).
+    /// Configurations that render the scene (on all threads); raw Embree cannot render.
+    pub render_configs: Vec<Config>,
+    /// Of those, the ones that also render on one thread.
     pub render_single_thread: Vec<Config>,
+    /// Renders are scaled down (aspect kept) to at most this many pixels, so that the
+    /// deep glass and mirror scenes stay affordable; depth, spp and effects are the scene's.
+    pub render_max_pixels: usize,
     /// Camera rays per scene at most (the scene's image is scaled down to fit).
     pub max_camera_rays: usize,
     /// Camera rays per size of the procedural series.
@@ -485,13 +505,25 @@ impl Default for BenchOptions {
             configs: Config::default_set(),
             series_configs: Config::series_set(),
             threads: vec![1, default_threads()],
-            reps: 5,
+            reps: 3,
             build_reps: 3,
             render_reps: 3,
-            render_single_thread: vec![
+            render_configs: vec![
+                Config::Embree {
+                    quality: EmbreeQuality::Low,
+                    robust: false,
+                },
                 Config::Embree {
                     quality: EmbreeQuality::Medium,
                     robust: false,
+                },
+                Config::Embree {
+                    quality: EmbreeQuality::High,
+                    robust: false,
+                },
+                Config::Embree {
+                    quality: EmbreeQuality::Medium,
+                    robust: true,
                 },
                 Config::Obvhs {
                     wide: false,
@@ -502,7 +534,18 @@ impl Default for BenchOptions {
                     preset: ObvhsPreset::Medium,
                 },
             ],
-            max_camera_rays: 512 * 512,
+            render_single_thread: vec![
+                Config::Embree {
+                    quality: EmbreeQuality::Medium,
+                    robust: false,
+                },
+                Config::Obvhs {
+                    wide: true,
+                    preset: ObvhsPreset::Medium,
+                },
+            ],
+            render_max_pixels: 320 * 240,
+            max_camera_rays: 256 * 512,
             series_camera_rays: 256 * 256,
             min_sample: Duration::from_millis(30),
             seed: 7,
@@ -950,7 +993,7 @@ pub fn run_scene(
         let all = default_threads();
         let mut rcases = Vec::new();
         for (ci, c) in configs.iter().enumerate() {
-            if matches!(c, Config::RawEmbree { .. }) {
+            if matches!(c, Config::RawEmbree { .. }) || !opts.render_configs.contains(c) {
                 continue;
             }
             rcases.push((ci, all));
@@ -959,6 +1002,7 @@ pub fn run_scene(
             }
         }
         let mut rs: Vec<Vec<(f64, f64, u64)>> = vec![Vec::new(); rcases.len()];
+        let render_scene = scaled(scene, opts.render_max_pixels);
         let ids: Vec<usize> = (0..rcases.len()).collect();
         for rep in 0..opts.render_reps {
             for k in rotated(&ids, rep * 3) {
@@ -967,7 +1011,7 @@ pub fn run_scene(
                     continue;
                 };
                 let out = render(
-                    scene,
+                    &render_scene,
                     accel.as_ref(),
                     &RenderOptions {
                         threads: Some(threads),
@@ -1009,11 +1053,10 @@ pub fn run_scene(
         name: name.into(),
         triangles: scene.triangle_count(),
         ray_image: (set.width, set.height),
-        render_image: (
-            scene.camera.width,
-            scene.camera.height,
-            scene.render.spp.max(1),
-        ),
+        render_image: {
+            let c = scaled(scene, opts.render_max_pixels).camera;
+            (c.width, c.height, scene.render.spp.max(1))
+        },
         builds,
         throughput,
         renders,

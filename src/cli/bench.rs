@@ -32,7 +32,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Repetitions of every throughput figure (interleaved; the median is reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 3)]
     pub reps: usize,
     /// Repetitions of every build.
     #[arg(long, default_value_t = 3)]
@@ -40,11 +40,23 @@ pub struct BenchArgs {
     /// Repetitions of every render; 0 skips the end-to-end renders.
     #[arg(long, default_value_t = 3)]
     pub render_reps: usize,
+    /// Configurations that render each scene's Whitted frame (all threads), comma-separated
+    /// (default: embree low, medium, high, medium-robust, obvhs BVH2 and CWBVH medium).
+    #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
+    pub render_configs: Option<Vec<Config>>,
+    /// Configurations that also render on one thread (default: embree-medium,
+    /// obvhs-cwbvh-medium).
+    #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
+    pub render_single_thread: Option<Vec<Config>>,
+    /// Renders are scaled down to at most this many pixels (aspect kept; depth, spp and
+    /// effects stay the scene's).
+    #[arg(long, default_value_t = 320 * 240)]
+    pub render_pixels: usize,
     /// Thread counts for ray throughput, comma-separated (default: 1 and all).
     #[arg(long, value_delimiter = ',')]
     pub threads: Option<Vec<usize>>,
     /// Camera rays per scene at most (the scene's image is scaled down to fit).
-    #[arg(long, default_value_t = 512 * 512)]
+    #[arg(long, default_value_t = 256 * 512)]
     pub rays: usize,
     /// Triangle counts of the procedural series, comma-separated (1e3 style allowed), or
     /// "none".
@@ -118,6 +130,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         reps: args.reps,
         build_reps: args.build_reps,
         render_reps: args.render_reps,
+        render_max_pixels: args.render_pixels,
         max_camera_rays: args.rays,
         series_camera_rays: args.series_rays,
         ..Default::default()
@@ -138,11 +151,18 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     if let Some(c) = &args.series_configs {
         opts.series_configs = c.clone();
     }
+    if let Some(c) = &args.render_configs {
+        opts.render_configs = c.clone();
+    }
+    if let Some(c) = &args.render_single_thread {
+        opts.render_single_thread = c.clone();
+    }
     if args.quick {
         opts.reps = 1;
         opts.build_reps = 1;
         opts.render_reps = opts.render_reps.min(1);
         opts.max_camera_rays = opts.max_camera_rays.min(32 * 32);
+        opts.render_max_pixels = opts.render_max_pixels.min(32 * 32);
         opts.series_camera_rays = opts.series_camera_rays.min(16 * 16);
         opts.min_sample = Duration::ZERO;
         opts.render_single_thread.clear();
@@ -170,7 +190,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         env!("CARGO_PKG_VERSION"),
         git_commit().map_or(String::new(), |c| format!(" ({c})"))
     );
-    env.command = std::env::args()
+    // argv[0] is wherever cargo put the binary; the command is what a reader types.
+    env.command = std::iter::once("whitted".to_string())
+        .chain(std::env::args().skip(1))
         .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
         .collect::<Vec<_>>()
         .join(" ");
