@@ -630,6 +630,28 @@ impl RenderResult {
     }
 }
 
+/// The wrapper's throughput over raw Embree's on the same rays, from back-to-back pairs of
+/// passes (in alternating order), so that drift on a shared machine cancels within each pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairedRatio {
+    /// The wrapper configuration.
+    pub wrapper: Config,
+    /// Its raw counterpart (same quality and flags).
+    pub raw: Config,
+    /// Which rays.
+    pub workload: Workload,
+    /// Single or batched calls on both sides.
+    pub mode: Mode,
+    /// Threads.
+    pub threads: usize,
+    /// Median over pairs of `t_raw / t_wrapper` (1 is no overhead, 0.97 is 3% slower).
+    pub median: f64,
+    /// First and third quartiles of the per-pair ratios.
+    pub quartiles: (f64, f64),
+    /// How many pairs.
+    pub pairs: usize,
+}
+
 /// Everything measured on one scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneResult {
@@ -647,6 +669,8 @@ pub struct SceneResult {
     pub throughput: Vec<ThroughputResult>,
     /// Renders (empty when rendering was off).
     pub renders: Vec<RenderResult>,
+    /// Wrapper-over-raw ratios from paired passes (empty without a raw configuration).
+    pub paired: Vec<PairedRatio>,
 }
 
 impl SceneResult {
@@ -666,6 +690,19 @@ impl SceneResult {
     /// The build figure of a configuration.
     pub fn build(&self, config: Config) -> Option<&BuildResult> {
         self.builds.iter().find(|b| b.config == config)
+    }
+
+    /// The paired wrapper/raw ratio for a wrapper configuration, if measured.
+    pub fn paired(
+        &self,
+        wrapper: Config,
+        workload: Workload,
+        mode: Mode,
+        threads: usize,
+    ) -> Option<&PairedRatio> {
+        self.paired.iter().find(|p| {
+            p.wrapper == wrapper && p.workload == workload && p.mode == mode && p.threads == threads
+        })
     }
 
     /// The render figure of a configuration at a thread count.
@@ -987,6 +1024,56 @@ pub fn run_scene(
         }
     }
 
+    // Wrapper against raw Embree, paired: for each case, back-to-back passes of the two in
+    // alternating order; the per-pair ratio is insensitive to drift slower than a pass.
+    let mut paired = Vec::new();
+    let pairs = (opts.reps * 5).max(1);
+    for (wi, w_cfg) in configs.iter().enumerate() {
+        let Config::Embree { quality, robust } = *w_cfg else {
+            continue;
+        };
+        let raw_cfg = Config::RawEmbree { quality, robust };
+        let Some(ri) = configs.iter().position(|c| *c == raw_cfg) else {
+            continue;
+        };
+        for (threads, pool) in &pools {
+            for w in Workload::ALL {
+                for mode in [Mode::Batch, Mode::Single] {
+                    let mut ratios = Vec::with_capacity(pairs);
+                    pool.install(|| {
+                        let out = &mut outs[w as usize];
+                        let min = opts.min_sample / 3;
+                        for k in 0..pairs {
+                            let (tw, tr) = if k % 2 == 0 {
+                                let a = sample(&targets[wi], &set, w, mode, out, min).0;
+                                (a, sample(&targets[ri], &set, w, mode, out, min).0)
+                            } else {
+                                let b = sample(&targets[ri], &set, w, mode, out, min).0;
+                                (sample(&targets[wi], &set, w, mode, out, min).0, b)
+                            };
+                            ratios.push(tr / tw);
+                        }
+                    });
+                    ratios.sort_by(f64::total_cmp);
+                    let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
+                    paired.push(PairedRatio {
+                        wrapper: *w_cfg,
+                        raw: raw_cfg,
+                        workload: w,
+                        mode,
+                        threads: *threads,
+                        median: median(&ratios),
+                        quartiles: (q(0.25), q(0.75)),
+                        pairs: ratios.len(),
+                    });
+                }
+            }
+        }
+        log(&format!(
+            "{name}: paired {w_cfg} / {raw_cfg}, {pairs} pairs per case"
+        ));
+    }
+
     // Renders of the scene's own Whitted frame, interleaved.
     let mut renders = Vec::new();
     if opts.render_reps > 0 {
@@ -1060,6 +1147,7 @@ pub fn run_scene(
         builds,
         throughput,
         renders,
+        paired,
     })
 }
 

@@ -65,6 +65,17 @@ fn range(v: &[f64]) -> Option<(f64, f64)> {
     ))
 }
 
+fn median_of(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
 fn fmt_range(r: Option<(f64, f64)>, digits: usize, suffix: &str) -> String {
     match r {
         Some((a, b)) => format!("{a:.digits$}{suffix} to {b:.digits$}{suffix}"),
@@ -85,17 +96,11 @@ pub fn findings(r: &BenchReport) -> String {
     for s in &r.scenes {
         for t in thread_counts(s) {
             for w in Workload::ALL {
-                if let Some(x) = ratio(
-                    mrays(s, EMBREE_MEDIUM, w, Mode::Batch, t),
-                    mrays(s, RAW_MEDIUM, w, Mode::Batch, t),
-                ) {
-                    wrapper.push(x);
+                if let Some(p) = s.paired(EMBREE_MEDIUM, w, Mode::Batch, t) {
+                    wrapper.push(p.median);
                 }
-                if let Some(x) = ratio(
-                    mrays(s, EMBREE_MEDIUM, w, Mode::Single, t),
-                    mrays(s, RAW_MEDIUM, w, Mode::Single, t),
-                ) {
-                    wrapper_single.push(x);
+                if let Some(p) = s.paired(EMBREE_MEDIUM, w, Mode::Single, t) {
+                    wrapper_single.push(p.median);
                 }
             }
         }
@@ -133,12 +138,16 @@ pub fn findings(r: &BenchReport) -> String {
             share.push(100.0 * x.trace_share);
         }
     }
-    let _ = writeln!(
+    let _ =
+        writeln!(
         o,
         "- **Wrapper overhead** (embree-medium through the safe wrapper over raw-embree-medium, \
-         same rays, throughput ratio, every scene, workload and thread count): batched \
-         (16-wide packets) {}; single-ray calls {}. 1.00 means no overhead; 0.97 is the 3% target.",
+         same rays, throughput ratio from paired passes; median over every scene, workload and \
+         thread count, with the range of the per-case medians): batched (16-wide packets) {} \
+         ({}); single-ray calls {} ({}). 1.000 means no overhead; 0.970 is the 3% target.",
+        fmt_opt((!wrapper.is_empty()).then(|| median_of(&wrapper)), 3),
         fmt_range(range(&wrapper), 3, ""),
+        fmt_opt((!wrapper_single.is_empty()).then(|| median_of(&wrapper_single)), 3),
         fmt_range(range(&wrapper_single), 3, "")
     );
     for (i, w) in Workload::ALL.iter().enumerate() {
@@ -222,7 +231,9 @@ fn ratio_tables(o: &mut String, r: &BenchReport) {
     let _ = writeln!(
         o,
         "Batched: `intersect_batch`/`occluded_batch` against `rtcIntersect16`/`rtcOccluded16`; \
-         single: `intersect`/`occluded` against `rtcIntersect1`/`rtcOccluded1`.\n"
+         single: `intersect`/`occluded` against `rtcIntersect1`/`rtcOccluded1`. Each cell is the \
+         median of `t_raw / t_wrapper` over back-to-back pairs of passes (alternating which goes \
+         first), with the interquartile range of the pairs in brackets.\n"
     );
     let mut head = String::from("| scene | threads |");
     let mut rule = String::from("|---|---|");
@@ -236,11 +247,20 @@ fn ratio_tables(o: &mut String, r: &BenchReport) {
             let _ = write!(o, "| {} | {t} |", s.name);
             for w in Workload::ALL {
                 for m in [Mode::Batch, Mode::Single] {
-                    let x = ratio(
-                        mrays(s, EMBREE_MEDIUM, w, m, t),
-                        mrays(s, RAW_MEDIUM, w, m, t),
-                    );
-                    let _ = write!(o, " {} |", fmt_opt(x, 3));
+                    let cell = match s.paired(EMBREE_MEDIUM, w, m, t) {
+                        Some(p) => format!(
+                            "{:.3} [{:.3}–{:.3}]",
+                            p.median, p.quartiles.0, p.quartiles.1
+                        ),
+                        None => fmt_opt(
+                            ratio(
+                                mrays(s, EMBREE_MEDIUM, w, m, t),
+                                mrays(s, RAW_MEDIUM, w, m, t),
+                            ),
+                            3,
+                        ),
+                    };
+                    let _ = write!(o, " {cell} |");
                 }
             }
             o.push('\n');
@@ -469,6 +489,33 @@ pub fn builds_csv(r: &BenchReport) -> String {
                 b.build_time.as_secs_f64() * 1e3,
                 b.memory_bytes,
                 b.reps
+            );
+        }
+    }
+    o
+}
+
+/// Paired wrapper/raw ratios as CSV.
+pub fn paired_csv(r: &BenchReport) -> String {
+    let mut o = String::from(
+        "scene,triangles,wrapper,raw,workload,calls,threads,pairs,median_ratio,q1,q3\n",
+    );
+    for s in r.scenes.iter().chain(&r.series) {
+        for p in &s.paired {
+            let _ = writeln!(
+                o,
+                "{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4}",
+                s.name,
+                s.triangles,
+                p.wrapper,
+                p.raw,
+                p.workload.name(),
+                p.mode.name(),
+                p.threads,
+                p.pairs,
+                p.median,
+                p.quartiles.0,
+                p.quartiles.1
             );
         }
     }

@@ -240,6 +240,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         &report::throughput_csv(&rep),
     )?;
     write(&args.out.join("builds.csv"), &report::builds_csv(&rep))?;
+    write(&args.out.join("paired.csv"), &report::paired_csv(&rep))?;
     write(&args.out.join("renders.csv"), &report::renders_csv(&rep))?;
     let plots = bench::plot::write_all(&rep, &args.out)?;
     for p in &plots {
@@ -264,7 +265,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         eprintln!("bench: updated {}", doc.display());
     }
     eprintln!(
-        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,renders.csv}}",
+        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv}}",
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
