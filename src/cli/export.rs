@@ -130,3 +130,62 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     );
     Ok(ExitCode::SUCCESS)
 }
+
+/// Peer-worker arguments.
+#[derive(clap::Args, Debug)]
+pub struct WorkerArgs {
+    /// The scene file (usually an `export-direct` one).
+    pub scene: PathBuf,
+    /// Where the first render's image goes (.exr or .png).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// `whitted peer-worker`: the counterpart of `scripts/peer-bench`'s Mitsuba workers. Loads the
+/// scene and builds the Embree backend once, renders once (the cold render: thread start-up,
+/// first touch of the buffers) and writes that image, then renders again for every `render`
+/// line on standard input, answering each with one JSON line of timings. Both renderers are
+/// thus timed warm, in a process that has its scene loaded.
+pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
+    use std::io::{BufRead, Write};
+    use whitted::render::{render, RenderOptions};
+    let (scene, load_time, _) = load_scene(Some(&args.scene))?;
+    let t = std::time::Instant::now();
+    let accel = whitted::accel::build(
+        scene.render.backend,
+        &scene.render.backend_options,
+        &scene.geometries(),
+    )
+    .context("building the acceleration structure")?;
+    let build_time = t.elapsed();
+    let once = || -> anyhow::Result<String> {
+        let out = render(&scene, accel.as_ref(), &RenderOptions::default())?;
+        let share = out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-12);
+        Ok(format!(
+            "\"render\": {:.6}, \"camera\": {}, \"shadow\": {}, \"share\": {:.4}",
+            out.render_time.as_secs_f64(),
+            out.counts.camera,
+            out.counts.shadow_total(),
+            share
+        ))
+    };
+    let first = render(&scene, accel.as_ref(), &RenderOptions::default())?;
+    first.film.write(&args.output, scene.render.exposure)?;
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "{{\"load\": {:.6}, \"build\": {:.6}, \"first\": {:.6}}}",
+        load_time.as_secs_f64(),
+        build_time.as_secs_f64(),
+        first.render_time.as_secs_f64()
+    )?;
+    stdout.flush()?;
+    for line in std::io::stdin().lock().lines() {
+        if line?.trim() != "render" {
+            break;
+        }
+        writeln!(stdout, "{{{}}}", once()?)?;
+        stdout.flush()?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

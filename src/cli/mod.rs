@@ -32,6 +32,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Write a direct-lighting version of a scene for whitted and Mitsuba 3 (peer benchmark).
     ExportDirect(export::ExportArgs),
+    /// Render a scene on request from standard input (for scripts/peer-bench).
+    #[command(hide = true)]
+    PeerWorker(export::WorkerArgs),
 }
 
 /// Overrides of a scene's settings shared by several subcommands.
@@ -178,5 +181,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Info { scene } => info::run(scene.as_deref()),
         Command::Bench(args) => bench::run(args),
         Command::ExportDirect(args) => export::run(args),
+        Command::PeerWorker(args) => export::worker(args),
     }
 }
