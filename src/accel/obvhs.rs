@@ -18,8 +18,11 @@
 //!    box face, or grazing it within rounding error, still enter it.
 //! 4. Leaf ids passed to the traversal closure are BVH slots, not triangle numbers; we store
 //!    the triangles in slot order so the closure reads them directly.
+//!
+//! Triangles without area are left out of the BVH ([`super::watertight::is_degenerate`]):
+//! no ray can hit them, and the watertight test would report hits with a zero normal.
 
-use super::watertight::{triangle_normal, ShearedRay, TriangleHit};
+use super::watertight::{is_degenerate, triangle_normal, ShearedRay, TriangleHit};
 use super::{BackendOptions, BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
@@ -33,6 +36,8 @@ use std::time::{Duration, Instant};
 enum Tree {
     Bvh2(Bvh2),
     Cwbvh(CwBvh),
+    /// Every triangle was degenerate: nothing can be hit (obvhs needs one primitive).
+    Empty,
 }
 
 /// An obvhs BVH2 or CWBVH behind the [`Intersector`] trait.
@@ -114,11 +119,30 @@ impl ObvhsBackend {
         let config = params(preset);
         let mut tris = Vec::new();
         let mut ids = Vec::new();
+        let mut count = 0;
         for (g, m) in meshes.iter().enumerate() {
             for (p, t) in m.triangles.iter().enumerate() {
-                tris.push(t.map(|i| m.positions[i as usize]));
-                ids.push((g as u32, p as u32));
+                count += 1;
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                if !is_degenerate(a, b, c) {
+                    tris.push([a, b, c]);
+                    ids.push((g as u32, p as u32));
+                }
             }
+        }
+        let name = if wide { "obvhs-cwbvh" } else { "obvhs-bvh2" };
+        if tris.is_empty() {
+            return Self {
+                tree: Tree::Empty,
+                slot_tris: Vec::new(),
+                slot_ids: Vec::new(),
+                stats: BuildStats {
+                    build_time: start.elapsed(),
+                    memory_bytes: 0,
+                    triangles: count,
+                },
+                name,
+            };
         }
         let otris: Vec<obvhs::triangle::Triangle> = tris
             .iter()
@@ -160,7 +184,7 @@ impl ObvhsBackend {
         bvh2.uses_spatial_splits = config.pre_split;
         let mut reinsertion = obvhs::bvh2::reinsertion::ReinsertionOptimizer::default();
         reinsertion.run(&mut bvh2, config.reinsertion_batch_ratio, None);
-        let (tree, slots, node_bytes, name) = if wide {
+        let (tree, slots, node_bytes) = if wide {
             let cw = obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh(
                 &bvh2,
                 config.max_prims_per_leaf.clamp(1, 3),
@@ -169,7 +193,7 @@ impl ObvhsBackend {
             );
             let slots = cw.primitive_indices.clone();
             let bytes = cw.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>();
-            (Tree::Cwbvh(cw), slots, bytes, "obvhs-cwbvh")
+            (Tree::Cwbvh(cw), slots, bytes)
         } else {
             obvhs::bvh2::leaf_collapser::collapse(
                 &mut bvh2,
@@ -184,7 +208,7 @@ impl ObvhsBackend {
             );
             let slots = bvh2.primitive_indices.clone();
             let bytes = bvh2.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>();
-            (Tree::Bvh2(bvh2), slots, bytes, "obvhs-bvh2")
+            (Tree::Bvh2(bvh2), slots, bytes)
         };
         let slot_tris: Vec<[Vec3; 3]> = slots.iter().map(|&i| tris[i as usize]).collect();
         let slot_ids: Vec<(u32, u32)> = slots.iter().map(|&i| ids[i as usize]).collect();
@@ -197,7 +221,7 @@ impl ObvhsBackend {
             stats: BuildStats {
                 build_time,
                 memory_bytes,
-                triangles: tris.len(),
+                triangles: count,
             },
             name,
         }
@@ -245,6 +269,7 @@ impl Intersector for ObvhsBackend {
         match &self.tree {
             Tree::Bvh2(b) => b.ray_traverse(oray, &mut rh, &mut closure),
             Tree::Cwbvh(b) => b.ray_traverse(oray, &mut rh, &mut closure),
+            Tree::Empty => false,
         };
         best.map(|(slot, h)| self.hit(slot, h))
     }
@@ -263,6 +288,7 @@ impl Intersector for ObvhsBackend {
         let missed = match &self.tree {
             Tree::Bvh2(b) => b.ray_traverse_miss(oray, closure),
             Tree::Cwbvh(b) => b.ray_traverse_miss(oray, closure),
+            Tree::Empty => true,
         };
         !missed
     }

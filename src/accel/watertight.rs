@@ -152,6 +152,22 @@ pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
     (p1 - p0).cross(p2 - p0).normalize_or_zero()
 }
 
+/// Whether a triangle has no area and so can never be legitimately hit: its corners are
+/// collinear (exactly, in f64, where differences and products of f32 coordinates are
+/// exact up to one rounding) or its f32 normal vanishes, underflows or overflows.
+///
+/// The watertight test must not see such triangles: the shear to ray space rounds the
+/// corners of a collinear triangle off their line, which gives it a tiny area and a hit
+/// whose normal is zero (measured in `tests/stability/degenerate.rs`). Backends drop them
+/// at build time, so the check costs nothing per ray.
+pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
+    if triangle_normal(p0, p1, p2) == Vec3::ZERO {
+        return true;
+    }
+    let (a, b, c) = (p0.as_dvec3(), p1.as_dvec3(), p2.as_dvec3());
+    (b - a).cross(c - a) == glam::DVec3::ZERO
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,6 +226,18 @@ mod tests {
                 "ray at ({x}, {x}) leaked through the shared edge"
             );
         }
+    }
+
+    #[test]
+    fn zero_area_triangles_are_degenerate_and_needles_are_not() {
+        let (a, b) = (Vec3::new(-0.9, -0.9, 0.0), Vec3::new(-0.1, -0.9, 0.0));
+        assert!(is_degenerate(a, b, (a + b) * 0.5));
+        assert!(is_degenerate(a, a, b));
+        assert!(is_degenerate(b, b, b));
+        // Coordinates of magnitude 1e-30: the f32 cross product underflows to zero.
+        assert!(is_degenerate(Vec3::ZERO, Vec3::X * 1e-30, Vec3::Y * 1e-30));
+        // A needle of aspect ratio 1e6 has area.
+        assert!(!is_degenerate(a, b, Vec3::new(-0.5, -0.899_999, 0.0)));
     }
 
     #[test]

@@ -1,0 +1,286 @@
+//! Case 1: self-intersection of spawned rays, and shadow acne.
+//!
+//! What goes wrong in a naive tracer: a spawned ray starts at the hit point, which is only
+//! known to a few ulps, so it can start on the wrong side of the surface it leaves and hit
+//! it again at `t ≈ 0`: shadow rays report false occlusion (acne: dark speckles on lit
+//! surfaces), reflection rays see the inside of the object, refraction rays re-enter the
+//! surface they just crossed. The usual cure, `p + 1e-4·n`, is a fixed distance: at 1e4 one
+//! ulp is 1e-3 and the "offset" point rounds back onto the surface, so the failures return
+//! at large coordinates.
+//!
+//! What whitted does: reconstructs the hit point from barycentrics (error: a few ulps of the
+//! vertices, not of `t`) and moves it along the geometric normal by an amount that scales
+//! with its magnitude (`shading::offset_ray_origin`, Wächter and Binder).
+//!
+//! What the tests assert: over thousands of hit points on a curved (icosphere) and a flat
+//! (tilted grid) mesh at 1e0..1e6, for every backend, spawned shadow, reflection and
+//! refraction rays never hit the surface they leave (zero), while the fixed 1e-4 epsilon
+//! does at 1e4 and 1e6; and rendered images of unoccluded lit surfaces have zero pixels at
+//! the ambient-only value.
+
+use crate::support::*;
+use glam::Vec3;
+use whitted::procedural::{grid, icosphere, SplitMix64, TriMesh};
+use whitted::scene::{Attenuation, Scene};
+use whitted::shading::{offset_ray_origin, reflect, refract};
+use whitted::Ray;
+
+use crate::common::{camera, geometry, material, point_light, scene};
+
+/// Shadow rays end this fraction short of the light, as in the integrator.
+const SHADOW_END: f32 = 1.0 - 1.0 / (1 << 20) as f32;
+
+/// How spawned rays get their origin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Offset {
+    /// `whitted::shading::offset_ray_origin`.
+    Whitted,
+    /// `p + 1e-4·n`: the fixed epsilon of a naive tracer.
+    Fixed,
+}
+
+impl Offset {
+    fn apply(self, p: Vec3, n: Vec3) -> Vec3 {
+        match self {
+            Offset::Whitted => offset_ray_origin(p, n),
+            Offset::Fixed => p + 1e-4 * n,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct SelfHits {
+    points: usize,
+    shadow: usize,
+    reflection: usize,
+    refraction: usize,
+}
+
+impl SelfHits {
+    fn total(&self) -> usize {
+        self.shadow + self.reflection + self.refraction
+    }
+}
+
+/// The two test meshes at scale `s`: a sphere of radius `s` centred at magnitude `s`, and a
+/// tilted flat grid of half-size `s` whose centre is at magnitude `s`. Both are convex (the
+/// grid trivially), which makes "self-hit" checkable without a reference: from a point on a
+/// face, a ray into the open half-space of that face cannot meet the mesh again, and a ray
+/// into the sphere must leave through another triangle.
+fn meshes(s: f32) -> [(&'static str, TriMesh, bool); 2] {
+    let sphere = placed(&icosphere(3), glam::Quat::IDENTITY, s, Vec3::new(0.6, -0.4, 0.3) * s);
+    let plane = placed(&grid(16), tilt(), s, Vec3::new(0.3, 0.5, -0.2) * s);
+    [("icosphere(3)", sphere, true), ("tilted grid(16)", plane, false)]
+}
+
+/// Shoots `n` rays from outside at random points of `m`, and from each hit spawns a shadow
+/// ray to a light in the hemisphere above, a mirror reflection ray and a refraction ray
+/// (η = 1.5 entering), with origins made by `offset`. Counts the spawned rays that hit the
+/// surface they leave: any hit for shadow and reflection rays; for refraction rays into the
+/// closed sphere a hit on the same triangle (or no hit at all, which means the ray started
+/// outside and escaped), and for the open grid any hit.
+fn count_self_hits(
+    accel: &dyn whitted::accel::Intersector,
+    m: &TriMesh,
+    closed: bool,
+    s: f32,
+    offset: Offset,
+    n: usize,
+    seed: u64,
+) -> SelfHits {
+    let mut rng = SplitMix64(seed);
+    let (lo, hi) = crate::common::bounds(m);
+    let centre = (lo + hi) * 0.5;
+    let radius = (hi - lo).length();
+    let mut c = SelfHits::default();
+    for _ in 0..n {
+        // A random point of a random triangle, seen from a random point 1.5 diagonals away.
+        let t = m.triangles[(rng.next_u64() % m.triangles.len() as u64) as usize];
+        let (a, b) = (rng.next_f32(), rng.next_f32());
+        let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+        let [p0, p1, p2] = t.map(|i| m.positions[i as usize]);
+        let target = p0 + (p1 - p0) * a + (p2 - p0) * b;
+        let eye = centre + rng.direction() * 1.5 * radius;
+        let ray = Ray::new(eye, target - eye);
+        let Some(hit) = accel.intersect(&ray) else {
+            continue;
+        };
+        c.points += 1;
+        let p = hit_point(&m.positions, &m.triangles, &hit);
+        let ng = facing_normal(&ray, &hit);
+        let dir = ray.dir.normalize();
+
+        // Shadow ray towards a light above the surface (N·L in [0.01, 1]; grazing lights are
+        // case 3) at a distance between 0.1 s and 2 s, exactly as the integrator builds it.
+        let l = loop {
+            let d = rng.direction();
+            let d = if d.dot(ng) < 0.0 { -d } else { d };
+            if d.dot(ng) >= 0.01 {
+                break d;
+            }
+        };
+        let light = p + l * s * (0.1 + 1.9 * rng.next_f32());
+        let o = offset.apply(p, ng);
+        if accel.occluded(&Ray::segment(o, light - o, 0.0, SHADOW_END)) {
+            c.shadow += 1;
+        }
+
+        // Mirror reflection about the geometric normal: leaves into the half-space above.
+        let r = reflect(dir, ng).normalize();
+        if accel.intersect(&Ray::new(offset.apply(p, ng), r)).is_some() {
+            c.reflection += 1;
+        }
+
+        // Refraction into the surface (from air into η = 1.5 never reflects totally).
+        let tdir = refract(dir, ng, 1.0 / 1.5).expect("no TIR entering glass");
+        let h = accel.intersect(&Ray::new(offset.apply(p, -ng), tdir));
+        let self_hit = if closed {
+            h.is_none_or(|h| h.prim_id == hit.prim_id)
+        } else {
+            h.is_some()
+        };
+        if self_hit {
+            c.refraction += 1;
+        }
+    }
+    c
+}
+
+/// Spawned rays never hit the surface they leave, on every backend at every scale; the
+/// fixed 1e-4 epsilon does, at 1e4 and 1e6 (where it is below one ulp of the coordinates).
+#[test]
+fn spawned_rays_never_hit_the_surface_they_leave() {
+    const POINTS: usize = 2000;
+    let mut fixed_fails_large = Vec::new();
+    for s in SCALES {
+        for (name, m, closed) in meshes(s) {
+            let g = [geometry(name, &m)];
+            for b in backends() {
+                let accel = b.build(&g);
+                let ours = count_self_hits(accel.as_ref(), &m, closed, s, Offset::Whitted, POINTS, 7);
+                let naive = count_self_hits(accel.as_ref(), &m, closed, s, Offset::Fixed, POINTS, 7);
+                report(
+                    "1 self-intersection",
+                    name,
+                    b.label,
+                    s,
+                    ours.total(),
+                    3 * ours.points,
+                    &format!(
+                        "whitted shadow/refl/refr {}/{}/{}; fixed 1e-4: {}/{}/{} = {}",
+                        ours.shadow,
+                        ours.reflection,
+                        ours.refraction,
+                        naive.shadow,
+                        naive.reflection,
+                        naive.refraction,
+                        naive.total()
+                    ),
+                );
+                // Nearly every aimed ray hits (a few graze the silhouette and miss).
+                assert!(ours.points > POINTS * 9 / 10, "{name} {}: {ours:?}", b.label);
+                assert_eq!(
+                    ours.total(),
+                    0,
+                    "{name} at {s:e} on {}: spawned rays hit the surface they leave: {ours:?}",
+                    b.label
+                );
+                if s >= 1e4 {
+                    fixed_fails_large.push((name, b.label, s, naive.total()));
+                }
+            }
+        }
+    }
+    // The naive fixed epsilon fails at large magnitudes: on every mesh and backend at 1e6,
+    // and on every one at 1e4 as well (1e-4 is a tenth of an ulp there).
+    for (name, label, s, fails) in fixed_fails_large {
+        assert!(
+            fails > 0,
+            "expected p + 1e-4·n to self-intersect on {name} at {s:e} ({label})"
+        );
+    }
+}
+
+/// A scene with one lit, convex object: every pixel that sees a face turned towards the
+/// light (N·L > 0.01) is unoccluded and must get direct light.
+fn acne_scene(s: f32, sphere: bool) -> (Scene, whitted::procedural::TriMesh) {
+    let (m, centre) = if sphere {
+        let c = Vec3::new(0.6, -0.4, 0.3) * s;
+        (placed(&icosphere(3), glam::Quat::IDENTITY, s, c), c)
+    } else {
+        let c = Vec3::new(0.3, 0.5, -0.2) * s;
+        (placed(&grid(16), tilt(), s, c), c)
+    };
+    let up = if sphere { Vec3::Z } else { tilt() * Vec3::Z };
+    let light = centre + (up * 2.0 + Vec3::new(0.8, -0.5, 0.0)).normalize() * 3.0 * s;
+    let eye = centre + (up * 1.5 + Vec3::new(-0.6, 0.9, 0.2)).normalize() * 3.5 * s;
+    let mut mat = material("matte");
+    mat.kd = 1.0;
+    let mut sc = scene(
+        camera(eye, centre, Vec3::new(0.1, 0.2, 1.0), 40.0, 64, 64),
+        // Inverse square with I = s²: radiance of order 0.1 at every scale.
+        vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
+        vec![mat],
+        vec![scene_mesh("object", &m, 0)],
+    );
+    sc.render.max_depth = 0;
+    (sc, m)
+}
+
+/// Shadow acne measured on images: pixels seeing an unoccluded lit face that come out at the
+/// ambient-only value (0 here). Zero for every backend at every scale; the fixed epsilon's
+/// shadow rays, traced from the same camera hits, are counted for comparison.
+#[test]
+fn no_shadow_acne_on_unoccluded_lit_surfaces() {
+    for s in SCALES {
+        for sphere in [true, false] {
+            let (sc, m) = acne_scene(s, sphere);
+            let light = sc.lights[0].position;
+            let rays = pixel_rays(&sc);
+            for b in backends() {
+                let accel = b.build(&sc.geometries());
+                let out = whitted::render::render(
+                    &sc,
+                    accel.as_ref(),
+                    &whitted::render::RenderOptions::default(),
+                )
+                .unwrap();
+                assert_film_sane(&out, b.label);
+                let mut hits = vec![None; rays.len()];
+                accel.intersect_batch(&rays, &mut hits, whitted::Coherence::Coherent);
+                let (mut lit, mut acne, mut naive_acne) = (0, 0, 0);
+                for (i, (ray, hit)) in rays.iter().zip(&hits).enumerate() {
+                    let Some(hit) = hit else { continue };
+                    let p = hit_point(&m.positions, &m.triangles, hit);
+                    let ng = facing_normal(ray, hit);
+                    // Lit by construction: the face is turned towards the light by more than
+                    // 0.01 (away from the terminator, where the answer is a rounding choice)
+                    // and the object is convex, so nothing else can block the light.
+                    if ng.dot((light - p).normalize()) <= 0.01 {
+                        continue;
+                    }
+                    lit += 1;
+                    if out.film.rgb[i] == Vec3::ZERO {
+                        acne += 1;
+                    }
+                    let o = p + 1e-4 * ng;
+                    if accel.occluded(&Ray::segment(o, light - o, 0.0, SHADOW_END)) {
+                        naive_acne += 1;
+                    }
+                }
+                let name = if sphere { "icosphere(3) image" } else { "tilted grid image" };
+                report(
+                    "1 shadow acne",
+                    name,
+                    b.label,
+                    s,
+                    acne,
+                    lit,
+                    &format!("falsely shadowed pixels; fixed 1e-4 epsilon: {naive_acne}"),
+                );
+                assert!(lit > 1000, "{name}: only {lit} lit pixels");
+                assert_eq!(acne, 0, "{name} at {s:e} on {}: {acne} acne pixels", b.label);
+            }
+        }
+    }
+}

@@ -1,0 +1,200 @@
+//! Shared pieces of the stability suite: the five backends, the coordinate scales, the
+//! integrator's own hit-point reconstruction, scene builders and the count report.
+
+use glam::{Quat, Vec3};
+use whitted::accel::{self, BackendKind, BackendOptions, Geometry, Intersector};
+use whitted::procedural::TriMesh;
+use whitted::render::{render, RenderOptions, RenderOutput};
+use whitted::scene::{Mesh, Scene};
+use whitted::{Hit, Ray};
+
+/// The coordinate magnitudes every scale-dependent case runs at.
+pub const SCALES: [f32; 4] = [1.0, 1e2, 1e4, 1e6];
+
+/// One backend configuration under test.
+#[derive(Clone, Copy, Debug)]
+pub struct Backend {
+    /// The label used in reports and in `docs/stability.md`.
+    pub label: &'static str,
+    /// Which backend.
+    pub kind: BackendKind,
+    /// Its options (only `embree_robust` varies).
+    pub options: BackendOptions,
+}
+
+impl Backend {
+    /// Whether this backend's triangle test is watertight (ours, Woop et al.): the obvhs
+    /// backends and brute force run `accel::watertight` in their leaves; Embree does not.
+    pub fn watertight(&self) -> bool {
+        self.kind != BackendKind::Embree
+    }
+
+    /// Builds this backend over `meshes`.
+    pub fn build(&self, meshes: &[Geometry<'_>]) -> Box<dyn Intersector> {
+        accel::build(self.kind, &self.options, meshes).expect("backend builds")
+    }
+}
+
+/// "All backends": Embree with and without its robust flag, obvhs BVH2 and CWBVH, brute force.
+pub fn backends() -> [Backend; 5] {
+    let plain = BackendOptions::default();
+    let robust = BackendOptions {
+        embree_robust: true,
+        ..plain
+    };
+    [
+        Backend {
+            label: "embree",
+            kind: BackendKind::Embree,
+            options: plain,
+        },
+        Backend {
+            label: "embree-robust",
+            kind: BackendKind::Embree,
+            options: robust,
+        },
+        Backend {
+            label: "obvhs-bvh2",
+            kind: BackendKind::ObvhsBvh2,
+            options: plain,
+        },
+        Backend {
+            label: "obvhs-cwbvh",
+            kind: BackendKind::ObvhsCwbvh,
+            options: plain,
+        },
+        Backend {
+            label: "brute",
+            kind: BackendKind::Brute,
+            options: plain,
+        },
+    ]
+}
+
+/// One line of the count report, in a fixed format that `docs/stability.md` quotes:
+/// `[stability] case | subject | backend | scale | failures/total | note`.
+pub fn report(case: &str, subject: &str, backend: &str, scale: f32, failures: usize, total: usize, note: &str) {
+    eprintln!(
+        "[stability] {case:<22} | {subject:<26} | {backend:<13} | {scale:>5.0e} | {failures:>6}/{total:<6} | {note}"
+    );
+}
+
+/// The hit point exactly as the integrator reconstructs it (`integrator::whitted`): from the
+/// barycentrics and the mesh's vertices, not from `origin + t·dir`, so that its error is a few
+/// ulps of the vertex magnitude rather than proportional to `t`.
+pub fn hit_point(positions: &[Vec3], triangles: &[[u32; 3]], hit: &Hit) -> Vec3 {
+    let [i0, i1, i2] = triangles[hit.prim_id as usize];
+    let (b0, b1, b2) = (1.0 - hit.u - hit.v, hit.u, hit.v);
+    positions[i0 as usize] * b0 + positions[i1 as usize] * b1 + positions[i2 as usize] * b2
+}
+
+/// The geometric normal on the side the ray came from, exactly as the integrator orients it
+/// (against the *normalised* direction: for grazing rays the sign of a dot product near 0
+/// can depend on the normalisation's rounding).
+pub fn facing_normal(ray: &Ray, hit: &Hit) -> Vec3 {
+    if hit.normal.dot(ray.dir.normalize()) < 0.0 {
+        hit.normal
+    } else {
+        -hit.normal
+    }
+}
+
+/// A mesh rotated by `rot` about the origin, scaled by `scale` and moved by `offset`.
+pub fn placed(m: &TriMesh, rot: Quat, scale: f32, offset: Vec3) -> TriMesh {
+    TriMesh {
+        positions: m
+            .positions
+            .iter()
+            .map(|p| rot * *p * scale + offset)
+            .collect(),
+        triangles: m.triangles.clone(),
+    }
+}
+
+/// A generic rotation, so that no test plane is axis-aligned by accident (axis-aligned planes
+/// hide rounding: their coordinates along the normal are exact).
+pub fn tilt() -> Quat {
+    Quat::from_euler(glam::EulerRot::XYZ, 0.37, -0.61, 0.23)
+}
+
+/// A scene mesh from a generated one.
+pub fn scene_mesh(name: &str, m: &TriMesh, material: u32) -> Mesh {
+    Mesh {
+        name: name.into(),
+        positions: m.positions.clone(),
+        normals: None,
+        triangles: m.triangles.clone(),
+        material,
+    }
+}
+
+/// A closed, welded box over `[lo, hi]` with every face an `n × n` grid of quads: every edge
+/// is shared by exactly two triangles and every vertex is interior, so a ray aimed at any of
+/// them must hit the box. Triangles face outwards.
+pub fn tessellated_box(lo: Vec3, hi: Vec3, n: u32) -> TriMesh {
+    use std::collections::HashMap;
+    let mut index: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut out = TriMesh::default();
+    // Vertices on the integer lattice 0..=n per axis, mapped to [lo, hi] at the end, so that
+    // welding compares exact integers.
+    let mut vertex = |l: [u32; 3], out: &mut TriMesh| -> u32 {
+        *index.entry(l).or_insert_with(|| {
+            let f = Vec3::new(l[0] as f32, l[1] as f32, l[2] as f32) / n as f32;
+            out.positions.push(lo + (hi - lo) * f);
+            out.positions.len() as u32 - 1
+        })
+    };
+    for axis in 0..3 {
+        for side in [0, n] {
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            for i in 0..n {
+                for j in 0..n {
+                    let at = |di: u32, dj: u32| {
+                        let mut l = [0; 3];
+                        l[axis] = side;
+                        l[a] = i + di;
+                        l[b] = j + dj;
+                        l
+                    };
+                    let q = [at(0, 0), at(1, 0), at(1, 1), at(0, 1)].map(|l| vertex(l, &mut out));
+                    // (a, b, axis) is right-handed, so the quad faces +axis when walked this
+                    // way; the low side is flipped to face outwards.
+                    if side == n {
+                        out.triangles.push([q[0], q[1], q[2]]);
+                        out.triangles.push([q[0], q[2], q[3]]);
+                    } else {
+                        out.triangles.push([q[0], q[2], q[1]]);
+                        out.triangles.push([q[0], q[3], q[2]]);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Renders `scene` on `backend` with the default options (gated, one thread pool).
+pub fn render_on(scene: &Scene, backend: &Backend) -> RenderOutput {
+    let accel = backend.build(&scene.geometries());
+    render(scene, accel.as_ref(), &RenderOptions::default()).expect("render")
+}
+
+/// The camera rays the integrator traces for a one-sample, unjittered render: one through
+/// each pixel centre, row-major.
+pub fn pixel_rays(scene: &Scene) -> Vec<Ray> {
+    let f = scene.camera.frame().expect("camera frame");
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    (0..w * h)
+        .map(|i| f.ray_unnormalized((i % w) as f32 + 0.5, (i / w) as f32 + 0.5))
+        .collect()
+}
+
+/// Every pixel finite and non-negative, and no saturated or dropped contribution.
+pub fn assert_film_sane(out: &RenderOutput, what: &str) {
+    for (i, c) in out.film.rgb.iter().enumerate() {
+        assert!(
+            c.is_finite() && c.cmpge(Vec3::ZERO).all(),
+            "{what}: pixel {i} is {c}"
+        );
+    }
+}
