@@ -357,13 +357,19 @@ impl<'a> TileIntegrator<'a> {
                     continue;
                 }
                 let to_light = light.position - p;
-                let d2 = to_light.length_squared();
-                if !(d2 > 0.0 && d2.is_finite()) {
+                // Scaled by its largest component before squaring, so that |L|² neither
+                // underflows (a light 1e-22 above the point: d² subnormal, L off unit length
+                // by 2%, N·L > 1) nor overflows (a light 1e20 away would be skipped):
+                // tests/stability/extreme.rs.
+                let big = to_light.abs().max_element();
+                if !(big > 0.0 && big.is_finite()) {
                     // The light sits at the shading point: no direction, no contribution.
                     continue;
                 }
-                let d = d2.sqrt();
-                let l = to_light / d;
+                let u = to_light / big;
+                let len = u.length();
+                let d = big * len;
+                let l = u / len;
                 // A light behind the geometric surface contributes nothing.
                 if ng.dot(l) <= 0.0 {
                     continue;

@@ -15,3 +15,4 @@ mod self_intersection;
 mod light_leaks;
 mod grazing;
 mod degenerate;
+mod extreme;
