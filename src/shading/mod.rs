@@ -59,11 +59,15 @@ pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
 #[inline]
 pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
     let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
-    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
-    if sin2_t >= 1.0 {
+    // cos²θt = 1 − η²(1 − cos²θi), evaluated as (1 − η)(1 + η) + η² cos²θi: the textbook
+    // order computes sin²θt ≈ 1 first and then 1 − sin²θt, which cancels for grazing rays
+    // (at cos θi = 1e-3 it bends rays by 0.7% even for η = 1); this order is exact for
+    // η = 1 and cancels only near the critical angle, where the answer is ill-conditioned.
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * (cos_i * cos_i);
+    if cos2_t <= 0.0 {
         return None;
     }
-    let cos_t = (1.0 - sin2_t).sqrt();
+    let cos_t = cos2_t.sqrt();
     Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
 }
 
@@ -153,8 +157,10 @@ mod tests {
     fn reflect_and_refract() {
         let d = Vec3::new(1.0, -1.0, 0.0).normalize();
         assert!((reflect(d, Vec3::Y) - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-6);
-        // ior 1: no bending.
+        // ior 1: no bending, also at grazing incidence (cos θ = 1e-3).
         assert!((refract(d, Vec3::Y, 1.0).unwrap() - d).length() < 1e-6);
+        let graze = Vec3::new(1.0, -1e-3, 0.0).normalize();
+        assert!((refract(graze, Vec3::Y, 1.0).unwrap() - graze).length() < 1e-7);
         // Snell: sin θt = sin θi / 1.5.
         let t = refract(d, Vec3::Y, 1.0 / 1.5).unwrap();
         assert!((t.x - (45f32.to_radians().sin() / 1.5)).abs() < 1e-6);

@@ -16,3 +16,4 @@ mod light_leaks;
 mod grazing;
 mod degenerate;
 mod extreme;
+mod refraction;
