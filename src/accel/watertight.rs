@@ -134,8 +134,11 @@ impl ShearedRay {
         }
         let inv = 1.0 / det;
         let t = t_scaled * inv;
-        if !(t >= self.tmin && t <= tmax_now) {
-            // The division rounded across a bound.
+        if !(t >= self.tmin && t <= tmax_now && t.is_finite()) {
+            // The division rounded across a bound, or overflowed: a ray parallel to the
+            // plane and a subnormal distance off it has a subnormal det, 1/det = inf, and
+            // would otherwise report a hit at t = inf with NaN barycentrics when tmax = inf
+            // (tests/stability/axis_parallel.rs).
             return None;
         }
         Some(TriangleHit {
@@ -225,6 +228,32 @@ mod tests {
                 hits.iter().any(|&h| h),
                 "ray at ({x}, {x}) leaked through the shared edge"
             );
+        }
+    }
+
+    #[test]
+    fn rays_parallel_to_the_plane_a_subnormal_distance_off_never_hit_at_infinity() {
+        // Found by tests/stability/axis_parallel.rs: this ray runs 1e-45 above the plane of
+        // the triangle, parallel to it (and away from it); det is subnormal, 1/det = inf, and
+        // the test used to report t = inf with NaN barycentrics for tmax = inf.
+        let (a, b, c) = (
+            Vec3::new(0.125, 0.125, 0.0),
+            Vec3::new(0.5, 0.125, 0.0),
+            Vec3::new(0.5, 0.375, 0.0),
+        );
+        let r = Ray::new(Vec3::new(-1.25, -0.875, 1e-45), Vec3::new(-1.0, 1.0, 0.0));
+        assert_eq!(ShearedRay::new(&r).intersect(a, b, c), None);
+        // The same for other subnormal offsets and directions in the plane: never a hit, and
+        // above all never one at infinity.
+        for z in [1e-45f32, -1e-45, 3e-45, 1e-40, 0.0] {
+            for d in [Vec3::new(-1.0, 1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, -1.0, -0.0)] {
+                for (x, y) in [(-1.25, -0.875), (0.0, 0.0), (1.0, 0.25), (0.3, -1.0)] {
+                    let r = Ray::new(Vec3::new(x, y, z), d);
+                    if let Some(h) = ShearedRay::new(&r).intersect(a, b, c) {
+                        assert!(h.t.is_finite() && h.u.is_finite() && h.v.is_finite(), "z = {z}, d = {d}: {h:?}");
+                    }
+                }
+            }
         }
     }
 

@@ -17,3 +17,4 @@ mod grazing;
 mod degenerate;
 mod extreme;
 mod refraction;
+mod axis_parallel;
