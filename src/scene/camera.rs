@@ -21,15 +21,24 @@ pub struct Camera {
 }
 
 /// The camera's precomputed orthonormal frame, for generating rays quickly.
+///
+/// Directions are `forward + (x − w/2)·dx + (y − h/2)·dy`, offsets from the image centre:
+/// the centre ray is exactly `forward` and every offset is computed without cancellation.
+/// (The textbook `corner + x·dx` cancels near the centre once `tan(fov/2)` is large: at
+/// 179.9999° the centre ray was 2.5° off; tests/stability/camera.rs.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraFrame {
     origin: Vec3,
-    /// Direction through the image's top-left corner.
-    corner: Vec3,
+    /// The unit view direction, through the image centre.
+    forward: Vec3,
     /// Step in direction per pixel to the right.
     dx: Vec3,
     /// Step in direction per pixel downwards.
     dy: Vec3,
+    /// The image centre in pixels, `(w/2, h/2)`.
+    centre_x: f32,
+    /// See `centre_x`.
+    centre_y: f32,
 }
 
 impl Camera {
@@ -39,20 +48,20 @@ impl Camera {
         let forward = (self.look_at - self.position).try_normalize()?;
         let right = forward.cross(self.up).try_normalize()?;
         let up = right.cross(forward);
-        let half_h = (self.fov_y_degrees.to_radians() * 0.5).tan();
+        // In f64: in f32, half of 179.99998° rounds to above π/2 and its tangent is negative.
+        let half_h = ((self.fov_y_degrees as f64).to_radians() * 0.5).tan() as f32;
         if !(half_h.is_finite() && half_h > 0.0) || self.width == 0 || self.height == 0 {
             return None;
         }
-        let aspect = self.width as f32 / self.height as f32;
-        let half_w = half_h * aspect;
-        let dx = right * (2.0 * half_w / self.width as f32);
-        let dy = -up * (2.0 * half_h / self.height as f32);
-        let corner = forward - right * half_w + up * half_h;
+        // Per-pixel steps: 2 tan(fov/2) / h in both directions (square pixels).
+        let step = 2.0 * half_h / self.height as f32;
         Some(CameraFrame {
             origin: self.position,
-            corner,
-            dx,
-            dy,
+            forward,
+            dx: right * step,
+            dy: -up * step,
+            centre_x: self.width as f32 * 0.5,
+            centre_y: self.height as f32 * 0.5,
         })
     }
 }
@@ -63,15 +72,16 @@ impl CameraFrame {
     /// is a distance.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
-        let d = (self.corner + self.dx * x + self.dy * y).normalize();
-        Ray::new(self.origin, d)
+        Ray::new(self.origin, self.ray_unnormalized(x, y).dir.normalize())
     }
 
     /// As [`ray`](Self::ray) but without normalising the direction (`t` is then not a
     /// distance): cheaper, for renderers that normalise only at hits.
     #[inline]
     pub fn ray_unnormalized(&self, x: f32, y: f32) -> Ray {
-        Ray::new(self.origin, self.corner + self.dx * x + self.dy * y)
+        // `x − w/2` is exactly 0 at the centre and off by at most an ulp of w elsewhere.
+        let d = self.forward + self.dx * (x - self.centre_x) + self.dy * (y - self.centre_y);
+        Ray::new(self.origin, d)
     }
 
     /// The eye position.

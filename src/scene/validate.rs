@@ -125,6 +125,16 @@ pub(crate) fn camera(c: &Camera) -> Result<(), Issue> {
             "a vertical field of view in degrees in (0, 180), both ends excluded",
         ));
     }
+    // The camera frame's own condition (`Camera::frame`: tan(fov/2) a positive f32), so that
+    // a scene that validates always renders; it only rejects fields of view below 1e-43°.
+    let half_tan = ((fov as f64).to_radians() * 0.5).tan() as f32;
+    if !(half_tan > 0.0 && half_tan.is_finite()) {
+        return Err(Issue::new(
+            "camera.fov_y_degrees",
+            fov.to_string(),
+            "a vertical field of view of at least 1e-43 degrees (below that tan(fov/2) is 0 in f32 and there is no image plane)",
+        ));
+    }
     for (key, v) in [("camera.width", c.width), ("camera.height", c.height)] {
         if v == 0 {
             return Err(Issue::new(key, "0", "an image size of at least 1 pixel"));

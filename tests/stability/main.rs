@@ -18,3 +18,5 @@ mod degenerate;
 mod extreme;
 mod refraction;
 mod axis_parallel;
+mod camera;
+mod shading_normals;
