@@ -246,11 +246,19 @@ mod tests {
         // The same for other subnormal offsets and directions in the plane: never a hit, and
         // above all never one at infinity.
         for z in [1e-45f32, -1e-45, 3e-45, 1e-40, 0.0] {
-            for d in [Vec3::new(-1.0, 1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, -1.0, -0.0)] {
+            for d in [
+                Vec3::new(-1.0, 1.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, -1.0, -0.0),
+            ] {
                 for (x, y) in [(-1.25, -0.875), (0.0, 0.0), (1.0, 0.25), (0.3, -1.0)] {
                     let r = Ray::new(Vec3::new(x, y, z), d);
                     if let Some(h) = ShearedRay::new(&r).intersect(a, b, c) {
-                        assert!(h.t.is_finite() && h.u.is_finite() && h.v.is_finite(), "z = {z}, d = {d}: {h:?}");
+                        assert!(
+                            h.t.is_finite() && h.u.is_finite() && h.v.is_finite(),
+                            "z = {z}, d = {d}: {h:?}"
+                        );
                     }
                 }
             }

@@ -43,13 +43,18 @@ pub struct CameraFrame {
 
 impl Camera {
     /// The orthonormal frame; `None` if the camera is degenerate (look-at at the eye, up
-    /// parallel to the view direction, or non-finite values).
+    /// parallel to the view direction, a field of view outside (0, 180) or so small that
+    /// `tan(fov/2)` is 0 in f32, an empty image, or non-finite values).
     pub fn frame(&self) -> Option<CameraFrame> {
         let forward = (self.look_at - self.position).try_normalize()?;
         let right = forward.cross(self.up).try_normalize()?;
         let up = right.cross(forward);
-        // In f64: in f32, half of 179.99998° rounds to above π/2 and its tangent is negative.
-        let half_h = ((self.fov_y_degrees as f64).to_radians() * 0.5).tan() as f32;
+        let fov = self.fov_y_degrees;
+        if !(fov > 0.0 && fov < 180.0) {
+            return None;
+        }
+        // In f64, where the half angle of a field of view just below 180° stays below π/2.
+        let half_h = ((fov as f64).to_radians() * 0.5).tan() as f32;
         if !(half_h.is_finite() && half_h > 0.0) || self.width == 0 || self.height == 0 {
             return None;
         }

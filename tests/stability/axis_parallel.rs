@@ -39,11 +39,28 @@ fn lattice_boxes(s: f32) -> (TriMesh, Vec<(Vec3, Vec3)>) {
         let lo = [int(-8, 5), int(-8, 5), int(-8, 5)];
         let size = [int(1, 3), int(1, 3), int(1, 3)];
         let lo_v = Vec3::new(lo[0] as f32, lo[1] as f32, lo[2] as f32) * u;
-        let hi_v = Vec3::new((lo[0] + size[0]) as f32, (lo[1] + size[1]) as f32, (lo[2] + size[2]) as f32) * u;
+        let hi_v = Vec3::new(
+            (lo[0] + size[0]) as f32,
+            (lo[1] + size[1]) as f32,
+            (lo[2] + size[2]) as f32,
+        ) * u;
         m.append(&cuboid(lo_v, hi_v));
         boxes.push((lo_v, hi_v));
     }
     (m, boxes)
+}
+
+/// The neighbouring f32 above (`up`) or below `x` (`f32::next_up`/`next_down` need Rust
+/// 1.86; the crate supports 1.85).
+fn ulp_step(x: f32, up: bool) -> f32 {
+    if x == 0.0 {
+        let tiny = f32::from_bits(1);
+        return if up { tiny } else { -tiny };
+    }
+    // One more or one less in the magnitude's bits moves away from or towards zero.
+    let away = (x > 0.0) == up;
+    let b = x.to_bits();
+    f32::from_bits(if away { b + 1 } else { b - 1 })
 }
 
 /// Rays from lattice points (and from points one ulp off them in one coordinate) outside
@@ -63,9 +80,12 @@ fn lattice_rays(s: f32, boxes: &[(Vec3, Vec3)], n: usize) -> Vec<Ray> {
             // One ulp up or down in one coordinate: just inside or just outside a face plane.
             let k = (rng.next_u64() % 3) as usize;
             let up = rng.next_u64() % 2 == 0;
-            o[k] = if up { o[k].next_up() } else { o[k].next_down() };
+            o[k] = ulp_step(o[k], up);
         }
-        if boxes.iter().any(|(lo, hi)| o.cmpge(*lo).all() && o.cmple(*hi).all()) {
+        if boxes
+            .iter()
+            .any(|(lo, hi)| o.cmpge(*lo).all() && o.cmple(*hi).all())
+        {
             continue; // on or inside a box: that is case 1
         }
         let mut d = [0.0f32; 3];
@@ -83,7 +103,11 @@ fn lattice_rays(s: f32, boxes: &[(Vec3, Vec3)], n: usize) -> Vec<Ray> {
         if rng.next_u64() % 8 == 0 {
             // A tiny non-zero component instead of a zero one (1/d overflows f32).
             if let Some(c) = d.iter_mut().find(|c| **c == 0.0) {
-                *c = if rng.next_u64() % 2 == 0 { 1e-30 } else { -1e-30 };
+                *c = if rng.next_u64() % 2 == 0 {
+                    1e-30
+                } else {
+                    -1e-30
+                };
             }
         }
         rays.push(Ray::new(o, Vec3::from_array(d)));
@@ -152,13 +176,19 @@ fn naive_bvh2_misses(m: &TriMesh, rays: &[Ray], want: &[Option<Hit>]) -> usize {
             v2: m.positions[t[2] as usize].into(),
         })
         .collect();
-    let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(&tris, obvhs::BvhBuildParams::medium_build(), &mut Duration::default());
+    let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(
+        &tris,
+        obvhs::BvhBuildParams::medium_build(),
+        &mut Duration::default(),
+    );
     rays.iter()
         .zip(want)
         .filter(|(r, w)| {
             let mut hit = obvhs::ray::RayHit::none();
             let ray = obvhs::ray::Ray::new_inf(Vec3A::from(r.origin), Vec3A::from(r.dir));
-            let found = bvh.ray_traverse(ray, &mut hit, |r, id| tris[bvh.primitive_indices[id] as usize].intersect(r));
+            let found = bvh.ray_traverse(ray, &mut hit, |r, id| {
+                tris[bvh.primitive_indices[id] as usize].intersect(r)
+            });
             found != w.is_some()
         })
         .count()
@@ -175,7 +205,10 @@ fn axis_parallel_rays_agree_with_brute_force() {
         let brute = backends()[4].build(&g);
         let want: Vec<Option<Hit>> = rays.iter().map(|r| brute.intersect(r)).collect();
         let hits = want.iter().filter(|w| w.is_some()).count();
-        assert!(hits > RAYS / 10 && hits < RAYS, "the ray set must both hit and miss: {hits}");
+        assert!(
+            hits > RAYS / 10 && hits < RAYS,
+            "the ray set must both hit and miss: {hits}"
+        );
         let naive = naive_bvh2_misses(&m, &rays, &want);
         for b in backends() {
             let accel = b.build(&g);
@@ -202,13 +235,20 @@ fn axis_parallel_rays_agree_with_brute_force() {
                 // Embree handles the zero components: every disagreement is a ray through an
                 // edge or a vertex (lattice rays run along box edges and face diagonals),
                 // where its test is not watertight (case 2). Bounded above the measured worst.
-                let rays_off = got.iter().zip(&occ).zip(&want).zip(&rays).filter(|(((g, o), w), r)| {
-                    compare(&[**g], &[**o], &[**w], &[**r]).total() > 0
-                }).count();
-                assert_eq!(d.at_edges, rays_off, "{} at {s:e}: disagreements off edges: {d:?}", b.label);
+                let rays_off = got
+                    .iter()
+                    .zip(&occ)
+                    .zip(&want)
+                    .zip(&rays)
+                    .filter(|(((g, o), w), r)| compare(&[**g], &[**o], &[**w], &[**r]).total() > 0)
+                    .count();
+                assert_eq!(
+                    d.at_edges, rays_off,
+                    "{} at {s:e}: disagreements off edges: {d:?}",
+                    b.label
+                );
                 assert!(rays_off <= rays.len() / 10, "{} at {s:e}: {d:?}", b.label);
             }
         }
     }
 }
-

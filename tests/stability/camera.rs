@@ -24,16 +24,29 @@ use whitted::scene::{Attenuation, Camera, Scene};
 /// f32 and the largest below 180, where an f32 `tan(fov/2)` is 0 or negative.
 #[test]
 fn a_camera_that_validates_has_a_frame() {
-    for fov in [f32::from_bits(1), 1e-43, 1e-38, 1e-30, 179.99998, 180f32.next_down()] {
+    for fov in [
+        f32::from_bits(1),
+        1e-43,
+        1e-38,
+        1e-30,
+        179.99998,
+        f32::from_bits(180f32.to_bits() - 1),
+    ] {
         let sc = lit_plane(cam(fov, 4, 4));
         match sc.validate() {
             Ok(()) => {
-                assert!(sc.camera.frame().is_some(), "fov {fov} validates but has no frame");
+                assert!(
+                    sc.camera.frame().is_some(),
+                    "fov {fov} validates but has no frame"
+                );
                 assert_film_sane(&render_on(&sc, &backends()[2]), "obvhs-bvh2");
             }
             Err(e) => {
                 let e = e.to_string();
-                assert!(e.contains("camera.fov_y_degrees") && e.contains("1e-43"), "{e}");
+                assert!(
+                    e.contains("camera.fov_y_degrees") && e.contains("1e-43"),
+                    "{e}"
+                );
                 assert!(fov < 1e-42, "fov {fov} rejected: {e}");
             }
         }
@@ -41,7 +54,9 @@ fn a_camera_that_validates_has_a_frame() {
 }
 
 /// Fields of view from almost 0 to the largest f32 below 180.
-const FOVS: [f32; 12] = [1e-6, 1e-3, 0.5, 45.0, 90.0, 170.0, 179.0, 179.9, 179.99, 179.999, 179.9999, 179.99998];
+const FOVS: [f32; 12] = [
+    1e-6, 1e-3, 0.5, 45.0, 90.0, 170.0, 179.0, 179.9, 179.99, 179.999, 179.9999, 179.99998,
+];
 
 fn lit_plane(cam: Camera) -> Scene {
     let mut m = material("floor");
@@ -50,14 +65,27 @@ fn lit_plane(cam: Camera) -> Scene {
     m.shininess = 12.0;
     scene(
         cam,
-        vec![point_light(Vec3::new(0.5, -0.3, 2.0), 4.0, Attenuation::INVERSE_SQUARE)],
+        vec![point_light(
+            Vec3::new(0.5, -0.3, 2.0),
+            4.0,
+            Attenuation::INVERSE_SQUARE,
+        )],
         vec![m],
-        vec![quad("floor", Vec3::ZERO, Vec3::X * 1e4, Vec3::Y * 1e4, 0)],
+        // Half-size 20, not larger: a hit point reconstructed from barycentrics is good to
+        // ulps of the vertices, and 1e4-sized triangles would move it by 1e-3.
+        vec![quad("floor", Vec3::ZERO, Vec3::X * 20.0, Vec3::Y * 20.0, 0)],
     )
 }
 
 fn cam(fov: f32, w: u32, h: u32) -> Camera {
-    camera(Vec3::new(0.3, -2.0, 1.5), Vec3::new(0.1, 0.2, 0.0), Vec3::Z, fov, w, h)
+    camera(
+        Vec3::new(0.3, -2.0, 1.5),
+        Vec3::new(0.1, 0.2, 0.0),
+        Vec3::Z,
+        fov,
+        w,
+        h,
+    )
 }
 
 fn angle(a: Vec3, b: DVec3) -> f64 {
@@ -87,7 +115,9 @@ fn extreme_fields_of_view_give_accurate_frames() {
             // The direction is a sum of f32 vectors: a few ulps of 1 at the centre.
             let off = angle(centre, forward);
             if off > 1e-6 {
-                failures.push(format!("fov {fov} {w}x{h}: centre ray {off:e} rad off look_at"));
+                failures.push(format!(
+                    "fov {fov} {w}x{h}: centre ray {off:e} rad off look_at"
+                ));
             }
             // Middle of the top edge: fov/2 above the centre (vertical field of view), to
             // 1e-5 relative, or to 2e-7 rad absolute: an f32 direction with components of
@@ -96,11 +126,21 @@ fn extreme_fields_of_view_give_accurate_frames() {
             let top = angle(f.ray_unnormalized(cx, 0.0).dir, forward);
             let want = (fov as f64 / 2.0).to_radians();
             if (top - want).abs() > 1e-5 * want + 2e-7 {
-                failures.push(format!("fov {fov} {w}x{h}: top edge at {top} rad, want {want}"));
+                failures.push(format!(
+                    "fov {fov} {w}x{h}: top edge at {top} rad, want {want}"
+                ));
             }
         }
     }
-    report("8 camera frames", "fov 1e-6..179.99998°", "(camera)", 1.0, failures.len(), FOVS.len() * 4, &failures.join("; "));
+    report(
+        "8 camera frames",
+        "fov 1e-6..179.99998°",
+        "(camera)",
+        1.0,
+        failures.len(),
+        FOVS.len() * 4,
+        &failures.join("; "),
+    );
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
@@ -116,6 +156,15 @@ fn extreme_cameras_render_finite_images() {
                 assert_eq!(out.counts.camera, u64::from(w * h));
             }
         }
+        report(
+            "8 camera renders",
+            "fov 1e-6..179.99998°, 1x1..17x17",
+            b.label,
+            1.0,
+            0,
+            FOVS.len() * 4,
+            "renders with a non-finite or negative pixel",
+        );
     }
 }
 
@@ -125,22 +174,33 @@ fn extreme_cameras_render_finite_images() {
 #[test]
 fn one_pixel_wide_and_high_images_match_the_square_image() {
     const N: u32 = 41;
-    for fov in [1e-3, 45.0, 120.0] {
-        let square = render_on(&lit_plane(cam(fov, N, N)), &backends()[0]);
-        let column = render_on(&lit_plane(cam(fov, 1, N)), &backends()[0]);
-        // N×1: its vertical extent is one pixel, so tan(fov'/2) = tan(fov/2) / N.
-        let fov_row = (2.0 * ((fov as f64 / 2.0).to_radians().tan() / N as f64).atan()).to_degrees() as f32;
-        let row = render_on(&lit_plane(cam(fov_row, N, 1)), &backends()[0]);
-        let mut worst = 0.0f32;
-        for k in 0..N {
-            let (s_col, s_row) = (square.film.get(N / 2, k), square.film.get(k, N / 2));
-            for (a, b) in [(s_col, column.film.get(0, k)), (s_row, row.film.get(k, 0))] {
-                worst = worst.max((a - b).abs().max_element() / a.max_element().max(1e-20));
+    for b in backends() {
+        for fov in [1e-3, 45.0, 120.0] {
+            let square = render_on(&lit_plane(cam(fov, N, N)), &b);
+            let column = render_on(&lit_plane(cam(fov, 1, N)), &b);
+            // N×1: its vertical extent is one pixel, so tan(fov'/2) = tan(fov/2) / N.
+            let fov_row = (2.0 * ((fov as f64 / 2.0).to_radians().tan() / N as f64).atan())
+                .to_degrees() as f32;
+            let row = render_on(&lit_plane(cam(fov_row, N, 1)), &b);
+            let mut worst = 0.0f32;
+            for k in 0..N {
+                let (s_col, s_row) = (square.film.get(N / 2, k), square.film.get(k, N / 2));
+                for (x, y) in [(s_col, column.film.get(0, k)), (s_row, row.film.get(k, 0))] {
+                    worst = worst.max((x - y).abs().max_element() / x.max_element().max(1e-20));
+                }
             }
+            report(
+                "8 1xN images",
+                &format!("fov {fov}, N = {N}"),
+                b.label,
+                1.0,
+                usize::from(worst > 1e-4),
+                2 * N as usize,
+                &format!("largest relative difference {worst:e}"),
+            );
+            // The same rays up to the f32 rounding of the frame (and of fov' for the row): the
+            // hit points move by ulps, radiance by 1e-4 relative at most on this smooth plane.
+            assert!(worst <= 1e-4, "{} fov {fov}: {worst}", b.label);
         }
-        report("8 1xN images", &format!("fov {fov}, N = {N}"), "embree", 1.0, usize::from(worst > 1e-4), 2 * N as usize, &format!("largest relative difference {worst:e}"));
-        // The same rays up to the f32 rounding of the frame (and of fov' for the row): the
-        // hit points move by ulps, radiance by 1e-4 relative at most on this smooth plane.
-        assert!(worst <= 1e-4, "fov {fov}: {worst}");
     }
 }

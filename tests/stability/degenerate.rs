@@ -134,7 +134,11 @@ fn soup_rays(m: &TriMesh, s: f32, n: usize, seed: u64) -> Vec<Ray> {
                 let t = m.triangles[i % m.triangles.len()];
                 let [a, b, c] = t.map(|k| m.positions[k as usize]);
                 let (u, v) = (rng.next_f32(), rng.next_f32());
-                let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+                let (u, v) = if u + v > 1.0 {
+                    (1.0 - u, 1.0 - v)
+                } else {
+                    (u, v)
+                };
                 a + (b - a) * u + (c - a) * v
             };
             Ray::new(o, target - o)
@@ -151,7 +155,7 @@ fn bad_hit(m: &TriMesh, zero_area: &[bool], r: &Ray, h: &Hit) -> Option<String> 
         Some(format!("t {} out of range", h.t))
     } else if !(h.u >= -tol && h.v >= -tol && h.u + h.v <= 1.0 + tol) {
         Some(format!("barycentrics ({}, {})", h.u, h.v))
-    } else if !((h.normal.length() - 1.0).abs() <= 1e-5) {
+    } else if !h.normal.is_finite() || (h.normal.length() - 1.0).abs() > 1e-5 {
         Some(format!("normal {}", h.normal))
     } else if zero_area[h.prim_id as usize] {
         Some(format!("hit zero-area triangle {}", h.prim_id))
@@ -174,9 +178,19 @@ fn same_bits(a: &[Option<Hit>], b: &[Option<Hit>]) -> bool {
     a.iter().zip(b).all(|(x, y)| match (x, y) {
         (None, None) => true,
         (Some(x), Some(y)) => {
-            (x.t.to_bits(), x.u.to_bits(), x.v.to_bits(), x.prim_id, x.geom_id)
-                == (y.t.to_bits(), y.u.to_bits(), y.v.to_bits(), y.prim_id, y.geom_id)
-                && x.normal.to_array().map(f32::to_bits) == y.normal.to_array().map(f32::to_bits)
+            (
+                x.t.to_bits(),
+                x.u.to_bits(),
+                x.v.to_bits(),
+                x.prim_id,
+                x.geom_id,
+            ) == (
+                y.t.to_bits(),
+                y.u.to_bits(),
+                y.v.to_bits(),
+                y.prim_id,
+                y.geom_id,
+            ) && x.normal.to_array().map(f32::to_bits) == y.normal.to_array().map(f32::to_bits)
         }
         _ => false,
     })
@@ -235,7 +249,11 @@ fn degenerate_triangles_give_well_formed_deterministic_hits() {
                 ),
             );
             assert_eq!(bad, 0, "{} at {s:e}: malformed hits", b.label);
-            assert!(deterministic, "{} at {s:e}: answers change between queries or builds", b.label);
+            assert!(
+                deterministic,
+                "{} at {s:e}: answers change between queries or builds",
+                b.label
+            );
             assert!(hit_count > rays.len() / 2, "{hit_count}");
             if b.watertight() {
                 assert_eq!(disagree, 0, "{} at {s:e}", b.label);
@@ -262,7 +280,9 @@ fn seam_of_duplicated_vertices_is_watertight() {
         let g = [geometry("soup", &soup.mesh)];
         let (a, b_) = soup.seam;
         let mut rng = SplitMix64(2);
-        let targets: Vec<Vec3> = (1..512).map(|k| a + (b_ - a) * (k as f32 / 512.0)).collect();
+        let targets: Vec<Vec3> = (1..512)
+            .map(|k| a + (b_ - a) * (k as f32 / 512.0))
+            .collect();
         let origins: Vec<Vec3> = targets
             .iter()
             .map(|t| *t + rng.direction() * 2.0 * s)
@@ -274,13 +294,25 @@ fn seam_of_duplicated_vertices_is_watertight() {
                 .zip(&origins)
                 .filter(|(t, o)| accel.intersect(&Ray::new(**o, **t - **o)).is_none())
                 .count();
-            report("4 degenerate edges", "duplicated-vertex seam", b.label, s, misses, targets.len(), "misses");
+            report(
+                "4 degenerate edges",
+                "duplicated-vertex seam",
+                b.label,
+                s,
+                misses,
+                targets.len(),
+                "misses",
+            );
             if b.watertight() {
                 assert_eq!(misses, 0, "{} at {s:e}", b.label);
             } else {
                 // Embree is not watertight at shared edges (case 2); bounded above the
                 // measured worst (docs/stability.md).
-                assert!(misses <= targets.len() / 4, "{} at {s:e}: {misses}", b.label);
+                assert!(
+                    misses <= targets.len() / 4,
+                    "{} at {s:e}: {misses}",
+                    b.label
+                );
             }
         }
     }
@@ -331,9 +363,21 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
         let brute = query(backends()[4].build(&g).as_ref(), &rays).0;
         for b in backends() {
             let hits = query(b.build(&g).as_ref(), &rays).0;
-            let misses = hits.iter().zip(&inside).filter(|(h, i)| h.is_none() && **i).count();
-            let phantoms = hits.iter().zip(&inside).filter(|(h, i)| h.is_some() && !**i).count();
-            let vs_brute = hits.iter().zip(&brute).filter(|(h, w)| h.is_some() != w.is_some()).count();
+            let misses = hits
+                .iter()
+                .zip(&inside)
+                .filter(|(h, i)| h.is_none() && **i)
+                .count();
+            let phantoms = hits
+                .iter()
+                .zip(&inside)
+                .filter(|(h, i)| h.is_some() && !**i)
+                .count();
+            let vs_brute = hits
+                .iter()
+                .zip(&brute)
+                .filter(|(h, w)| h.is_some() != w.is_some())
+                .count();
             report(
                 "4 needle edge",
                 "shared needle edge (1e6:1)",
@@ -347,7 +391,11 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
                 assert_eq!(vs_brute, 0, "{} at {s:e}", b.label);
             }
             // Measured worst: 39 of 257 (Embree), 13 (ours); bound a fifth of the rays.
-            assert!(misses <= rays.len() / 5, "{} at {s:e}: {misses} misses", b.label);
+            assert!(
+                misses <= rays.len() / 5,
+                "{} at {s:e}: {misses} misses",
+                b.label
+            );
         }
     }
 }
@@ -366,8 +414,17 @@ fn a_mesh_of_only_zero_area_triangles_is_never_hit() {
         for b in backends() {
             let accel = b.build(&g);
             let (hits, occ) = query(accel.as_ref(), &rays);
-            let n = hits.iter().filter(|h| h.is_some()).count() + occ.iter().filter(|o| **o).count();
-            report("4 degenerate", "only zero-area triangles", b.label, s, n, 2 * rays.len(), "hits");
+            let n =
+                hits.iter().filter(|h| h.is_some()).count() + occ.iter().filter(|o| **o).count();
+            report(
+                "4 degenerate",
+                "only zero-area triangles",
+                b.label,
+                s,
+                n,
+                2 * rays.len(),
+                "hits",
+            );
             assert_eq!(n, 0, "{} at {s:e}", b.label);
             assert_eq!(accel.stats().triangles, 3);
         }
@@ -390,13 +447,37 @@ fn soup_scene(s: f32) -> Scene {
     glass.ior = 1.5;
     let centre = Vec3::new(0.3, -0.2, 0.1) * s;
     let mut sc = scene(
-        camera(centre + Vec3::new(0.2, -0.3, 2.5) * s, centre, Vec3::Y, 55.0, 48, 48),
-        vec![point_light(centre + Vec3::new(1.0, 1.0, 3.0) * s, s * s, Attenuation::INVERSE_SQUARE)],
+        camera(
+            centre + Vec3::new(0.2, -0.3, 2.5) * s,
+            centre,
+            Vec3::Y,
+            55.0,
+            48,
+            48,
+        ),
+        vec![point_light(
+            centre + Vec3::new(1.0, 1.0, 3.0) * s,
+            s * s,
+            Attenuation::INVERSE_SQUARE,
+        )],
         vec![matte, mirror, glass],
         vec![
             scene_mesh("soup matte", &m, 0),
-            scene_mesh("soup mirror", &placed(&m, glam::Quat::IDENTITY, 1.0, Vec3::new(0.0, 0.0, -0.05) * s), 1),
-            scene_mesh("soup glass", &placed(&m, glam::Quat::IDENTITY, 1.0, Vec3::new(0.0, 0.0, 0.05) * s), 2),
+            scene_mesh(
+                "soup mirror",
+                &placed(
+                    &m,
+                    glam::Quat::IDENTITY,
+                    1.0,
+                    Vec3::new(0.0, 0.0, -0.05) * s,
+                ),
+                1,
+            ),
+            scene_mesh(
+                "soup glass",
+                &placed(&m, glam::Quat::IDENTITY, 1.0, Vec3::new(0.0, 0.0, 0.05) * s),
+                2,
+            ),
         ],
     );
     sc.ambient = Vec3::splat(0.1);
@@ -455,14 +536,22 @@ fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
         let n = tilt() * Vec3::Z;
         let sc = scene(
             camera(c + (n * 2.0 + u / s * 0.3) * s, c, v, 40.0, 48, 48),
-            vec![point_light(c + (n * 3.0 - u / s) * s, s * s, Attenuation::INVERSE_SQUARE)],
+            vec![point_light(
+                c + (n * 3.0 - u / s) * s,
+                s * s,
+                Attenuation::INVERSE_SQUARE,
+            )],
             vec![red, green],
             vec![quad("red", c, u, v, 0), quad("green", c, u, v, 1)],
         );
         for b in backends() {
             let out = render_on(&sc, &b);
             let again = render_on(&sc, &b);
-            assert_eq!(out.film.rgb, again.film.rgb, "{}: z-fighting is not deterministic", b.label);
+            assert_eq!(
+                out.film.rgb, again.film.rgb,
+                "{}: z-fighting is not deterministic",
+                b.label
+            );
             let (mut seen, mut acne, mut mixed, mut green_px) = (0, 0, 0, 0);
             for px in &out.film.rgb {
                 if *px == Vec3::ZERO {
@@ -487,7 +576,12 @@ fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
                 &format!("unlit {acne}, mixed colour {mixed}; second copy shown in {green_px}"),
             );
             // The quad (half-size s, seen from 2 s with a 40° field) fills the whole image.
-            assert_eq!(seen, out.film.rgb.len(), "{} at {s:e}: {acne} unlit pixels", b.label);
+            assert_eq!(
+                seen,
+                out.film.rgb.len(),
+                "{} at {s:e}: {acne} unlit pixels",
+                b.label
+            );
             assert_eq!(mixed, 0);
             if b.label == "brute" {
                 assert_eq!(green_px, 0, "brute force keeps the first of tied triangles");
@@ -495,4 +589,3 @@ fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
         }
     }
 }
-

@@ -47,7 +47,10 @@ fn specular_lobe_is_finite_for_extreme_exponents_and_negative_bases() {
         for &v in &views {
             for model in [ShadingModel::Phong, ShadingModel::Blinn] {
                 let x = specular_lobe(model, n, l, v, n.dot(l), shininess);
-                assert!(x.is_finite() && (0.0..=1.0).contains(&x), "{model:?} n={shininess} v={v}: {x}");
+                assert!(
+                    x.is_finite() && (0.0..=1.0).contains(&x),
+                    "{model:?} n={shininess} v={v}: {x}"
+                );
                 if shininess == 0.0 {
                     // (R·V)^0 = 1 everywhere, as powf(0, 0) = 1: a constant lobe.
                     assert_eq!(x, 1.0);
@@ -61,7 +64,15 @@ fn specular_lobe_is_finite_for_extreme_exponents_and_negative_bases() {
     }
     // Fractional exponents of the negative bases: NaN for the naive power.
     assert!(naive_nan >= 6, "{naive_nan}");
-    report("5 lobe", "(R·V)^n, n in {0..1e6}", "(shading)", 1.0, 0, 6 * views.len() * 2, &format!("naive powf NaN {naive_nan}"));
+    report(
+        "5 lobe",
+        "(R·V)^n, n in {0..1e6}",
+        "(shading)",
+        1.0,
+        0,
+        6 * views.len() * 2,
+        &format!("naive powf NaN {naive_nan}"),
+    );
 }
 
 /// A Phong-only plane (k_s = 1, k_d = 0) under an inverse-square light, rendered with
@@ -113,10 +124,21 @@ fn extreme_shininess_renders_the_analytic_lobe() {
                 };
                 if !ok {
                     bad += 1;
-                    eprintln!("  {} n={shininess} px {i}: {got:e} vs {want:e} (R·V {base})", b.label);
+                    eprintln!(
+                        "  {} n={shininess} px {i}: {got:e} vs {want:e} (R·V {base})",
+                        b.label
+                    );
                 }
             }
-            report("5 shininess", &format!("Phong plane, n = {shininess:e}"), b.label, 1.0, bad, rays.len(), "pixels off the analytic lobe");
+            report(
+                "5 shininess",
+                &format!("Phong plane, n = {shininess:e}"),
+                b.label,
+                1.0,
+                bad,
+                rays.len(),
+                "pixels off the analytic lobe",
+            );
             assert_eq!(bad, 0, "{} n={shininess}", b.label);
         }
     }
@@ -129,7 +151,14 @@ fn light_on_surface_scene(d: f32, att: Attenuation) -> Scene {
     m.kd = 1.0;
     let target = Vec3::new(0.25, 0.5, 0.0);
     scene(
-        camera(target + Vec3::new(0.0, -1.0, 1.0), target, Vec3::Z, 1e-3, 1, 1),
+        camera(
+            target + Vec3::new(0.0, -1.0, 1.0),
+            target,
+            Vec3::Z,
+            1e-3,
+            1,
+            1,
+        ),
         vec![point_light(target + Vec3::Z * d, 2.0, att)],
         vec![m],
         vec![quad("floor", Vec3::ZERO, Vec3::X * 4.0, Vec3::Y * 4.0, 0)],
@@ -189,7 +218,11 @@ fn attenuation_as_the_light_reaches_the_surface() {
             let out = render_on(&light_on_surface_scene(d, clamped), &b);
             assert_film_sane(&out, b.label);
             assert_eq!(out.counts.nonfinite, 0);
-            assert!(out.film.rgb[0].x <= 2.0 * (1.0 + 1e-6), "d={d:e}: {}", out.film.rgb[0].x);
+            assert!(
+                out.film.rgb[0].x <= 2.0 * (1.0 + 1e-6),
+                "d={d:e}: {}",
+                out.film.rgb[0].x
+            );
         }
         report(
             "5 attenuation d→0",
@@ -217,7 +250,15 @@ fn a_light_far_away_still_lights_the_surface() {
             assert_film_sane(&out, b.label);
             let got = out.film.rgb[0].x;
             // k_d I N·L = 1 · 2 · 0.8, to f32 rounding of O(1) factors.
-            report("5 far light", &format!("light {far:e} away"), b.label, 1.0, usize::from((got - 1.6).abs() > 1e-5), 1, &format!("radiance {got}"));
+            report(
+                "5 far light",
+                &format!("light {far:e} away"),
+                b.label,
+                1.0,
+                usize::from((got - 1.6).abs() > 1e-5),
+                1,
+                &format!("radiance {got}"),
+            );
             assert!((got - 1.6).abs() <= 1e-5, "{} at {far:e}: {got}", b.label);
         }
     }
@@ -285,7 +326,11 @@ fn light_at_the_shading_point_gives_a_finite_film() {
                 camera(Vec3::new(0.0, -s, s), Vec3::ZERO, Vec3::Z, 90.0, 33, 33),
                 vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
                 vec![m],
-                vec![scene_mesh("floor", &whitted::procedural::grid(2).transformed(s, Vec3::ZERO), 0)],
+                vec![scene_mesh(
+                    "floor",
+                    &whitted::procedural::grid(2).transformed(s, Vec3::ZERO),
+                    0,
+                )],
             );
             for b in backends() {
                 let out = render_on(&sc, &b);
@@ -297,7 +342,10 @@ fn light_at_the_shading_point_gives_a_finite_film() {
                     s,
                     0,
                     out.film.rgb.len(),
-                    &format!("non-finite pixels; saturated contributions {}", out.counts.nonfinite),
+                    &format!(
+                        "non-finite pixels; saturated contributions {}",
+                        out.counts.nonfinite
+                    ),
                 );
             }
         }
@@ -323,10 +371,25 @@ fn lit_scene(intensity: f32) -> Scene {
         scene_mesh("sphere", &m, mat)
     };
     let mut sc = scene(
-        camera(Vec3::new(0.0, -4.0, 2.0), Vec3::new(0.0, 0.0, 0.6), Vec3::Z, 50.0, 40, 30),
+        camera(
+            Vec3::new(0.0, -4.0, 2.0),
+            Vec3::new(0.0, 0.0, 0.6),
+            Vec3::Z,
+            50.0,
+            40,
+            30,
+        ),
         vec![
-            point_light(Vec3::new(2.0, -2.0, 4.0), intensity, Attenuation::INVERSE_SQUARE),
-            point_light(Vec3::new(-3.0, -1.0, 3.0), intensity, Attenuation::default()),
+            point_light(
+                Vec3::new(2.0, -2.0, 4.0),
+                intensity,
+                Attenuation::INVERSE_SQUARE,
+            ),
+            point_light(
+                Vec3::new(-3.0, -1.0, 3.0),
+                intensity,
+                Attenuation::default(),
+            ),
         ],
         vec![floor, shiny, glass],
         vec![
@@ -346,7 +409,11 @@ fn huge_and_tiny_intensities_stay_finite_and_linear() {
     for b in backends() {
         let base = render_on(&lit_scene(1.0), &b);
         assert_film_sane(&base, b.label);
-        let max = base.film.rgb.iter().fold(0.0f32, |m, c| m.max(c.max_element()));
+        let max = base
+            .film
+            .rgb
+            .iter()
+            .fold(0.0f32, |m, c| m.max(c.max_element()));
         let mut off = 0;
         for k in [1e-30f32, 1e30] {
             let out = render_on(&lit_scene(k), &b);
@@ -375,7 +442,10 @@ fn huge_and_tiny_intensities_stay_finite_and_linear() {
             1.0,
             off,
             2 * 3 * base.film.rgb.len(),
-            &format!("channels off exact scaling; 3e38 saturated {} contributions", out.counts.nonfinite),
+            &format!(
+                "channels off exact scaling; 3e38 saturated {} contributions",
+                out.counts.nonfinite
+            ),
         );
         assert_eq!(off, 0, "{}", b.label);
     }

@@ -72,7 +72,14 @@ impl Plane {
         let mesh = placed(&grid(8), self.rot, 2.0 * s, self.centre);
         let mut sc = scene(
             // A 1×1 image with a tiny field of view: its one ray goes at `target`.
-            camera(eye, self.target, self.normal + self.tangent * 0.1, 1e-3, 1, 1),
+            camera(
+                eye,
+                self.target,
+                self.normal + self.tangent * 0.1,
+                1e-3,
+                1,
+                1,
+            ),
             // I = s²: radiance of order 1 at distance s.
             vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
             vec![m],
@@ -141,11 +148,13 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
                         (Some(g), Some(w)) => {
                             let dt = ((g.t - w.t) as f64 * ray.dir.as_dvec3().length()).abs();
                             worst = worst.max(dt / along);
-                            if dt > along {
+                            if dt > along && b.watertight() {
+                                failures[k as usize] += 1;
                                 eprintln!(
                                     "  {} s={s:e} tilted={tilted} N·D=1e-{k}: t {} vs brute {} (|Δ| {dt:e} > {along:e})",
                                     b.label, g.t, w.t
                                 );
+                            } else if dt > along {
                                 failures[k as usize] += 1;
                             }
                             // Shading at the hit the backend reported is the analytic Lambert,
@@ -173,10 +182,12 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
                         // 2 s from the centre, so brute force always hits; a miss is a leak
                         // through the plane (and a hit where brute force misses, a phantom).
                         (g, w) => {
-                            eprintln!(
-                                "  {} s={s:e} tilted={tilted} N·D=1e-{k}: hit {g:?} vs brute {w:?}",
-                                b.label
-                            );
+                            if b.watertight() {
+                                eprintln!(
+                                    "  {} s={s:e} tilted={tilted} N·D=1e-{k}: hit {g:?} vs brute {w:?}",
+                                    b.label
+                                );
+                            }
                             failures[k as usize] += 1;
                         }
                     }
@@ -242,8 +253,8 @@ fn light_sweeping_down_to_the_surface_plane_gives_continuous_radiance() {
             // Viewed from 45° on the far side, so that the Phong lobe sees the light's mirror.
             let eye = plane.target - (plane.tangent - plane.normal) * s;
             let l0 = 1.0; // k_d I / R² at normal incidence, R = s
-            // Position uncertainty over the light distance, times the largest derivative of
-            // the model with respect to direction (k_d + k_s n = 5).
+                          // Position uncertainty over the light distance, times the largest derivative of
+                          // the model with respect to direction (k_d + k_s n = 5).
             let tol_abs = 5.0 * l0 * uncertainty(s) / s as f64 * 4.0;
             for b in backends() {
                 let mut failures = 0;
@@ -289,7 +300,11 @@ fn light_sweeping_down_to_the_surface_plane_gives_continuous_radiance() {
                 }
                 report(
                     "3 grazing light",
-                    if tilted { "tilted plane, φ→0, below" } else { "z=const plane, φ→0, below" },
+                    if tilted {
+                        "tilted plane, φ→0, below"
+                    } else {
+                        "z=const plane, φ→0, below"
+                    },
                     b.label,
                     s,
                     failures,
@@ -327,9 +342,17 @@ fn light_exactly_in_the_surface_plane_contributes_exactly_nothing() {
             m.shininess = 0.5;
             let mut sc = scene(
                 camera(Vec3::new(0.0, -s, s), Vec3::ZERO, Vec3::Z, 60.0, 16, 16),
-                vec![point_light(Vec3::new(0.25, 0.5, 0.0) * s, s * s, Attenuation::INVERSE_SQUARE)],
+                vec![point_light(
+                    Vec3::new(0.25, 0.5, 0.0) * s,
+                    s * s,
+                    Attenuation::INVERSE_SQUARE,
+                )],
                 vec![m],
-                vec![scene_mesh("plane", &grid(4).transformed(4.0 * s, Vec3::ZERO), 0)],
+                vec![scene_mesh(
+                    "plane",
+                    &grid(4).transformed(4.0 * s, Vec3::ZERO),
+                    0,
+                )],
             );
             sc.render.model = model;
             for b in backends() {
@@ -367,7 +390,11 @@ fn image_of_a_plane_up_to_the_horizon_is_finite() {
         let eye = up * 0.01 * s;
         let mut sc = scene(
             camera(eye, eye + fwd - up * 0.02, up, 20.0, 48, 48),
-            vec![point_light(eye + (up + fwd) * s, s * s, Attenuation::INVERSE_SQUARE)],
+            vec![point_light(
+                eye + (up + fwd) * s,
+                s * s,
+                Attenuation::INVERSE_SQUARE,
+            )],
             vec![m],
             vec![scene_mesh("plane", &mesh, 0)],
         );
@@ -378,7 +405,11 @@ fn image_of_a_plane_up_to_the_horizon_is_finite() {
             assert_eq!(out.counts.nonfinite, 0, "{}", b.label);
             // The horizon is in the picture: some rows hit the plane, some miss it.
             let black = out.film.rgb.iter().filter(|c| **c == Vec3::ZERO).count();
-            assert!(black > 0 && black < out.film.rgb.len(), "{} {black}", b.label);
+            assert!(
+                black > 0 && black < out.film.rgb.len(),
+                "{} {black}",
+                b.label
+            );
         }
     }
 }

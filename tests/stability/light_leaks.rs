@@ -11,7 +11,11 @@
 //! can pass between two triangles that share an edge or a vertex. Embree's triangle test is
 //! not watertight at exact edges and vertices, not even with `RTC_SCENE_FLAG_ROBUST` (a known
 //! Embree limitation, see DESIGN.md): its leaks are measured, reported and bounded here so
-//! that a regression still fails.
+//! that a regression still fails. The fan shows why for the default test: it evaluates a
+//! shared edge differently in the two triangles unless both list the same first corner. A
+//! fan whose triangles all start at the centre never leaks on its spokes; the same fan with
+//! the centre as second corner leaks on 17% of them. ROBUST fixes edges but still loses some
+//! rays at vertices shared by six triangles.
 //!
 //! What the tests assert: rays aimed at the shared edges and vertices of a triangle fan and of
 //! a closed tessellated box always hit (zero misses for the watertight backends, bounded for
@@ -117,7 +121,11 @@ fn check_leaks(case: &str, subject: &str, b: &Backend, s: f32, l: Leaks) {
         assert_eq!(leaks, 0, "{subject} at {s:e}: {} leaks: {l:?}", b.label);
     } else {
         let bound = embree_bound(b, 2 * l.rays);
-        assert!(leaks <= bound, "{subject} at {s:e}: {} leaks {leaks} > bound {bound}: {l:?}", b.label);
+        assert!(
+            leaks <= bound,
+            "{subject} at {s:e}: {} leaks {leaks} > bound {bound}: {l:?}",
+            b.label
+        );
     }
 }
 
@@ -223,7 +231,10 @@ fn closed_box_with_the_light_outside_stays_dark_inside() {
                 Attenuation::INVERSE_SQUARE,
             )],
             vec![wall, glow],
-            vec![scene_mesh("box", &inner, 0), scene_mesh("outside", &outer, 1)],
+            vec![
+                scene_mesh("box", &inner, 0),
+                scene_mesh("outside", &outer, 1),
+            ],
         );
         sc.render.max_depth = 0;
         sc.validate().unwrap();

@@ -2,21 +2,24 @@
 //! backend (Embree with and without `RTC_SCENE_FLAG_ROBUST`, obvhs BVH2 and CWBVH, brute
 //! force) and, where coordinates matter, at magnitudes 1e0, 1e2, 1e4 and 1e6.
 //!
-//! Every module's docs say what goes wrong in a naive ray tracer and what its tests assert.
+//! Cases and modules: 1 `self_intersection`, 2 `light_leaks`, 3 `grazing`, 4 `degenerate`,
+//! 5 `extreme`, 6 `refraction`, 7 `axis_parallel`, 8 `camera`, 9 `shading_normals`; shared
+//! helpers in `support` (and `tests/common`). Every module's docs say what goes wrong in a
+//! naive ray tracer and what its tests assert.
 //! The measured failure counts are printed as `[stability] ...` lines
-//! (`cargo test --release --test stability -- --nocapture`) and tabulated in
+//! (`cargo test --release --test stability -- --nocapture --test-threads=1`) and tabulated in
 //! `docs/stability.md`.
 
 #[path = "../common/mod.rs"]
 mod common;
 mod support;
 
-mod self_intersection;
-mod light_leaks;
-mod grazing;
-mod degenerate;
-mod extreme;
-mod refraction;
 mod axis_parallel;
 mod camera;
+mod degenerate;
+mod extreme;
+mod grazing;
+mod light_leaks;
+mod refraction;
+mod self_intersection;
 mod shading_normals;

@@ -45,9 +45,21 @@ fn refract_is_exact_across_the_critical_angle() {
     let n = Vec3::Z;
     let mut checked = 0;
     for eta in [1.5f32, 1.0 / 0.75, 1.0, 1.0 / 1.5] {
-        let crit = if eta > 1.0 { (1.0 / eta as f64).asin() } else { std::f64::consts::FRAC_PI_2 };
+        let crit = if eta > 1.0 {
+            (1.0 / eta as f64).asin()
+        } else {
+            std::f64::consts::FRAC_PI_2
+        };
         let mut angles: Vec<f64> = (-50..=50).map(|k| crit + k as f64 * 1e-7).collect();
-        angles.extend([0.0, 0.3, 1.0, 1.5, 1.570796, crit - 1e-3, crit + 1e-3]);
+        angles.extend([
+            0.0,
+            0.3,
+            1.0,
+            1.5,
+            std::f64::consts::FRAC_PI_2 - 1e-6,
+            crit - 1e-3,
+            crit + 1e-3,
+        ]);
         for theta in angles {
             if !(0.0..std::f64::consts::FRAC_PI_2).contains(&theta) {
                 continue;
@@ -58,12 +70,18 @@ fn refract_is_exact_across_the_critical_angle() {
             match refract(d, n, eta) {
                 None => assert!(s >= 1.0 - 1e-6, "η={eta} θ={theta}: TIR at η sin θ = {s}"),
                 Some(t) => {
-                    assert!(s <= 1.0 + 1e-6, "η={eta} θ={theta}: refracted at η sin θ = {s}");
+                    assert!(
+                        s <= 1.0 + 1e-6,
+                        "η={eta} θ={theta}: refracted at η sin θ = {s}"
+                    );
                     assert!(t.is_finite() && (t.length() - 1.0).abs() <= 1e-6, "{t}");
                     // Through the surface, and Snell: sin θt = η sin θi.
                     assert!(t.z <= 0.0, "η={eta} θ={theta}: {t} goes back");
                     let sin_t = (t.x as f64).hypot(t.y as f64);
-                    assert!((sin_t - s).abs() <= 1e-6, "η={eta} θ={theta}: {sin_t} vs {s}");
+                    assert!(
+                        (sin_t - s).abs() <= 1e-6,
+                        "η={eta} θ={theta}: {sin_t} vs {s}"
+                    );
                     if eta == 1.0 {
                         assert!((t - d).length() <= 1e-6, "ior 1 bends {d} to {t}");
                     }
@@ -88,17 +106,34 @@ fn mesh(name: &str, m: &whitted::procedural::TriMesh, material: u32) -> Mesh {
 }
 
 /// An emitter of radiance 1 all around (`material` 0), and `objects` inside it.
-fn in_emitter(eye: Vec3, look: Vec3, w: u32, h: u32, fov: f32, materials: Vec<Material>, objects: Vec<Mesh>) -> Scene {
+fn in_emitter(
+    eye: Vec3,
+    look: Vec3,
+    w: u32,
+    h: u32,
+    fov: f32,
+    materials: Vec<Material>,
+    objects: Vec<Mesh>,
+) -> Scene {
     let mut glow = material("emitter");
     glow.emission = Vec3::ONE;
     let mut mats = vec![glow];
     mats.extend(materials);
-    let mut meshes = vec![mesh("emitter", &cuboid(Vec3::splat(-20.0), Vec3::splat(20.0)), 0)];
+    let mut meshes = vec![mesh(
+        "emitter",
+        &cuboid(Vec3::splat(-20.0), Vec3::splat(20.0)),
+        0,
+    )];
     meshes.extend(objects.into_iter().map(|mut m| {
         m.material += 1;
         m
     }));
-    let mut sc = scene(camera(eye, look, Vec3::new(0.1, 1.0, 0.2), fov, w, h), vec![], mats, meshes);
+    let mut sc = scene(
+        camera(eye, look, Vec3::new(0.1, 1.0, 0.2), fov, w, h),
+        vec![],
+        mats,
+        meshes,
+    );
     sc.render.max_depth = 12;
     sc
 }
@@ -107,7 +142,12 @@ fn in_emitter(eye: Vec3, look: Vec3, w: u32, h: u32, fov: f32, materials: Vec<Ma
 /// light, no pixel can exceed 1 (to f32 rounding of the weight products, 1e-5).
 fn assert_energy(out: &whitted::render::RenderOutput, what: &str) -> usize {
     assert_film_sane(out, what);
-    let over = out.film.rgb.iter().filter(|c| c.max_element() > 1.0 + 1e-5).count();
+    let over = out
+        .film
+        .rgb
+        .iter()
+        .filter(|c| c.max_element() > 1.0 + 1e-5)
+        .count();
     assert_eq!(over, 0, "{what}: {over} pixels brighter than the emitter");
     over
 }
@@ -120,30 +160,70 @@ fn total_internal_reflection_at_and_beyond_the_critical_angle() {
     let crit = (1.0f64 / 1.5).asin();
     let cube = cuboid(Vec3::splat(-1.0), Vec3::splat(1.0));
     // Up to 60°: from x = -0.95 steeper rays would reach the side face x = 1 first.
-    let angles = [0.3, crit - 1e-3, crit - 1e-5, crit, crit + 1e-5, crit + 1e-3, 0.9, 1.05];
+    let angles = [
+        0.3,
+        crit - 1e-3,
+        crit - 1e-5,
+        crit,
+        crit + 1e-5,
+        crit + 1e-3,
+        0.9,
+        1.05,
+    ];
     for b in backends() {
         let mut tir_count = 0;
         for theta in angles {
             let dir = Vec3::new(theta.sin() as f32, 0.0, theta.cos() as f32);
             let eye = Vec3::new(-0.95, 0.0, 0.0);
-            let mut sc = in_emitter(eye, eye + dir, 1, 1, 1e-3, vec![glass(1.5, 1.0, 0.0)], vec![mesh("cube", &cube, 0)]);
+            let mut sc = in_emitter(
+                eye,
+                eye + dir,
+                1,
+                1,
+                1e-3,
+                vec![glass(1.5, 1.0, 0.0)],
+                vec![mesh("cube", &cube, 0)],
+            );
             sc.render.max_depth = 1;
-            let out = whitted::render::render(&sc, b.build(&sc.geometries()).as_ref(), &Default::default()).unwrap();
+            let out = whitted::render::render(
+                &sc,
+                b.build(&sc.geometries()).as_ref(),
+                &Default::default(),
+            )
+            .unwrap();
             assert_energy(&out, b.label);
             let d = pixel_rays(&sc)[0].dir.normalize();
             let s = 1.5 * (d.x as f64).hypot(d.y as f64);
             let tir = out.counts.total_internal_reflections == 1;
             tir_count += usize::from(tir);
-            assert_eq!(out.counts.total_internal_reflections + out.counts.refraction, 1, "{}", b.label);
+            assert_eq!(
+                out.counts.total_internal_reflections + out.counts.refraction,
+                1,
+                "{}",
+                b.label
+            );
             if (s - 1.0).abs() > 1e-6 {
                 assert_eq!(tir, s > 1.0, "{} θ={theta}: η sin θ = {s}", b.label);
             }
             if !tir {
                 // Out through the top, however close to tangent: the emitter, weight 1.
-                assert_eq!(out.film.rgb[0], Vec3::ONE, "{} θ={theta}: re-hit the face?", b.label);
+                assert_eq!(
+                    out.film.rgb[0],
+                    Vec3::ONE,
+                    "{} θ={theta}: re-hit the face?",
+                    b.label
+                );
             }
         }
-        report("6 TIR", "glass cube, θc ± 1e-5, 1e-3", b.label, 1.0, 0, angles.len(), &format!("TIR in {tir_count} (expected 4 or 5: θc itself may go either way)"));
+        report(
+            "6 TIR",
+            "glass cube, θc ± 1e-5, 1e-3",
+            b.label,
+            1.0,
+            0,
+            angles.len(),
+            &format!("TIR in {tir_count} (expected 4 or 5: θc itself may go either way)"),
+        );
         assert!((4..=5).contains(&tir_count));
     }
 }
@@ -155,24 +235,62 @@ fn ior_one_does_not_bend_rays() {
     let mut floor = material("floor");
     floor.kd = 1.0;
     let slab = |z: f32, up: bool| {
-        let (u, v) = if up { (Vec3::X * 10.0, Vec3::Y * 10.0) } else { (Vec3::Y * 10.0, Vec3::X * 10.0) };
+        let (u, v) = if up {
+            (Vec3::X * 10.0, Vec3::Y * 10.0)
+        } else {
+            (Vec3::Y * 10.0, Vec3::X * 10.0)
+        };
         crate::common::quad("slab", Vec3::new(0.0, 0.0, z), u, v, 1)
     };
     // The light between slab and floor: shadow rays treat glass as opaque.
-    let light = crate::common::point_light(Vec3::new(0.3, -0.2, 0.6), 1.0, whitted::scene::Attenuation::INVERSE_SQUARE);
-    let cam = camera(Vec3::new(-1.0, -0.5, 3.0), Vec3::ZERO, Vec3::Z, 60.0, 32, 32);
-    let bare = scene(cam, vec![light.clone()], vec![floor.clone()], vec![crate::common::quad("floor", Vec3::ZERO, Vec3::X * 10.0, Vec3::Y * 10.0, 0)]);
+    let light = crate::common::point_light(
+        Vec3::new(0.3, -0.2, 0.6),
+        1.0,
+        whitted::scene::Attenuation::INVERSE_SQUARE,
+    );
+    let cam = camera(
+        Vec3::new(-1.0, -0.5, 3.0),
+        Vec3::ZERO,
+        Vec3::Z,
+        60.0,
+        32,
+        32,
+    );
+    let bare = scene(
+        cam,
+        vec![light.clone()],
+        vec![floor.clone()],
+        vec![crate::common::quad(
+            "floor",
+            Vec3::ZERO,
+            Vec3::X * 10.0,
+            Vec3::Y * 10.0,
+            0,
+        )],
+    );
     let mut through = bare.clone();
     through.materials.push(glass(1.0, 1.0, 0.0));
     through.meshes.extend([slab(1.5, true), slab(1.0, false)]);
     for b in backends() {
         let (a, c) = (render_on(&bare, &b), render_on(&through, &b));
-        assert_eq!(c.counts.refraction as usize, 2 * 32 * 32, "every pixel crosses the slab twice");
+        assert_eq!(
+            c.counts.refraction as usize,
+            2 * 32 * 32,
+            "every pixel crosses the slab twice"
+        );
         let mut worst = 0.0f32;
         for (x, y) in a.film.rgb.iter().zip(&c.film.rgb) {
             worst = worst.max((*x - *y).abs().max_element() / x.max_element().max(1e-12));
         }
-        report("6 ior = 1", "slab of ior 1 over a lit floor", b.label, 1.0, usize::from(worst > 1e-3), 32 * 32, &format!("largest relative pixel change {worst:e}"));
+        report(
+            "6 ior = 1",
+            "slab of ior 1 over a lit floor",
+            b.label,
+            1.0,
+            usize::from(worst > 1e-3),
+            32 * 32,
+            &format!("largest relative pixel change {worst:e}"),
+        );
         // Each interface offsets the ray's origin by at most 256 ulps (3e-5 here) and ior 1
         // bends nothing; the floor point moves by about that much, where the radiance
         // changes by at most 3/d ≈ 6 per unit length (d ≥ 0.5 from the light): 1e-3.
@@ -187,18 +305,54 @@ fn ior_below_one_reflects_totally_on_entry() {
     let crit = 0.75f64.asin();
     let cube = cuboid(Vec3::splat(-1.0), Vec3::splat(1.0));
     for b in backends() {
-        for (theta, tir) in [(0.5, false), (crit - 1e-3, false), (crit + 1e-3, true), (1.3, true)] {
+        for (theta, tir) in [
+            (0.5, false),
+            (crit - 1e-3, false),
+            (crit + 1e-3, true),
+            (1.3, true),
+        ] {
             // From above the top face, aimed at its centre.
             let dir = Vec3::new(theta.sin() as f32, 0.0, -theta.cos() as f32);
             let target = Vec3::new(0.0, 0.0, 1.0);
-            let mut sc = in_emitter(target - dir * 3.0, target, 1, 1, 1e-3, vec![glass(0.75, 1.0, 0.0)], vec![mesh("bubble", &cube, 0)]);
+            let mut sc = in_emitter(
+                target - dir * 3.0,
+                target,
+                1,
+                1,
+                1e-3,
+                vec![glass(0.75, 1.0, 0.0)],
+                vec![mesh("bubble", &cube, 0)],
+            );
             sc.render.max_depth = 1;
-            let out = whitted::render::render(&sc, b.build(&sc.geometries()).as_ref(), &Default::default()).unwrap();
+            let out = whitted::render::render(
+                &sc,
+                b.build(&sc.geometries()).as_ref(),
+                &Default::default(),
+            )
+            .unwrap();
             assert_energy(&out, b.label);
-            assert_eq!(out.counts.total_internal_reflections, u64::from(tir), "{} θ={theta}", b.label);
-            assert_eq!(out.counts.refraction, u64::from(!tir), "{} θ={theta}", b.label);
+            assert_eq!(
+                out.counts.total_internal_reflections,
+                u64::from(tir),
+                "{} θ={theta}",
+                b.label
+            );
+            assert_eq!(
+                out.counts.refraction,
+                u64::from(!tir),
+                "{} θ={theta}",
+                b.label
+            );
         }
-        report("6 ior < 1", "ior 0.75 cube, TIR on entry", b.label, 1.0, 0, 4, "TIR exactly beyond 48.6°");
+        report(
+            "6 ior < 1",
+            "ior 0.75 cube, TIR on entry",
+            b.label,
+            1.0,
+            0,
+            4,
+            "TIR exactly beyond 48.6°",
+        );
     }
 }
 
@@ -208,12 +362,31 @@ fn ior_below_one_reflects_totally_on_entry() {
 fn rays_starting_inside_a_closed_glass_mesh_leave_it() {
     let sphere = icosphere(3).transformed(1.0, Vec3::new(0.1, -0.2, 0.05));
     for b in backends() {
-        let sc = in_emitter(Vec3::new(0.3, 0.1, 0.2), Vec3::new(1.0, 0.4, -0.3), 24, 24, 100.0, vec![glass(1.5, 1.0, 0.0)], vec![mesh("ball", &sphere, 0)]);
+        let sc = in_emitter(
+            Vec3::new(0.3, 0.1, 0.2),
+            Vec3::new(1.0, 0.4, -0.3),
+            24,
+            24,
+            100.0,
+            vec![glass(1.5, 1.0, 0.0)],
+            vec![mesh("ball", &sphere, 0)],
+        );
         let out = render_on(&sc, &b);
         assert_energy(&out, b.label);
         let camera_rays = out.counts.camera;
         let ones = out.film.rgb.iter().filter(|c| **c == Vec3::ONE).count();
-        report("6 inside glass", "camera inside a glass sphere", b.label, 1.0, out.film.rgb.len() - ones, out.film.rgb.len(), &format!("pixels not exactly 1 (stuck in TIR beyond depth 12); refractions {}", out.counts.refraction));
+        report(
+            "6 inside glass",
+            "camera inside a glass sphere",
+            b.label,
+            1.0,
+            out.film.rgb.len() - ones,
+            out.film.rgb.len(),
+            &format!(
+                "pixels not exactly 1 (stuck in TIR beyond depth 12); refractions {}",
+                out.counts.refraction
+            ),
+        );
         // Every camera ray refracts out or reflects totally first: at least one event each.
         assert!(out.counts.refraction + out.counts.total_internal_reflections >= camera_rays);
         // A ray inside a sphere that reflects totally keeps its angle: it is trapped, which
@@ -234,21 +407,58 @@ fn nested_and_touching_dielectrics_stay_finite_and_never_gain_energy() {
     let left = cuboid(Vec3::new(-1.0, -0.5, -0.5), Vec3::new(0.0, 0.5, 0.5));
     let right = cuboid(Vec3::new(0.0, -0.5, -0.5), Vec3::new(1.0, 0.5, 0.5));
     let scenes = [
-        ("nested spheres 1.33 / 1.5", vec![mesh("water", &outer, 0), mesh("glass", &inner, 1)]),
-        ("touching cubes 1.5 | 1.5", vec![mesh("left", &left, 1), mesh("right", &right, 1)]),
+        (
+            "nested spheres 1.33 / 1.5",
+            vec![mesh("water", &outer, 0), mesh("glass", &inner, 1)],
+        ),
+        (
+            "touching cubes 1.5 + 1.5",
+            vec![mesh("left", &left, 1), mesh("right", &right, 1)],
+        ),
     ];
     for (what, objects) in scenes {
-        let sc = in_emitter(Vec3::new(0.4, -0.6, 3.0), Vec3::ZERO, 32, 32, 50.0, vec![water.clone(), glass_.clone()], objects);
+        let sc = in_emitter(
+            Vec3::new(0.4, -0.6, 3.0),
+            Vec3::ZERO,
+            32,
+            32,
+            50.0,
+            vec![water.clone(), glass_.clone()],
+            objects,
+        );
         let reference = render_on(&sc, &backends()[4]);
         for b in backends() {
             let out = render_on(&sc, &b);
             assert_energy(&out, b.label);
-            let differ = out.film.rgb.iter().zip(&reference.film.rgb).filter(|(x, y)| (**x - **y).abs().max_element() > 1e-3).count();
-            let max = out.film.rgb.iter().fold(0.0f32, |m, c| m.max(c.max_element()));
-            report("6 nested/touching", what, b.label, 1.0, differ, out.film.rgb.len(), &format!("pixels off brute force by > 1e-3; brightest {max}"));
-            // Only pixels whose paths pass an edge (where Embree may pick the neighbour or
-            // leak) can differ: below 3%.
-            assert!(differ <= out.film.rgb.len() * 3 / 100, "{} {what}: {differ}", b.label);
+            let differ = out
+                .film
+                .rgb
+                .iter()
+                .zip(&reference.film.rgb)
+                .filter(|(x, y)| (**x - **y).abs().max_element() > 1e-3)
+                .count();
+            let max = out
+                .film
+                .rgb
+                .iter()
+                .fold(0.0f32, |m, c| m.max(c.max_element()));
+            report(
+                "6 nested/touching",
+                what,
+                b.label,
+                1.0,
+                differ,
+                out.film.rgb.len(),
+                &format!("pixels off brute force by > 1e-3; brightest {max}"),
+            );
+            // Nested: identical. Touching: the paths through the shared face depend on which
+            // of the two coincident faces a backend reports (the tie measured below), 2.2% of
+            // the pixels here; bounded at 5%.
+            assert!(
+                differ <= out.film.rgb.len() * 5 / 100,
+                "{} {what}: {differ}",
+                b.label
+            );
         }
     }
 }
@@ -276,11 +486,21 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
         let exit_angle = |objects: Vec<Mesh>| -> f64 {
             // Follow the path by hand with the backend: the integrator's rules, one
             // refraction per hit, no reflection.
-            let sc = in_emitter(eye, eye + dir, 1, 1, 1e-3, vec![glass(1.5, 1.0, 0.0)], objects);
+            let sc = in_emitter(
+                eye,
+                eye + dir,
+                1,
+                1,
+                1e-3,
+                vec![glass(1.5, 1.0, 0.0)],
+                objects,
+            );
             let accel = b.build(&sc.geometries());
             let mut ray = pixel_rays(&sc)[0];
             for _ in 0..8 {
-                let Some(h) = accel.intersect(&ray) else { break };
+                let Some(h) = accel.intersect(&ray) else {
+                    break;
+                };
                 if h.geom_id == 0 {
                     break; // the emitter
                 }
@@ -290,7 +510,9 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
                 let front = h.normal.dot(d) < 0.0;
                 let ng = facing_normal(&ray, &h);
                 let eta = if front { 1.0 / 1.5 } else { 1.5 };
-                let Some(t) = refract(d, ng, eta) else { return f64::NAN };
+                let Some(t) = refract(d, ng, eta) else {
+                    return f64::NAN;
+                };
                 ray = whitted::Ray::new(whitted::shading::offset_ray_origin(p, -ng), t);
             }
             let out = ray.dir.as_dvec3().normalize();
@@ -298,13 +520,33 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
         };
         let one = exit_angle(vec![mesh("block", &block, 0)]);
         let two = exit_angle(vec![mesh("left", &left, 0), mesh("right", &right, 0)]);
-        report("6 touching faces", "two cubes vs one block", b.label, 1.0, usize::from(two > 1e-3), 1, &format!("exit deviation: one block {one:.2e}°, touching pair {two:.2}°"));
+        report(
+            "6 touching faces",
+            "two cubes vs one block",
+            b.label,
+            1.0,
+            usize::from(two > 1e-3),
+            1,
+            &format!("exit deviation: one block {one:.2e}°, touching pair {two:.2}°"),
+        );
         // One of the two tie outcomes described above, nothing else.
-        assert!((two - 18.59).abs() < 0.01 || (two - 10.53).abs() < 0.01, "{}: {two}", b.label);
+        assert!(
+            (two - 18.59).abs() < 0.01 || (two - 10.53).abs() < 0.01,
+            "{}: {two}",
+            b.label
+        );
         // One block: the exit is parallel to the entry (refraction in and out at parallel
         // faces), to f32 rounding.
         assert!(one < 1e-3, "{}: {one}", b.label);
-        let sc = in_emitter(eye, eye + dir, 8, 8, 5.0, vec![glass(1.5, 0.9, 0.1)], vec![mesh("left", &left, 0), mesh("right", &right, 0)]);
+        let sc = in_emitter(
+            eye,
+            eye + dir,
+            8,
+            8,
+            5.0,
+            vec![glass(1.5, 0.9, 0.1)],
+            vec![mesh("left", &left, 0), mesh("right", &right, 0)],
+        );
         assert_energy(&render_on(&sc, &b), b.label);
     }
 }

@@ -68,9 +68,17 @@ impl SelfHits {
 /// face, a ray into the open half-space of that face cannot meet the mesh again, and a ray
 /// into the sphere must leave through another triangle.
 fn meshes(s: f32) -> [(&'static str, TriMesh, bool); 2] {
-    let sphere = placed(&icosphere(3), glam::Quat::IDENTITY, s, Vec3::new(0.6, -0.4, 0.3) * s);
+    let sphere = placed(
+        &icosphere(3),
+        glam::Quat::IDENTITY,
+        s,
+        Vec3::new(0.6, -0.4, 0.3) * s,
+    );
     let plane = placed(&grid(16), tilt(), s, Vec3::new(0.3, 0.5, -0.2) * s);
-    [("icosphere(3)", sphere, true), ("tilted grid(16)", plane, false)]
+    [
+        ("icosphere(3)", sphere, true),
+        ("tilted grid(16)", plane, false),
+    ]
 }
 
 /// Shoots `n` rays from outside at random points of `m`, and from each hit spawns a shadow
@@ -97,7 +105,11 @@ fn count_self_hits(
         // A random point of a random triangle, seen from a random point 1.5 diagonals away.
         let t = m.triangles[(rng.next_u64() % m.triangles.len() as u64) as usize];
         let (a, b) = (rng.next_f32(), rng.next_f32());
-        let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+        let (a, b) = if a + b > 1.0 {
+            (1.0 - a, 1.0 - b)
+        } else {
+            (a, b)
+        };
         let [p0, p1, p2] = t.map(|i| m.positions[i as usize]);
         let target = p0 + (p1 - p0) * a + (p2 - p0) * b;
         let eye = centre + rng.direction() * 1.5 * radius;
@@ -157,8 +169,10 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
             let g = [geometry(name, &m)];
             for b in backends() {
                 let accel = b.build(&g);
-                let ours = count_self_hits(accel.as_ref(), &m, closed, s, Offset::Whitted, POINTS, 7);
-                let naive = count_self_hits(accel.as_ref(), &m, closed, s, Offset::Fixed, POINTS, 7);
+                let ours =
+                    count_self_hits(accel.as_ref(), &m, closed, s, Offset::Whitted, POINTS, 7);
+                let naive =
+                    count_self_hits(accel.as_ref(), &m, closed, s, Offset::Fixed, POINTS, 7);
                 report(
                     "1 self-intersection",
                     name,
@@ -178,7 +192,11 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
                     ),
                 );
                 // Nearly every aimed ray hits (a few graze the silhouette and miss).
-                assert!(ours.points > POINTS * 9 / 10, "{name} {}: {ours:?}", b.label);
+                assert!(
+                    ours.points > POINTS * 9 / 10,
+                    "{name} {}: {ours:?}",
+                    b.label
+                );
                 assert_eq!(
                     ours.total(),
                     0,
@@ -268,7 +286,11 @@ fn no_shadow_acne_on_unoccluded_lit_surfaces() {
                         naive_acne += 1;
                     }
                 }
-                let name = if sphere { "icosphere(3) image" } else { "tilted grid image" };
+                let name = if sphere {
+                    "icosphere(3) image"
+                } else {
+                    "tilted grid image"
+                };
                 report(
                     "1 shadow acne",
                     name,
@@ -279,7 +301,11 @@ fn no_shadow_acne_on_unoccluded_lit_surfaces() {
                     &format!("falsely shadowed pixels; fixed 1e-4 epsilon: {naive_acne}"),
                 );
                 assert!(lit > 1000, "{name}: only {lit} lit pixels");
-                assert_eq!(acne, 0, "{name} at {s:e} on {}: {acne} acne pixels", b.label);
+                assert_eq!(
+                    acne, 0,
+                    "{name} at {s:e} on {}: {acne} acne pixels",
+                    b.label
+                );
             }
         }
     }

@@ -31,7 +31,8 @@ use whitted::shading::reflect;
 fn interpolated(m: &Mesh, h: &whitted::Hit) -> Vec3 {
     let nrm = m.normals.as_ref().unwrap();
     let [i0, i1, i2] = m.triangles[h.prim_id as usize];
-    (nrm[i0 as usize] * (1.0 - h.u - h.v) + nrm[i1 as usize] * h.u + nrm[i2 as usize] * h.v).normalize_or_zero()
+    (nrm[i0 as usize] * (1.0 - h.u - h.v) + nrm[i1 as usize] * h.u + nrm[i2 as usize] * h.v)
+        .normalize_or_zero()
 }
 
 /// A plane z = 0 (scaled by `s`) whose vertex normals lean towards -y, some of them below
@@ -54,7 +55,14 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
         m.shininess = 4.0;
         let light = Vec3::new(0.0, -2.0, -0.3) * s;
         let sc = scene(
-            camera(Vec3::new(0.2, 0.3, 2.5) * s, Vec3::ZERO, Vec3::Y, 40.0, 32, 32),
+            camera(
+                Vec3::new(0.2, 0.3, 2.5) * s,
+                Vec3::ZERO,
+                Vec3::Y,
+                40.0,
+                32,
+                32,
+            ),
             vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
             vec![m],
             vec![Mesh {
@@ -82,8 +90,19 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
                     }
                 }
             }
-            report("9 light from behind", "bent normals, light below", b.label, s, lit, rays.len(), &format!("pixels lit through the surface; naive N_s-only: {naive}"));
-            assert!(naive > rays.len() / 4, "the test must be able to fail: {naive}");
+            report(
+                "9 light from behind",
+                "bent normals, light below",
+                b.label,
+                s,
+                lit,
+                rays.len(),
+                &format!("pixels lit through the surface; naive N_s-only: {naive}"),
+            );
+            assert!(
+                naive > rays.len() / 4,
+                "the test must be able to fail: {naive}"
+            );
             assert_eq!(lit, 0, "{} at {s:e}", b.label);
         }
     }
@@ -160,7 +179,8 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
             let mesh = &sc.meshes[0];
             for b in backends() {
                 let accel = b.build(&sc.geometries());
-                let out = whitted::render::render(&sc, accel.as_ref(), &Default::default()).unwrap();
+                let out =
+                    whitted::render::render(&sc, accel.as_ref(), &Default::default()).unwrap();
                 assert_film_sane(&out, b.label);
                 let mut hits = vec![None; rays.len()];
                 accel.intersect_batch(&rays, &mut hits, whitted::Coherence::Coherent);
@@ -192,7 +212,11 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
                 }
                 let what = format!(
                     "coarse sphere, {}, light {}",
-                    if perturbed { "normals ±100°" } else { "smooth" },
+                    if perturbed {
+                        "normals ±100°"
+                    } else {
+                        "smooth"
+                    },
                     if off_axis { "40° off" } else { "at eye" }
                 );
                 report(
@@ -211,7 +235,10 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
                     assert_eq!(terminator, 0, "{} at {s:e} ({what})", b.label);
                 }
                 if perturbed {
-                    assert!(naive > 0, "the perturbed normals must trouble a naive tracer");
+                    assert!(
+                        naive > 0,
+                        "the perturbed normals must trouble a naive tracer"
+                    );
                 }
             }
         }
@@ -231,10 +258,21 @@ fn mirror_with_bent_normals_reflects_away_from_the_surface() {
         let mut sphere = coarse_sphere(s, true);
         sphere.material = 0;
         let centre = Vec3::new(0.3, -0.2, 0.1) * s;
-        let mut room = scene_mesh("emitter", &whitted::procedural::cuboid(Vec3::splat(-10.0 * s), Vec3::splat(10.0 * s)), 1);
+        let mut room = scene_mesh(
+            "emitter",
+            &whitted::procedural::cuboid(Vec3::splat(-10.0 * s), Vec3::splat(10.0 * s)),
+            1,
+        );
         room.normals = None;
         let sc = scene(
-            camera(centre + Vec3::new(0.4, -2.5, 1.2) * s, centre, Vec3::Z, 50.0, 48, 48),
+            camera(
+                centre + Vec3::new(0.4, -2.5, 1.2) * s,
+                centre,
+                Vec3::Z,
+                50.0,
+                48,
+                48,
+            ),
             vec![],
             vec![mirror, glow],
             vec![sphere, room],
@@ -249,18 +287,32 @@ fn mirror_with_bent_normals_reflects_away_from_the_surface() {
             accel.intersect_batch(&rays, &mut hits, whitted::Coherence::Coherent);
             let (mut seen, mut wrong, mut naive) = (0, 0, 0);
             for (i, (r, h)) in rays.iter().zip(&hits).enumerate() {
-                let Some(h) = h.filter(|h| h.geom_id == 0) else { continue };
+                let Some(h) = h.filter(|h| h.geom_id == 0) else {
+                    continue;
+                };
                 seen += 1;
                 if out.film.rgb[i] != Vec3::splat(0.8) {
                     wrong += 1;
                 }
                 let n = interpolated(mesh, &h);
-                let n = if n.dot(facing_normal(r, &h)) < 0.0 { -n } else { n };
+                let n = if n.dot(facing_normal(r, &h)) < 0.0 {
+                    -n
+                } else {
+                    n
+                };
                 if reflect(r.dir.normalize(), n).dot(facing_normal(r, &h)) <= 0.0 {
                     naive += 1;
                 }
             }
-            report("9 mirror speckles", "mirror sphere, normals ±100°", b.label, s, wrong, seen, &format!("pixels not exactly k_r·E; naive reflections into the surface: {naive}"));
+            report(
+                "9 mirror speckles",
+                "mirror sphere, normals ±100°",
+                b.label,
+                s,
+                wrong,
+                seen,
+                &format!("pixels not exactly k_r·E; naive reflections into the surface: {naive}"),
+            );
             assert!(seen > 500 && naive > 0, "{seen} {naive}");
             assert_eq!(wrong, 0, "{} at {s:e}", b.label);
         }

@@ -73,7 +73,15 @@ pub fn backends() -> [Backend; 5] {
 
 /// One line of the count report, in a fixed format that `docs/stability.md` quotes:
 /// `[stability] case | subject | backend | scale | failures/total | note`.
-pub fn report(case: &str, subject: &str, backend: &str, scale: f32, failures: usize, total: usize, note: &str) {
+pub fn report(
+    case: &str,
+    subject: &str,
+    backend: &str,
+    scale: f32,
+    failures: usize,
+    total: usize,
+    note: &str,
+) {
     eprintln!(
         "[stability] {case:<22} | {subject:<26} | {backend:<13} | {scale:>5.0e} | {failures:>6}/{total:<6} | {note}"
     );
