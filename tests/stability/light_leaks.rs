@@ -92,7 +92,7 @@ fn aim(
 
 /// Regression bounds for Embree, which is not watertight at exact edges and vertices:
 /// fractions of the aimed rays above the worst case measured over all meshes and scales
-/// (docs/stability.md), so that only a real regression fails. Default Embree: worst 21%
+/// (docs/stability.md), so that only a real regression fails. Default Embree: worst 20%
 /// (the fan with the centre as second corner), bound 25%. Robust: worst 0.1% (vertices of
 /// the tilted grid), bound 1%.
 fn embree_bound(b: &Backend, rays: usize) -> usize {
