@@ -329,3 +329,105 @@ fn build_reports_time_memory_bounds_and_settings() {
     assert!(s.flags().robust && s.build_quality() == BuildQuality::High);
     assert!(s.device().info().version.starts_with('4'));
 }
+
+/// An allocation failure inside Embree's BVH build reaches the caller of `commit` as a typed
+/// error (the device's memory limit refuses the build's allocations, as a real out-of-memory
+/// would).
+#[test]
+fn errors_during_commit_are_typed() {
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    let m = icosphere(5);
+    b.attach_triangle_mesh("sphere", &m.positions, &m.triangles)
+        .unwrap();
+    // The buffers are allocated; the BVH is not.
+    device.set_memory_limit(Some(device.memory_bytes() as u64 + 4096));
+    match b.commit() {
+        Err(Error::Embree {
+            code: ErrorCode::OutOfMemory,
+            call,
+            ..
+        }) => assert_eq!(call, "rtcCommitScene"),
+        Err(e) => panic!("expected out of memory from the commit, got {e}"),
+        Ok(_) => panic!("the commit should not fit in 4 KiB"),
+    }
+    // The device stays usable.
+    device.set_memory_limit(None);
+    let mut b = SceneBuilder::new(&device).unwrap();
+    b.attach_triangle_mesh("sphere", &m.positions, &m.triangles)
+        .unwrap();
+    assert!(b.commit().is_ok());
+}
+
+/// A limit below the vertex buffer fails at the buffer call, before any commit. (Embree
+/// 4.3.3 leaks a device reference on this path, inside the library: scripts/memcheck skips
+/// this one test and says so.)
+#[test]
+fn allocation_failure_at_attach_is_typed() {
+    let device = Device::new().unwrap();
+    let m = icosphere(5);
+    device.set_memory_limit(Some(device.memory_bytes() as u64 + 100));
+    let mut b = SceneBuilder::new(&device).unwrap();
+    match b.attach_triangle_mesh("sphere", &m.positions, &m.triangles) {
+        Err(Error::Embree {
+            code: ErrorCode::OutOfMemory,
+            call,
+            ..
+        }) => assert!(call.starts_with("rtcSetNewGeometryBuffer")),
+        other => panic!("expected out of memory, got {other:?}"),
+    }
+    device.set_memory_limit(None);
+    assert!(b
+        .attach_triangle_mesh("sphere", &m.positions, &m.triangles)
+        .is_ok());
+}
+
+/// Devices, builders, committed scenes and geometries may be dropped in any order: each holds
+/// what it needs (run under valgrind by scripts/memcheck to see no use after free).
+#[test]
+fn drop_orders_are_sound() {
+    let m = icosphere(2);
+    let r = Ray::new(Vec3::new(0.0, 0.0, -3.0), Vec3::Z);
+    // Device first, then use the builder and the scene.
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    drop(device);
+    b.attach_triangle_mesh("a", &m.positions, &m.triangles)
+        .unwrap();
+    let s = b.commit().unwrap();
+    assert!(s.intersect(&r).is_some());
+    drop(s);
+    // A builder with geometries dropped without committing, device still alive.
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    b.attach_triangle_mesh("a", &m.positions, &m.triangles)
+        .unwrap();
+    drop(b);
+    // Several scenes on one device, dropped in every order relative to the device.
+    let mk = |d: &Device| {
+        let mut b = SceneBuilder::new(d).unwrap();
+        b.attach_triangle_mesh("a", &m.positions, &m.triangles)
+            .unwrap();
+        b.commit().unwrap()
+    };
+    let (s1, s2, s3) = (mk(&device), mk(&device), mk(&device));
+    drop(s2);
+    drop(device);
+    assert!(s1.intersect(&r).is_some() && s3.occluded(&r));
+    drop(s1);
+    let device2 = s3.device().clone();
+    drop(s3);
+    assert!(SceneBuilder::new(&device2).is_ok());
+    // Scenes moved to other threads and dropped there.
+    let device = Device::new().unwrap();
+    let scenes: Vec<_> = (0..4).map(|_| mk(&device)).collect();
+    drop(device);
+    std::thread::scope(|t| {
+        for s in scenes {
+            t.spawn(move || {
+                assert!(s.intersect(&r).is_some());
+                drop(s);
+            });
+        }
+    });
+}

@@ -1,12 +1,12 @@
 //! `whitted info`: what a scene holds and which effects rendering it would simulate.
 
-use super::load_scene;
+use super::{load_scene, Overrides};
 use std::path::Path;
 use std::process::ExitCode;
 use whitted::integrator::Effects;
 
-pub fn run(path: Option<&Path>) -> anyhow::Result<ExitCode> {
-    let (scene, load_time, _) = load_scene(path)?;
+pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCode> {
+    let (scene, load_time, _) = load_scene(path, overrides)?;
     let c = &scene.camera;
     println!(
         "scene: {}",

@@ -24,6 +24,8 @@ enum Command {
     Info {
         /// The scene file; the built-in scene when omitted.
         scene: Option<PathBuf>,
+        #[command(flatten)]
+        overrides: Overrides,
     },
 }
 
@@ -57,6 +59,15 @@ pub struct Overrides {
     /// Image height (with --width).
     #[arg(long, requires = "width")]
     pub height: Option<u32>,
+    /// Largest scene, OBJ or MTL file to read, in bytes (default 512 MiB).
+    #[arg(long)]
+    pub max_file_size: Option<u64>,
+    /// Most triangles over all meshes (default 50 million).
+    #[arg(long)]
+    pub max_triangles: Option<u64>,
+    /// Most camera samples, width × height × spp (default 2^33).
+    #[arg(long)]
+    pub max_samples: Option<u64>,
 }
 
 fn parse_quality(s: &str) -> Result<EmbreeQuality, String> {
@@ -84,6 +95,16 @@ fn parse_preset(s: &str) -> Result<ObvhsPreset, String> {
 }
 
 impl Overrides {
+    /// The resource caps, defaults raised (or lowered) by the flags.
+    pub fn limits(&self) -> whitted::scene::Limits {
+        let d = whitted::scene::Limits::default();
+        whitted::scene::Limits {
+            max_file_bytes: self.max_file_size.unwrap_or(d.max_file_bytes),
+            max_triangles: self.max_triangles.unwrap_or(d.max_triangles),
+            max_samples: self.max_samples.unwrap_or(d.max_samples),
+        }
+    }
+
     /// Applies the overrides to a loaded scene.
     pub fn apply(&self, scene: &mut whitted::scene::Scene) {
         let r = &mut scene.render;
@@ -139,19 +160,19 @@ pub struct RenderArgs {
     pub overrides: Overrides,
 }
 
-/// Loads a scene file, or the built-in scene; prints load warnings to stderr.
+/// Loads a scene file (or the built-in scene), prints load warnings to stderr, applies the
+/// overrides and validates the result against the limits.
 pub fn load_scene(
     path: Option<&std::path::Path>,
+    overrides: &Overrides,
 ) -> anyhow::Result<(whitted::scene::Scene, std::time::Duration, String)> {
+    use anyhow::Context;
     let t0 = std::time::Instant::now();
-    match path {
-        None => Ok((
-            whitted::scene::default_scene(),
-            t0.elapsed(),
-            "default".into(),
-        )),
+    let limits = overrides.limits();
+    let (mut scene, name) = match path {
+        None => (whitted::scene::default_scene(), "default".to_string()),
         Some(p) => {
-            let loaded = whitted::scene::load(p)?;
+            let loaded = whitted::scene::load_with_limits(p, &limits)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }
@@ -159,15 +180,20 @@ pub fn load_scene(
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scene".into());
-            Ok((loaded.scene, t0.elapsed(), name))
+            (loaded.scene, name)
         }
-    }
+    };
+    overrides.apply(&mut scene);
+    scene
+        .validate_with(&limits)
+        .context("the scene with the command-line settings is not valid")?;
+    Ok((scene, t0.elapsed(), name))
 }
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => render::run(args),
-        Command::Info { scene } => info::run(scene.as_deref()),
+        Command::Info { scene, overrides } => info::run(scene.as_deref(), &overrides),
     }
 }

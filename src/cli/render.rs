@@ -3,17 +3,33 @@
 use super::{load_scene, RenderArgs};
 use anyhow::Context;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use whitted::render::{render, RenderOptions};
 
+/// Set by the Ctrl-C handler; the renderer starts no new tile once it is set.
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+/// The exit status of an interrupted render (128 + SIGINT, as shells report it).
+const INTERRUPTED: i32 = 130;
+
+/// `out.png` → `out.partial.png`.
+fn partial_path(output: &Path) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = output
+        .extension()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    output.with_file_name(format!("{stem}.partial.{ext}"))
+}
+
 pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
-    let (mut scene, load_time, name) = load_scene(args.scene.as_deref())?;
-    args.overrides.apply(&mut scene);
-    scene
-        .validate()
-        .context("the scene with the command-line overrides is not valid")?;
+    let (mut scene, load_time, name) = load_scene(args.scene.as_deref(), &args.overrides)?;
     if let Some(e) = args.exposure {
         scene.render.exposure = e;
     }
@@ -62,15 +78,43 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
             b.set_position(done as u64);
         }
     };
+    // Ctrl-C: finish the tiles in flight, start no new ones, write what is done to a file
+    // marked partial (never to the requested name), exit non-zero. A second Ctrl-C exits at
+    // once; a temporary file never replaces a finished image.
+    if let Err(e) = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            std::process::exit(INTERRUPTED);
+        }
+        eprintln!("\ninterrupted: finishing the tiles in flight (Ctrl-C again to quit now)");
+    }) {
+        eprintln!("warning: Ctrl-C will not save a partial image: {e}");
+    }
     let opts = RenderOptions {
         threads: args.threads,
         aovs: args.aovs,
         progress: Some(&progress),
+        cancel: Some(&CANCEL),
         ..Default::default()
     };
     let out = render(&scene, accel.as_ref(), &opts)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+
+    if !out.complete() {
+        if out.tiles_done == 0 {
+            eprintln!("interrupted before any tile was finished: nothing written");
+        } else {
+            let partial = partial_path(&output);
+            out.film.write(&partial, scene.render.exposure)?;
+            eprintln!(
+                "interrupted: wrote the {} of {} finished tiles to {} (the rest is black)",
+                out.tiles_done,
+                out.tiles_total,
+                partial.display()
+            );
+        }
+        return Ok(ExitCode::from(INTERRUPTED as u8));
     }
 
     let t_write = Instant::now();

@@ -9,13 +9,25 @@ use std::thread::ThreadId;
 
 /// What the callbacks write to. Boxed so that its address, handed to Embree as `userPtr`,
 /// stays fixed for the device's life.
-#[derive(Default)]
 struct CallbackState {
     /// Messages from the error callback, by the thread that made the failing call (Embree
     /// reports an API error on the calling thread, so a thread only ever reads its own).
     errors: Mutex<Vec<(ThreadId, ErrorCode, String)>>,
     /// Bytes Embree currently has allocated on this device (from the memory monitor).
     bytes: AtomicI64,
+    /// Allocations that would take `bytes` past this are refused (Embree then reports
+    /// `RTC_ERROR_OUT_OF_MEMORY` from the call that needed them).
+    limit: AtomicI64,
+}
+
+impl Default for CallbackState {
+    fn default() -> Self {
+        Self {
+            errors: Mutex::default(),
+            bytes: AtomicI64::new(0),
+            limit: AtomicI64::new(i64::MAX),
+        }
+    }
 }
 
 struct DeviceInner {
@@ -101,11 +113,18 @@ unsafe extern "C" fn error_callback(
     drop(result);
 }
 
-/// The memory monitor: counts the bytes Embree holds. Never refuses an allocation.
-unsafe extern "C" fn memory_callback(user: *mut c_void, bytes: isize, _post: bool) -> bool {
+/// The memory monitor: counts the bytes Embree holds, and refuses an allocation that would
+/// exceed the device's limit (Embree asks before allocating, `post = false`, and reports
+/// frees afterwards).
+unsafe extern "C" fn memory_callback(user: *mut c_void, bytes: isize, post: bool) -> bool {
     // SAFETY: as in `error_callback`, `user` is the device's live `CallbackState`.
     let state = unsafe { &*(user as *const CallbackState) };
-    state.bytes.fetch_add(bytes as i64, Ordering::Relaxed);
+    let bytes = bytes as i64;
+    let before = state.bytes.fetch_add(bytes, Ordering::Relaxed);
+    if bytes > 0 && !post && before.saturating_add(bytes) > state.limit.load(Ordering::Relaxed) {
+        state.bytes.fetch_sub(bytes, Ordering::Relaxed);
+        return false;
+    }
     true
 }
 
@@ -215,6 +234,13 @@ impl Device {
         let (_, code, message) = errors.remove(first);
         errors.retain(|(t, _, _)| *t != me);
         Some((code, message))
+    }
+
+    /// Caps the bytes Embree may hold on this device (`None`: no cap). An Embree call that
+    /// needs more fails with [`ErrorCode::OutOfMemory`], as a real allocation failure would.
+    pub fn set_memory_limit(&self, bytes: Option<u64>) {
+        let limit = bytes.map_or(i64::MAX, |b| b.min(i64::MAX as u64) as i64);
+        self.inner.state.limit.store(limit, Ordering::Relaxed);
     }
 
     /// Bytes Embree currently holds on this device (all its scenes), from Embree's memory

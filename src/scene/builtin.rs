@@ -39,6 +39,7 @@ pub(crate) fn load_builtin() -> Result<LoadedScene, SceneError> {
         TOML,
         Path::new(DIR),
         "builtin/cornell.toml",
+        &super::Limits::default(),
     )
 }
 

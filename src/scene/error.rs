@@ -81,6 +81,21 @@ pub enum SceneError {
         message: String,
     },
 
+    /// An input exceeds a resource cap (file size, triangles, samples); a flag can raise it.
+    #[error("{at}: {what} is {value}, over the limit of {limit}; raise the limit with {flag} if this is intended")]
+    Limit {
+        /// Where.
+        at: Location,
+        /// What was measured, e.g. "the file size in bytes".
+        what: String,
+        /// The measured value.
+        value: u64,
+        /// The cap.
+        limit: u64,
+        /// The command-line flag that raises it.
+        flag: &'static str,
+    },
+
     /// A value has the right type but makes no sense (negative, NaN, out of range, ...).
     #[error("{at}: `{key}` = {value} is not accepted; expected {expected}")]
     Invalid {
@@ -168,7 +183,8 @@ impl SceneError {
             | Self::MissingFile { at, .. }
             | Self::Obj { at, .. }
             | Self::UnknownMaterial { at, .. }
-            | Self::Mesh { at, .. } => Some(at),
+            | Self::Mesh { at, .. }
+            | Self::Limit { at, .. } => Some(at),
         }
     }
 }

@@ -8,7 +8,7 @@
 use super::error::{Location, SceneError};
 use super::obj::{self, ObjData};
 use super::transform::Transform;
-use super::validate::{self, fmt_vec3, Issue};
+use super::validate::{self, fmt_vec3, Issue, Limits};
 use super::{
     Attenuation, Camera, EffectSwitches, Material, MaterialId, Mesh, PointLight, RenderSettings,
     Scene, ShadingModel,
@@ -405,21 +405,59 @@ pub(crate) trait Files: Sync {
     fn read(&self, path: &Path) -> std::io::Result<String>;
 }
 
-/// The file system.
-pub(crate) struct Disk;
+/// The file system, refusing files over a size cap before reading them.
+pub(crate) struct Disk {
+    pub max_bytes: u64,
+}
 
 impl Disk {
+    /// Fails with `FileTooLarge` (an `InvalidData` error whose message says how to raise the
+    /// cap) when the file is larger than the cap.
+    fn check_size(&self, path: &Path) -> std::io::Result<()> {
+        let len = std::fs::metadata(path)?.len();
+        if len > self.max_bytes {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "the file is {len} bytes, over the limit of {} bytes; raise the limit with --max-file-size if this is intended",
+                    self.max_bytes
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// A scene file's text (which, unlike OBJ comments, must be UTF-8, as TOML requires).
     pub(crate) fn read_scene(&self, path: &Path) -> std::io::Result<String> {
+        self.check_size(path)?;
         std::fs::read_to_string(path)
     }
 }
 
 impl Files for Disk {
     fn read(&self, path: &Path) -> std::io::Result<String> {
+        self.check_size(path)?;
         let bytes = std::fs::read(path)?;
         Ok(String::from_utf8(bytes)
             .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
+    }
+}
+
+/// Files held in memory with owned text (fuzzing, tests).
+pub(crate) struct InMemory<'a>(pub &'a [(PathBuf, String)]);
+
+impl Files for InMemory<'_> {
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        self.0
+            .iter()
+            .find(|(p, _)| p == path)
+            .map(|(_, text)| text.clone())
+            .ok_or_else(|| {
+                std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "not among the in-memory files",
+                )
+            })
     }
 }
 
@@ -534,6 +572,7 @@ pub(crate) fn load_with(
     text: &str,
     base_dir: &Path,
     label: &str,
+    limits: &Limits,
 ) -> Result<LoadedScene, SceneError> {
     let start = Instant::now();
     let file: SceneFile = toml::from_str(text).map_err(|e| syntax_error(text, label, e))?;
@@ -857,7 +896,22 @@ pub(crate) fn load_with(
         ));
     }
     // The final safety net: everything the renderer relies on, with the same rules.
-    scene.validate()?;
+    scene.validate_with(limits).map_err(|e| match e {
+        SceneError::Limit {
+            what,
+            value,
+            limit,
+            flag,
+            ..
+        } => SceneError::Limit {
+            at: Location::file(label),
+            what,
+            value,
+            limit,
+            flag,
+        },
+        other => other,
+    })?;
     stats.meshes = scene.meshes.len();
     stats.triangles = scene.triangle_count();
     stats.vertices = scene.meshes.iter().map(|m| m.positions.len()).sum();

@@ -11,6 +11,7 @@ mod builtin;
 mod camera;
 mod error;
 mod file;
+pub mod fuzzing;
 mod mtl;
 mod obj;
 mod transform;
@@ -21,30 +22,63 @@ pub use camera::{Camera, CameraFrame};
 pub use error::{Location, SceneError};
 pub use file::{LoadStats, LoadedScene};
 pub use transform::Transform;
-pub use validate::{MAX_DEPTH, MAX_PIXELS, MAX_SPP};
+pub use validate::{Limits, MAX_DEPTH, MAX_PIXELS, MAX_SPP};
 
 use std::path::Path;
 
 /// Loads a scene file and the OBJ/MTL files it names (paths relative to the scene file's
-/// folder), and validates the result. Warnings are returned, not printed.
+/// folder), and validates the result, with the default [`Limits`]. Warnings are returned,
+/// not printed.
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
-    let text = file::Disk
-        .read_scene(path)
-        .map_err(|source| SceneError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    load_with_limits(path, &Limits::default())
+}
+
+/// [`load`] with explicit resource caps (file size, triangles, samples).
+pub fn load_with_limits(path: &Path, limits: &Limits) -> Result<LoadedScene, SceneError> {
+    let disk = file::Disk {
+        max_bytes: limits.max_file_bytes,
+    };
+    let text = disk.read_scene(path).map_err(|source| SceneError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let base_dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    file::load_with(&file::Disk, &text, base_dir, &path.display().to_string())
+    file::load_with(&disk, &text, base_dir, &path.display().to_string(), limits)
 }
 
 /// Loads a scene from TOML text; OBJ paths are relative to `base_dir`, and `label` names the
 /// text in messages (usually its file name).
 pub fn load_str(toml_text: &str, base_dir: &Path, label: &str) -> Result<LoadedScene, SceneError> {
-    file::load_with(&file::Disk, toml_text, base_dir, label)
+    let limits = Limits::default();
+    file::load_with(
+        &file::Disk {
+            max_bytes: limits.max_file_bytes,
+        },
+        toml_text,
+        base_dir,
+        label,
+        &limits,
+    )
+}
+
+/// Loads a scene from TOML text whose OBJ and MTL files are given in memory as
+/// `(path, text)` pairs (paths as the scene file names them, relative to `""`). Nothing is
+/// read from disk: for fuzzing and tests.
+pub fn load_in_memory(
+    toml_text: &str,
+    files: &[(std::path::PathBuf, String)],
+    label: &str,
+) -> Result<LoadedScene, SceneError> {
+    file::load_with(
+        &file::InMemory(files),
+        toml_text,
+        Path::new(""),
+        label,
+        &Limits::default(),
+    )
 }
 
 use crate::accel::{BackendKind, BackendOptions, Geometry};

@@ -14,6 +14,62 @@ pub const MAX_DEPTH: u32 = 64;
 /// Largest accepted samples per pixel.
 pub const MAX_SPP: u32 = 1 << 16;
 
+/// Resource caps that keep hostile or mistaken input from exhausting memory or time. The
+/// defaults are generous for real scenes; each has a command-line flag that raises it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest scene, OBJ or MTL file read, in bytes (`--max-file-size`). Checked before
+    /// reading, so a huge file costs nothing.
+    pub max_file_bytes: u64,
+    /// Most triangles over all meshes (`--max-triangles`).
+    pub max_triangles: u64,
+    /// Most camera samples, width × height × spp (`--max-samples`).
+    pub max_samples: u64,
+}
+
+impl Default for Limits {
+    /// 512 MiB files, 50 million triangles, 2^33 (8.6 billion) samples.
+    fn default() -> Self {
+        Self {
+            max_file_bytes: 512 << 20,
+            max_triangles: 50_000_000,
+            max_samples: 1 << 33,
+        }
+    }
+}
+
+impl Limits {
+    /// Checks the scene-wide caps (triangles, samples) of a scene.
+    pub fn check(&self, s: &Scene) -> Result<(), SceneError> {
+        let at = Location::in_code();
+        let triangles = s.triangle_count() as u64;
+        if triangles > self.max_triangles {
+            return Err(SceneError::Limit {
+                at,
+                what: "the triangle count over all meshes".into(),
+                value: triangles,
+                limit: self.max_triangles,
+                flag: "--max-triangles",
+            });
+        }
+        let samples =
+            u64::from(s.camera.width) * u64::from(s.camera.height) * u64::from(s.render.spp);
+        if samples > self.max_samples {
+            return Err(SceneError::Limit {
+                at,
+                what: format!(
+                    "the number of camera samples ({} × {} pixels × {} spp)",
+                    s.camera.width, s.camera.height, s.render.spp
+                ),
+                value: samples,
+                limit: self.max_samples,
+                flag: "--max-samples",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// One broken rule: which field (as a `Scene` path such as `lights[0].intensity`), its value
 /// as text, and what would be accepted.
 #[derive(Clone, Debug, PartialEq)]
@@ -272,6 +328,12 @@ impl Scene {
     /// vertex), finite vertices, triangle indices in range, `spp` in 1..=[`MAX_SPP`] and
     /// `max_depth <= `[`MAX_DEPTH`].
     pub fn validate(&self) -> Result<(), SceneError> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// [`validate`](Self::validate) with the given resource caps instead of the defaults.
+    pub fn validate_with(&self, limits: &Limits) -> Result<(), SceneError> {
+        limits.check(self)?;
         scene_fields(self).map_err(|e| e.into_error(Location::in_code()))?;
         for (i, m) in self.meshes.iter().enumerate() {
             crate::mesh::validate_triangles(&m.name, &m.positions, &m.triangles).map_err(

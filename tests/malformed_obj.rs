@@ -1,0 +1,188 @@
+//! Malformed real-world OBJ files: each gets a clear error (naming the file and line where
+//! one is known) or loads what is valid, and never panics or exhausts memory.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use whitted::scene::{load, load_with_limits, Limits, SceneError};
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whitted-malformed-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A scene file next to `obj` that loads it.
+fn scene_for(d: &Path, obj_name: &str) -> PathBuf {
+    let p = d.join("scene.toml");
+    std::fs::write(
+        &p,
+        format!("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n\n[[lights]]\nposition = [0, 3, 3]\nintensity = 1\n\n[[meshes]]\nfile = \"{obj_name}\"\n"),
+    )
+    .unwrap();
+    p
+}
+
+fn load_obj_text(name: &str, text: &[u8]) -> Result<whitted::scene::LoadedScene, SceneError> {
+    let d = dir(name);
+    std::fs::write(d.join("m.obj"), text).unwrap();
+    load(&scene_for(&d, "m.obj"))
+}
+
+/// A small but realistic OBJ: a grid with normals, two objects, comments.
+fn realistic_obj() -> String {
+    let mut s = String::from("# exported by hand\nmtllib none.mtl\no grid\n");
+    for j in 0..20 {
+        for i in 0..20 {
+            s.push_str(&format!("v {} {} 0.0\n", i as f32 * 0.1, j as f32 * 0.1));
+        }
+    }
+    s.push_str("vn 0 0 1\ns 1\n");
+    for j in 0..19 {
+        for i in 0..19 {
+            let a = j * 20 + i + 1;
+            s.push_str(&format!(
+                "f {a}//1 {}//1 {}//1 {}//1\n",
+                a + 1,
+                a + 21,
+                a + 20
+            ));
+        }
+    }
+    s
+}
+
+#[test]
+fn truncated_files_load_what_is_complete_or_fail_clearly() {
+    let full = realistic_obj();
+    let bunny = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/meshes/stanford-bunny.obj"),
+    )
+    .ok();
+    let mut texts = vec![full.into_bytes()];
+    texts.extend(bunny);
+    for (k, text) in texts.iter().enumerate() {
+        // Cut at many places, including mid-number and mid-line.
+        for cut in (1..text.len()).step_by((text.len() / 37).max(1)) {
+            match load_obj_text(&format!("trunc{k}-{cut}"), &text[..cut]) {
+                Ok(l) => assert!(l.scene.validate().is_ok()),
+                Err(e) => {
+                    let m = e.to_string();
+                    assert!(m.contains("m.obj"), "the error must name the file: {m}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn zero_and_out_of_range_indices_name_the_line() {
+    for (face, what) in [
+        ("f 0 1 2", "0"),
+        ("f 1 2 9", "9"),
+        ("f -7 1 2", "-7"),
+        ("f 1 2 99999999999999999999", ""),
+    ] {
+        let text = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\n{face}\n");
+        let e = load_obj_text("idx", text.as_bytes())
+            .expect_err(face)
+            .to_string();
+        assert!(e.contains("m.obj:4"), "{face}: {e}");
+        assert!(e.contains(what), "{face}: {e}");
+    }
+}
+
+#[test]
+fn nan_and_inf_coordinates_name_the_line() {
+    for v in ["v nan 0 0", "v 0 inf 0", "v 0 0 -inf", "v 1e39 0 0"] {
+        let text = format!("v 0 0 0\nv 1 0 0\n{v}\nf 1 2 3\n");
+        let e = load_obj_text("nan", text.as_bytes())
+            .expect_err(v)
+            .to_string();
+        assert!(e.contains("m.obj:3"), "{v}: {e}");
+        assert!(e.to_lowercase().contains("finite"), "{v}: {e}");
+    }
+}
+
+#[test]
+fn binary_garbage_never_panics() {
+    let mut rng = whitted::procedural::SplitMix64(99);
+    for n in [1usize, 7, 100, 4096, 65536] {
+        for _ in 0..5 {
+            let bytes: Vec<u8> = (0..n).map(|_| rng.next_u64() as u8).collect();
+            // Any outcome but a panic is fine; a successful load must validate.
+            if let Ok(l) = load_obj_text("garbage", &bytes) {
+                assert!(l.scene.validate().is_ok());
+            }
+        }
+    }
+    // PNG bytes named .obj: an error or an empty mesh list, not a crash.
+    let png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\0\x01\0\0\0\x01\x08\x06\0\0\0\x1f\x15\xc4\x89";
+    let _ = load_obj_text("png", png);
+}
+
+/// A 1 GiB file that is one line (a sparse file: no disk space used): refused before it is
+/// read, with a message saying how to raise the limit. A long line under the cap is parsed.
+#[test]
+fn a_one_gib_line_is_refused_by_the_file_size_cap() {
+    let d = dir("huge");
+    let f = std::fs::File::create(d.join("huge.obj")).unwrap();
+    f.set_len(1 << 30).unwrap();
+    let t = std::time::Instant::now();
+    let e = load(&scene_for(&d, "huge.obj"))
+        .expect_err("1 GiB is over the default cap")
+        .to_string();
+    assert!(
+        e.contains("huge.obj") && e.contains("--max-file-size") && e.contains("1073741824"),
+        "{e}"
+    );
+    // Refused from the file's size alone: no gigabyte was read.
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+
+    // A lower cap refuses smaller files too, and the scene file itself is capped.
+    let small = Limits {
+        max_file_bytes: 100,
+        ..Limits::default()
+    };
+    let e = load_with_limits(&scene_for(&d, "huge.obj"), &small)
+        .expect_err("scene file over 100 bytes")
+        .to_string();
+    assert!(e.contains("--max-file-size"), "{e}");
+
+    // A 32 MiB single line under the cap: a face line with millions of indices, out of range.
+    let mut w = std::io::BufWriter::new(std::fs::File::create(d.join("long.obj")).unwrap());
+    w.write_all(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf").unwrap();
+    let chunk = " 1 2 3 4".repeat(1 << 14);
+    while w.get_ref().metadata().unwrap().len() < 32 << 20 {
+        w.write_all(chunk.as_bytes()).unwrap();
+        w.flush().unwrap();
+    }
+    w.write_all(b"\n").unwrap();
+    drop(w);
+    let e = load(&scene_for(&d, "long.obj"))
+        .expect_err("vertex 4 does not exist")
+        .to_string();
+    assert!(e.contains("long.obj:4"), "{e}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn triangle_and_sample_caps_are_clear_errors() {
+    let d = dir("caps");
+    std::fs::write(d.join("m.obj"), realistic_obj()).unwrap();
+    let few = Limits {
+        max_triangles: 100,
+        ..Limits::default()
+    };
+    let e = load_with_limits(&scene_for(&d, "m.obj"), &few)
+        .expect_err("722 triangles")
+        .to_string();
+    assert!(e.contains("722") && e.contains("--max-triangles"), "{e}");
+    let samples = Limits {
+        max_samples: 1000,
+        ..Limits::default()
+    };
+    let e = load_with_limits(&scene_for(&d, "m.obj"), &samples)
+        .expect_err("640×480")
+        .to_string();
+    assert!(e.contains("--max-samples") && e.contains("640"), "{e}");
+}
