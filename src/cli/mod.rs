@@ -59,6 +59,18 @@ pub struct Overrides {
     /// Image height (with --width).
     #[arg(long, requires = "width")]
     pub height: Option<u32>,
+    /// How emissive meshes light the scene: off, point or sampled.
+    #[arg(long, value_parser = parse_area)]
+    pub area_lights: Option<whitted::scene::AreaLightMode>,
+    /// Area-light samples per emitter and shading point (implies --area-lights sampled).
+    #[arg(long)]
+    pub area_samples: Option<u32>,
+    /// Shading precision: f32 or f64.
+    #[arg(long, value_parser = parse_precision)]
+    pub precision: Option<whitted::scene::Precision>,
+    /// Shading model: phong or blinn.
+    #[arg(long, value_parser = parse_model)]
+    pub model: Option<whitted::scene::ShadingModel>,
     /// Largest scene, OBJ or MTL file to read, in bytes (default 512 MiB).
     #[arg(long)]
     pub max_file_size: Option<u64>,
@@ -78,6 +90,32 @@ fn parse_quality(s: &str) -> Result<EmbreeQuality, String> {
         _ => Err(format!(
             "unknown Embree build quality '{s}'; expected low, medium or high"
         )),
+    }
+}
+
+fn parse_area(s: &str) -> Result<whitted::scene::AreaLightMode, String> {
+    use whitted::scene::AreaLightMode as A;
+    match s {
+        "off" => Ok(A::Off),
+        "point" => Ok(A::Point),
+        "sampled" => Ok(A::Sampled),
+        _ => Err(format!("unknown area-light mode '{s}'; expected off, point or sampled")),
+    }
+}
+
+fn parse_precision(s: &str) -> Result<whitted::scene::Precision, String> {
+    match s {
+        "f32" => Ok(whitted::scene::Precision::F32),
+        "f64" => Ok(whitted::scene::Precision::F64),
+        _ => Err(format!("unknown precision '{s}'; expected f32 or f64")),
+    }
+}
+
+fn parse_model(s: &str) -> Result<whitted::scene::ShadingModel, String> {
+    match s {
+        "phong" => Ok(whitted::scene::ShadingModel::Phong),
+        "blinn" => Ok(whitted::scene::ShadingModel::Blinn),
+        _ => Err(format!("unknown shading model '{s}'; expected phong or blinn")),
     }
 }
 
@@ -128,6 +166,19 @@ impl Overrides {
         }
         if let Some(s) = self.seed {
             r.seed = s;
+        }
+        if let Some(a) = self.area_lights {
+            r.area_lights = a;
+        }
+        if let Some(n) = self.area_samples {
+            r.area_light_samples = n;
+            r.area_lights = whitted::scene::AreaLightMode::Sampled;
+        }
+        if let Some(p) = self.precision {
+            r.precision = p;
+        }
+        if let Some(m) = self.model {
+            r.model = m;
         }
         if let (Some(w), Some(h)) = (self.width, self.height) {
             scene.camera.width = w;

@@ -155,10 +155,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
     );
     let shadow: Vec<String> = c.shadow.iter().map(u64::to_string).collect();
     println!(
-        "  rays     {} camera, {} shadow [{}], {} reflection, {} refraction ({} total internal reflections, {} cut off by weight)",
+        "  rays     {} camera, {} shadow [point lights {}; area lights {}], {} reflection, {} refraction ({} total internal reflections, {} cut off by weight)",
         c.camera,
         c.shadow_total(),
         shadow.join(", "),
+        c.area_shadow,
         c.reflection,
         c.refraction,
         c.total_internal_reflections,

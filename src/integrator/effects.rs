@@ -19,6 +19,10 @@ pub enum Effect {
     Attenuation(usize),
     /// Shadow rays of one light.
     Shadows(usize),
+    /// Emissive meshes lighting the scene (point approximation or Monte Carlo samples).
+    AreaLights,
+    /// Shadow rays of the area lights.
+    AreaShadows,
     /// Mirror reflection rays.
     Reflection,
     /// Refraction rays (and total internal reflection).
@@ -36,6 +40,8 @@ impl fmt::Display for Effect {
             Effect::Specular => write!(f, "specular"),
             Effect::Attenuation(i) => write!(f, "attenuation[light {i}]"),
             Effect::Shadows(i) => write!(f, "shadows[light {i}]"),
+            Effect::AreaLights => write!(f, "area lights"),
+            Effect::AreaShadows => write!(f, "area-light shadows"),
             Effect::Reflection => write!(f, "reflection"),
             Effect::Refraction => write!(f, "refraction"),
             Effect::Antialiasing => write!(f, "antialiasing"),
@@ -71,6 +77,10 @@ pub struct Effects {
     pub shadows: Vec<bool>,
     /// Per light: the light can contribute at all (non-zero intensity, some term on).
     pub light_active: Vec<bool>,
+    /// Emissive meshes light the scene.
+    pub area_lights: bool,
+    /// Trace shadow rays towards area-light samples.
+    pub area_shadows: bool,
     /// Trace reflection rays.
     pub reflection: bool,
     /// Trace refraction rays.
@@ -134,7 +144,9 @@ impl Effects {
             mats.iter().any(|m| nonzero(m.emission)),
             "no material emits".into(),
         );
-        let lit = scene.lights.iter().any(|l| nonzero(l.intensity));
+        let emitters = scene.render.area_lights != crate::scene::AreaLightMode::Off
+            && scene.meshes.iter().any(|m| nonzero(mats[m.material as usize].emission));
+        let lit = scene.lights.iter().any(|l| nonzero(l.intensity)) || emitters;
         let diffuse = decide(
             Effect::Diffuse,
             sw.diffuse,
@@ -178,6 +190,20 @@ impl Effects {
                 format!("light '{}' contributes nothing", l.name),
             ));
         }
+        let area_mode_off = scene.render.area_lights == crate::scene::AreaLightMode::Off;
+        let area_lights = decide(
+            Effect::AreaLights,
+            !area_mode_off,
+            emitters && (diffuse || specular),
+            if !emitters { "no mesh has an emissive material".into() } else { "no material has a diffuse or specular term".into() },
+        );
+        let area_shadows = decide(
+            Effect::AreaShadows,
+            sw.shadows && !area_mode_off,
+            area_lights,
+            "no area lights".into(),
+        );
+
         let depth = scene.render.max_depth > 0;
         let reflection = decide(
             Effect::Reflection,
@@ -213,6 +239,12 @@ impl Effects {
                 "one sample per pixel".into()
             },
         });
+        if area_mode_off {
+            // Off by the scene's choice of lighting, not by an effect switch.
+            for d in decisions.iter_mut().filter(|d| matches!(d.effect, Effect::AreaLights | Effect::AreaShadows)) {
+                d.reason = "render.area_lights = \"off\": emitters are seen but light nothing".into();
+            }
+        }
         let spp = if antialiasing {
             scene.render.spp.max(1)
         } else {
@@ -226,6 +258,8 @@ impl Effects {
             attenuation,
             shadows,
             light_active,
+            area_lights,
+            area_shadows,
             reflection,
             refraction,
             antialiasing,

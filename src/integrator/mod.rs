@@ -2,6 +2,7 @@
 //! the per-tile wavefront integrator ([`whitted`]) and the ray counters it reports.
 
 pub mod effects;
+pub mod lights;
 pub mod whitted;
 
 pub use effects::{Decision, Effect, Effects};
@@ -14,6 +15,8 @@ pub struct RayCounts {
     pub camera: u64,
     /// Shadow rays, per light (index as in `Scene::lights`).
     pub shadow: Vec<u64>,
+    /// Shadow rays towards area-light samples (or their point approximations).
+    pub area_shadow: u64,
     /// Mirror reflection rays (including those that total internal reflection produced).
     pub reflection: u64,
     /// Refraction rays.
@@ -45,6 +48,7 @@ impl RayCounts {
         for (a, b) in self.shadow.iter_mut().zip(&o.shadow) {
             *a += b;
         }
+        self.area_shadow += o.area_shadow;
         self.reflection += o.reflection;
         self.refraction += o.refraction;
         self.total_internal_reflections += o.total_internal_reflections;
@@ -52,9 +56,9 @@ impl RayCounts {
         self.nonfinite += o.nonfinite;
     }
 
-    /// All shadow rays.
+    /// All shadow rays (point and area lights).
     pub fn shadow_total(&self) -> u64 {
-        self.shadow.iter().sum()
+        self.shadow.iter().sum::<u64>() + self.area_shadow
     }
 
     /// Every ray traced.

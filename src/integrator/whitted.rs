@@ -16,8 +16,9 @@
 use super::{Effects, RayCounts};
 use crate::accel::Intersector;
 use crate::ray::{Coherence, Hit, Ray};
-use crate::scene::{CameraFrame, Scene, ShadingModel};
-use crate::shading::{local_brdf_term, offset_ray_origin, reflect, refract, Terms};
+use super::lights::AreaLight;
+use crate::scene::{AreaLightMode, CameraFrame, Material, Precision, Scene, ShadingModel};
+use crate::shading::{offset_ray_origin, reflect, refract, Terms};
 use glam::Vec3;
 use std::time::{Duration, Instant};
 
@@ -48,13 +49,44 @@ struct Path {
     pixel: u32,
     /// Product of k_r / k_t along the path.
     weight: f32,
+    /// Identity of the path for random numbers (area-light samples): derived from the seed,
+    /// the pixel and the sample, then from the parent path, so that it does not depend on
+    /// threads or tiles.
+    key: u64,
+}
+
+/// Where a ray hit, as the direct-lighting code needs it (single precision; the double
+/// precision path recomputes what it needs from the mesh).
+struct Surface {
+    p: Vec3,
+    ng: Vec3,
+    ns: Vec3,
+    v: Vec3,
+    b: (f32, f32, f32),
+    tri: [u32; 3],
+    mesh: u32,
 }
 
 #[derive(Clone, Copy, Debug)]
 struct PendingShadow {
     pixel: u32,
+    /// Index of the point light, or `AREA` for an area-light sample.
     light: u32,
     radiance: Vec3,
+}
+
+/// `PendingShadow::light` of area-light samples.
+const AREA: u32 = u32::MAX;
+
+/// How a light's contribution falls off with distance.
+#[derive(Clone, Copy)]
+enum Falloff<'a> {
+    /// Factor 1: no arithmetic at all (attenuation (1, 0, 0), or switched off).
+    None,
+    /// The lecture's `1 / (c1 + c2 d + c3 d²)`, clamped or not.
+    Lecture(&'a crate::scene::Attenuation),
+    /// `1 / d²`: physical point lights and area-light samples.
+    InverseSquare,
 }
 
 /// Reusable per-thread buffers for tracing tiles.
@@ -100,6 +132,16 @@ pub struct TileIntegrator<'a> {
     seed: u64,
     /// Strata per axis: `√n × √n` for a square sample count `n`, otherwise `n × 1`.
     strata: (u32, u32),
+    /// Shading precision.
+    precision: Precision,
+    /// Emissive meshes, when they light the scene.
+    area_lights: Vec<AreaLight>,
+    /// How they light it.
+    area_mode: AreaLightMode,
+    /// Samples per area light and shading point (1 for the point approximation).
+    area_samples: u32,
+    /// Their strata: `√N × √N` for a square `N`, otherwise `N × 1`.
+    area_strata: (u32, u32),
     /// Whether to fill the depth / normal / albedo sums.
     pub aovs: bool,
 }
@@ -112,6 +154,17 @@ fn hash(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// Strata for `n` samples: `√n × √n` when `n` is a perfect square, otherwise `n × 1`.
+fn strata(n: u32) -> (u32, u32) {
+    let n = n.max(1);
+    let r = (n as f64).sqrt().round() as u32;
+    if r * r == n {
+        (r, r)
+    } else {
+        (n, 1)
+    }
 }
 
 #[inline]
@@ -154,15 +207,18 @@ impl<'a> TileIntegrator<'a> {
             max_depth: scene.render.max_depth,
             min_weight: scene.render.min_weight,
             seed: scene.render.seed,
-            strata: {
-                let n = effects.spp.max(1);
-                let r = (n as f64).sqrt() as u32;
-                if r * r == n {
-                    (r, r)
-                } else {
-                    (n, 1)
-                }
+            strata: strata(effects.spp),
+            precision: scene.render.precision,
+            area_lights: if effects.area_lights { AreaLight::collect(scene) } else { Vec::new() },
+            area_mode: scene.render.area_lights,
+            area_samples: match scene.render.area_lights {
+                AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
+                _ => 1,
             },
+            area_strata: strata(match scene.render.area_lights {
+                AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
+                _ => 1,
+            }),
             aovs: false,
         })
     }
@@ -172,28 +228,25 @@ impl<'a> TileIntegrator<'a> {
     /// normalised here (the backends do not need it); shading normalises at hits only.
     #[inline]
     fn push_camera_rays(&self, px: u32, py: u32, pixel: u32, s: &mut Scratch) {
-        let path = Path { pixel, weight: 1.0 };
-        if !self.effects.antialiasing {
-            s.rays.push(
-                self.frame
-                    .ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5),
-            );
-            s.paths.push(path);
-            return;
-        }
         let n = self.effects.spp;
-        let (sx, sy) = self.strata;
-        let (inv_x, inv_y) = (1.0 / sx as f32, 1.0 / sy as f32);
         // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
         let base = (py as u64 * self.scene.camera.width as u64 + px as u64) * n as u64;
+        if !self.effects.antialiasing {
+            s.rays.push(self.frame.ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5));
+            s.paths.push(Path { pixel, weight: 1.0, key: hash(self.seed ^ base) });
+            return;
+        }
+        let (sx, sy) = self.strata;
+        let (inv_x, inv_y) = (1.0 / sx as f32, 1.0 / sy as f32);
         let mut k = 0u64;
         for cy in 0..sy {
             for cx in 0..sx {
-                let (jx, jy) = unit_floats(hash(self.seed ^ (base + k)));
+                let key = hash(self.seed ^ (base + k));
+                let (jx, jy) = unit_floats(key);
                 let x = px as f32 + (cx as f32 + jx) * inv_x;
                 let y = py as f32 + (cy as f32 + jy) * inv_y;
                 s.rays.push(self.frame.ray_unnormalized(x, y));
-                s.paths.push(path);
+                s.paths.push(Path { pixel, weight: 1.0, key });
                 k += 1;
             }
         }
@@ -276,7 +329,11 @@ impl<'a> TileIntegrator<'a> {
                     .occluded_batch(&s.shadow_rays, &mut s.occluded, Coherence::Incoherent);
                 out.trace_time += t0.elapsed();
                 for (p, &blocked) in s.shadow_pending.iter().zip(&s.occluded) {
-                    out.counts.shadow[p.light as usize] += 1;
+                    if p.light == AREA {
+                        out.counts.area_shadow += 1;
+                    } else {
+                        out.counts.shadow[p.light as usize] += 1;
+                    }
                     if !blocked {
                         out.radiance[p.pixel as usize] += p.radiance;
                     }
@@ -351,53 +408,10 @@ impl<'a> TileIntegrator<'a> {
         }
 
         if fx.diffuse || fx.specular {
-            let mut shadow_origin = None;
-            for (li, light) in scene.lights.iter().enumerate() {
-                if !fx.light_active[li] {
-                    continue;
-                }
-                let to_light = light.position - p;
-                let d2 = to_light.length_squared();
-                if !(d2 > 0.0 && d2.is_finite()) {
-                    // The light sits at the shading point: no direction, no contribution.
-                    continue;
-                }
-                let d = d2.sqrt();
-                let l = to_light / d;
-                // A light behind the geometric surface contributes nothing.
-                if ng.dot(l) <= 0.0 {
-                    continue;
-                }
-                let n_dot_l = ns.dot(l);
-                if n_dot_l <= 0.0 {
-                    continue;
-                }
-                let term = local_brdf_term(m, self.model, self.terms, ns, l, v, n_dot_l);
-                if term == Vec3::ZERO && !self.is_ungated() {
-                    continue;
-                }
-                let f_att = if fx.attenuation[li] {
-                    light.attenuation.factor(d)
-                } else {
-                    1.0
-                };
-                let c = saturate(w * f_att * light.intensity * term, o.counts);
-                if fx.shadows[li] {
-                    let origin = *shadow_origin.get_or_insert_with(|| offset_ray_origin(p, ng));
-                    o.shadow_rays.push(Ray::segment(
-                        origin,
-                        light.position - origin,
-                        0.0,
-                        SHADOW_END,
-                    ));
-                    o.shadow_pending.push(PendingShadow {
-                        pixel: path.pixel,
-                        light: li as u32,
-                        radiance: c,
-                    });
-                } else {
-                    o.radiance[pixel] += c;
-                }
+            let surface = Surface { p, ng, ns, v, b: (b0, b1, b2), tri: [i0, i1, i2], mesh: hit.geom_id };
+            match self.precision {
+                Precision::F32 => self.direct_single(&surface, m, path, depth, o),
+                Precision::F64 => self.direct_double(&surface, m, path, depth, o),
             }
         }
 
@@ -407,7 +421,7 @@ impl<'a> TileIntegrator<'a> {
         if fx.reflection && (m.kr > 0.0 || self.is_ungated()) {
             let wr = w * m.kr;
             if wr >= self.min_weight || self.is_ungated() {
-                self.push_reflection(p, dir, ns, ng, wr, path.pixel, o);
+                self.push_reflection(p, dir, ns, ng, Path { weight: wr, ..path }, o);
             } else {
                 o.counts.cut_off += 1;
             }
@@ -424,16 +438,13 @@ impl<'a> TileIntegrator<'a> {
                 match t {
                     Some(t) => {
                         o.next_rays.push(Ray::new(offset_ray_origin(p, -ng), t));
-                        o.next_paths.push(Path {
-                            pixel: path.pixel,
-                            weight: wt,
-                        });
+                        o.next_paths.push(Path { pixel: path.pixel, weight: wt, key: hash(path.key ^ 0x7472_616e) });
                         o.counts.refraction += 1;
                     }
                     None => {
                         // Total internal reflection: the transmitted energy is reflected.
                         o.counts.total_internal_reflections += 1;
-                        self.push_reflection(p, dir, ns, ng, wt, path.pixel, o);
+                        self.push_reflection(p, dir, ns, ng, Path { weight: wt, ..path }, o);
                     }
                 }
             } else {
@@ -442,18 +453,9 @@ impl<'a> TileIntegrator<'a> {
         }
     }
 
+    /// Queues the mirror ray of `dir` at `p` for the next wave, carrying `path`'s weight.
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn push_reflection(
-        &self,
-        p: Vec3,
-        dir: Vec3,
-        ns: Vec3,
-        ng: Vec3,
-        weight: f32,
-        pixel: u32,
-        o: &mut ShadeOut<'_>,
-    ) {
+    fn push_reflection(&self, p: Vec3, dir: Vec3, ns: Vec3, ng: Vec3, path: Path, o: &mut ShadeOut<'_>) {
         let mut r = reflect(dir, ns);
         if r.dot(ng) <= 0.0 {
             // The shading normal would send the ray into the surface.
@@ -461,7 +463,7 @@ impl<'a> TileIntegrator<'a> {
         }
         o.next_rays
             .push(Ray::new(offset_ray_origin(p, ng), r.normalize()));
-        o.next_paths.push(Path { pixel, weight });
+        o.next_paths.push(Path { key: hash(path.key ^ 0x7265_666c), ..path });
         o.counts.reflection += 1;
     }
 
@@ -469,6 +471,133 @@ impl<'a> TileIntegrator<'a> {
     fn is_ungated(&self) -> bool {
         !self.effects.gated
     }
+}
+
+/// Direct lighting at one surface point in one precision: every active point light, and
+/// every area light (its point approximation or its Monte Carlo samples), each either added
+/// at once or queued behind a shadow ray. Instantiated for f32 and f64 below.
+macro_rules! direct_lighting {
+    ($name:ident, $V:ty, $F:ty, $terms:path, $up:expr) => {
+        #[inline]
+        fn $name(&self, s: &Surface, m: &Material, path: Path, depth: u32, o: &mut ShadeOut<'_>) {
+            use $terms as phong;
+            let up = $up;
+            let fx = self.effects;
+            let mesh = &self.scene.meshes[s.mesh as usize];
+            // In double precision the hit point and normals are rebuilt from the mesh; in
+            // single precision `up` is the identity and this is what the caller computed.
+            let (p, ng, ns, v) = if std::mem::size_of::<$F>() == 4 {
+                (up(s.p), up(s.ng), up(s.ns), up(s.v))
+            } else {
+                let [a, b, c] = s.tri.map(|i| up(mesh.positions[i as usize]));
+                let (b0, b1, b2) = (s.b.0 as $F, s.b.1 as $F, s.b.2 as $F);
+                let p = a * b0 + b * b1 + c * b2;
+                let mut ng = (b - a).cross(c - a).normalize_or_zero();
+                if (ng.dot(up(s.ng)) < 0.0) {
+                    ng = -ng;
+                }
+                let ns = match &mesh.normals {
+                    Some(nrm) if s.ns != s.ng => {
+                        let [na, nb, nc] = s.tri.map(|i| up(nrm[i as usize]));
+                        let n = (na * b0 + nb * b1 + nc * b2).normalize_or_zero();
+                        if n.dot(ng) < 0.0 { -n } else { n }
+                    }
+                    _ => ng,
+                };
+                (p, ng, ns, up(s.v).normalize())
+            };
+            let w = path.weight as $F;
+            let mut shadow_origin = None;
+            let mut light_at = |pos: $V, intensity: $V, falloff: Falloff<'_>, shadows: bool, light: u32, o: &mut ShadeOut<'_>| {
+                let to_light = pos - p;
+                let d2 = to_light.length_squared();
+                if !(d2 > 0.0 && d2.is_finite()) {
+                    // The light sits at the shading point: no direction, no contribution.
+                    return;
+                }
+                let d = d2.sqrt();
+                let l = to_light / d;
+                // A light behind the geometric surface contributes nothing.
+                if ng.dot(l) <= 0.0 {
+                    return;
+                }
+                let n_dot_l = ns.dot(l);
+                if n_dot_l <= 0.0 {
+                    return;
+                }
+                let term = phong::local_brdf_term(m, self.model, self.terms, ns, l, v, n_dot_l);
+                if term == <$V>::ZERO && !self.is_ungated() {
+                    return;
+                }
+                let c = match falloff {
+                    Falloff::None => term * intensity * w,
+                    Falloff::Lecture(a) => term * intensity * (w * a.factor(d as f32) as $F),
+                    Falloff::InverseSquare => term * intensity * (w / d2),
+                };
+                let c = saturate(Vec3::new(c.x as f32, c.y as f32, c.z as f32), o.counts);
+                if shadows {
+                    let origin = *shadow_origin.get_or_insert_with(|| {
+                        offset_ray_origin(Vec3::new(p.x as f32, p.y as f32, p.z as f32), Vec3::new(ng.x as f32, ng.y as f32, ng.z as f32))
+                    });
+                    let target = Vec3::new(pos.x as f32, pos.y as f32, pos.z as f32);
+                    o.shadow_rays.push(Ray::segment(origin, target - origin, 0.0, SHADOW_END));
+                    o.shadow_pending.push(PendingShadow { pixel: path.pixel, light, radiance: c });
+                } else {
+                    o.radiance[path.pixel as usize] += c;
+                }
+            };
+
+            for (li, light) in self.scene.lights.iter().enumerate() {
+                if !fx.light_active[li] {
+                    continue;
+                }
+                let falloff = if fx.attenuation[li] { Falloff::Lecture(&light.attenuation) } else { Falloff::None };
+                light_at(up(light.position), up(light.intensity), falloff, fx.shadows[li], li as u32, o);
+            }
+
+            let n = self.area_samples;
+            for (e, al) in self.area_lights.iter().enumerate() {
+                if al.mesh == s.mesh as usize {
+                    // An emitter does not light itself (its own points lie in its plane).
+                    continue;
+                }
+                let le = up(al.emission);
+                match self.area_mode {
+                    AreaLightMode::Point => {
+                        // One isotropic point light of intensity L_e·A at the centroid.
+                        light_at(up(al.centroid), le * al.area as $F, Falloff::InverseSquare, fx.area_shadows, AREA, o);
+                    }
+                    _ => {
+                        // N stratified samples of the emitter's area: each is a point light of
+                        // intensity L_e |cos θ_l| A / N (the Monte Carlo estimator of the
+                        // reflection equation over the emitter).
+                        let (sx, sy) = self.area_strata;
+                        for k in 0..n {
+                            let h = hash(path.key ^ hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64));
+                            let (j0, j1) = unit_floats(h);
+                            // Jittered strata: √N × √N cells of (u, v) when N is a square.
+                            let (cx, cy) = (k % sx, k / sx);
+                            let (q, nl) = al.sample((cx as f32 + j0) / sx as f32, (cy as f32 + j1) / sy as f32);
+                            let q = up(q);
+                            let to = p - q;
+                            let len = to.length();
+                            if !(len > 0.0) {
+                                continue;
+                            }
+                            let cos_l = (up(nl).dot(to) / len).abs();
+                            let intensity = le * (cos_l * al.area as $F / n as $F);
+                            light_at(q, intensity, Falloff::InverseSquare, fx.area_shadows, AREA, o);
+                        }
+                    }
+                }
+            }
+        }
+    };
+}
+
+impl TileIntegrator<'_> {
+    direct_lighting!(direct_single, glam::Vec3, f32, crate::shading::single, |v: Vec3| v);
+    direct_lighting!(direct_double, glam::DVec3, f64, crate::shading::double, |v: Vec3| v.as_dvec3());
 }
 
 struct ShadeOut<'b> {

@@ -10,8 +10,8 @@ use super::obj::{self, ObjData};
 use super::transform::Transform;
 use super::validate::{self, fmt_vec3, Issue, Limits};
 use super::{
-    Attenuation, Camera, EffectSwitches, Material, MaterialId, Mesh, PointLight, RenderSettings,
-    Scene, ShadingModel,
+    AreaLightMode, Attenuation, Camera, EffectSwitches, Material, MaterialId, Mesh, PointLight, RenderSettings,
+    Precision, Scene, ShadingModel,
 };
 use crate::accel::{BackendKind, BackendOptions, EmbreeQuality, ObvhsPreset};
 use glam::Vec3;
@@ -196,6 +196,9 @@ struct RenderFile {
     seed: Option<u64>,
     exposure: Option<Spanned<f32>>,
     min_weight: Option<Spanned<f32>>,
+    area_lights: Option<AreaLightMode>,
+    area_light_samples: Option<Spanned<u32>>,
+    precision: Option<Precision>,
     effects: Option<EffectsFile>,
 }
 
@@ -773,6 +776,15 @@ pub(crate) fn load_with(
             &r_span,
             render.min_weight,
         );
+        render.area_light_samples = spans.take(
+            "render.area_light_samples",
+            "render.area_light_samples",
+            &r.area_light_samples,
+            &r_span,
+            render.area_light_samples,
+        );
+        render.area_lights = r.area_lights.unwrap_or(render.area_lights);
+        render.precision = r.precision.unwrap_or(render.precision);
         render.model = r.shading.unwrap_or(render.model);
         render.backend = r.backend.unwrap_or(render.backend);
         let o = BackendOptions::default();
@@ -890,9 +902,11 @@ pub(crate) fn load_with(
             "{label}: the scene has no meshes; add [[meshes]] entries with OBJ files"
         ));
     }
-    if scene.lights.is_empty() {
+    let emitters_light = scene.render.area_lights != AreaLightMode::Off
+        && scene.meshes.iter().any(|m| scene.materials[m.material as usize].emission.max_element() > 0.0);
+    if scene.lights.is_empty() && !emitters_light {
         warnings.push(format!(
-            "{label}: the scene has no [[lights]]; only ambient light and emission will show"
+            "{label}: the scene has no [[lights]] (and no emissive mesh with render.area_lights on); only ambient light and emission will show"
         ));
     }
     // The final safety net: everything the renderer relies on, with the same rules.

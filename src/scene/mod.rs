@@ -229,6 +229,34 @@ pub enum ShadingModel {
     Blinn,
 }
 
+/// How emissive meshes light the scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AreaLightMode {
+    /// Emitters are seen (their emission is added where rays hit them) but light nothing:
+    /// Whitted's model, where only point lights illuminate.
+    #[default]
+    Off,
+    /// Each emissive mesh is replaced, for lighting, by one isotropic point light at its
+    /// area-weighted centroid with intensity `L_e · A` and inverse-square falloff: the
+    /// cheapest approximation of the area light.
+    Point,
+    /// The reflection equation over each emissive mesh, by Monte Carlo: `area_light_samples`
+    /// stratified points per mesh, each with its own shadow ray.
+    Sampled,
+}
+
+/// Arithmetic precision of shading (hit points, light vectors, the Phong terms).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    /// Single precision, like the intersectors.
+    #[default]
+    F32,
+    /// Double precision for shading; rays are still traced in single precision.
+    F64,
+}
+
 /// Explicit effect switches from the scene file: an effect that is switched off is never
 /// simulated; one that is on is simulated only if the scene can produce it (see
 /// `integrator::Effects`).
@@ -292,6 +320,12 @@ pub struct RenderSettings {
     /// A path whose weight (the product of k_r / k_t along it) falls below this is not traced
     /// further.
     pub min_weight: f32,
+    /// How emissive meshes light the scene.
+    pub area_lights: AreaLightMode,
+    /// Samples per emissive mesh and shading point with [`AreaLightMode::Sampled`].
+    pub area_light_samples: u32,
+    /// Shading precision.
+    pub precision: Precision,
 }
 
 impl Default for RenderSettings {
@@ -306,6 +340,9 @@ impl Default for RenderSettings {
             effects: EffectSwitches::default(),
             exposure: 0.0,
             min_weight: 1e-3,
+            area_lights: AreaLightMode::Off,
+            area_light_samples: 16,
+            precision: Precision::F32,
         }
     }
 }

@@ -11,6 +11,8 @@ use glam::Vec3;
 pub const MAX_PIXELS: u64 = 1 << 27;
 /// Largest accepted recursion depth; the integrator recurses, so this bounds its stack.
 pub const MAX_DEPTH: u32 = 64;
+/// Largest accepted area-light samples per emissive mesh and shading point.
+pub const MAX_AREA_SAMPLES: u32 = 4096;
 /// Largest accepted samples per pixel.
 pub const MAX_SPP: u32 = 1 << 16;
 
@@ -261,6 +263,13 @@ pub(crate) fn render(r: &RenderSettings) -> Result<(), Issue> {
             "render.exposure",
             r.exposure.to_string(),
             "a finite number of stops (0 leaves the film as it is)",
+        ));
+    }
+    if r.area_light_samples == 0 || r.area_light_samples > MAX_AREA_SAMPLES {
+        return Err(Issue::new(
+            "render.area_light_samples",
+            r.area_light_samples.to_string(),
+            format!("samples per emissive mesh from 1 to {MAX_AREA_SAMPLES}"),
         ));
     }
     unit_interval("render.min_weight", r.min_weight)

@@ -8,7 +8,6 @@
 //! Also here: mirror reflection, Snell refraction with total internal reflection, and the
 //! robust origin offset for spawned rays (no fixed epsilon).
 
-use crate::scene::{Material, ShadingModel};
 use glam::Vec3;
 
 /// Moves a point off a surface along `n` by an amount that scales with the point's magnitude
@@ -67,32 +66,6 @@ pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
     Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
 }
 
-/// The specular lobe value `(R·V)^n` (Phong) or `(N·H)^n` (Blinn), clamped to non-negative
-/// bases so that fractional exponents never take the power of a negative number.
-///
-/// All vectors are unit length; `l` points to the light and `v` to the viewer.
-#[inline]
-pub fn specular_lobe(
-    model: ShadingModel,
-    n: Vec3,
-    l: Vec3,
-    v: Vec3,
-    n_dot_l: f32,
-    shininess: f32,
-) -> f32 {
-    let base = match model {
-        ShadingModel::Phong => {
-            let r = 2.0 * n_dot_l * n - l;
-            r.dot(v)
-        }
-        ShadingModel::Blinn => {
-            let h = (l + v).normalize_or_zero();
-            n.dot(h)
-        }
-    };
-    base.clamp(0.0, 1.0).powf(shininess)
-}
-
 /// Which terms of the local model to evaluate: the integrator switches off what the scene
 /// cannot produce.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,31 +76,69 @@ pub struct Terms {
     pub specular: bool,
 }
 
-/// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel, before
-/// `f_att · I_p`. `n_dot_l` must be positive (the caller rejects lights below the surface).
-#[inline]
-pub fn local_brdf_term(
-    m: &Material,
-    model: ShadingModel,
-    terms: Terms,
-    n: Vec3,
-    l: Vec3,
-    v: Vec3,
-    n_dot_l: f32,
-) -> Vec3 {
-    let mut c = Vec3::ZERO;
-    if terms.diffuse && m.kd > 0.0 {
-        c += (m.kd * n_dot_l) * m.diffuse_color;
-    }
-    if terms.specular && m.ks > 0.0 {
-        c += (m.ks * specular_lobe(model, n, l, v, n_dot_l, m.shininess)) * m.specular_color;
-    }
-    c
+/// The Phong terms in one precision; instantiated for f32 ([`single`]) and f64 ([`double`]).
+macro_rules! phong_terms {
+    ($module:ident, $V:ty, $F:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub mod $module {
+            use super::Terms;
+            use crate::scene::{Material, ShadingModel};
+
+            /// The specular lobe value `(R·V)^n` (Phong) or `(N·H)^n` (Blinn), clamped to
+            /// non-negative bases so that fractional exponents never take the power of a
+            /// negative number.
+            ///
+            /// All vectors are unit length; `l` points to the light and `v` to the viewer.
+            #[inline]
+            pub fn specular_lobe(model: ShadingModel, n: $V, l: $V, v: $V, n_dot_l: $F, shininess: $F) -> $F {
+                let base = match model {
+                    ShadingModel::Phong => {
+                        let r = n * (2.0 * n_dot_l) - l;
+                        r.dot(v)
+                    }
+                    ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
+                };
+                base.clamp(0.0, 1.0).powf(shininess)
+            }
+
+            /// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel,
+            /// before `f_att · I_p`. `n_dot_l` must be positive (the caller rejects lights
+            /// below the surface).
+            #[inline]
+            pub fn local_brdf_term(
+                m: &Material,
+                model: ShadingModel,
+                terms: Terms,
+                n: $V,
+                l: $V,
+                v: $V,
+                n_dot_l: $F,
+            ) -> $V {
+                let mut c = <$V>::ZERO;
+                if terms.diffuse && m.kd > 0.0 {
+                    c += <$V>::new(m.diffuse_color.x as $F, m.diffuse_color.y as $F, m.diffuse_color.z as $F)
+                        * (m.kd as $F * n_dot_l);
+                }
+                if terms.specular && m.ks > 0.0 {
+                    let lobe = specular_lobe(model, n, l, v, n_dot_l, m.shininess as $F);
+                    c += <$V>::new(m.specular_color.x as $F, m.specular_color.y as $F, m.specular_color.z as $F)
+                        * (m.ks as $F * lobe);
+                }
+                c
+            }
+        }
+    };
 }
+
+phong_terms!(single, glam::Vec3, f32, "The Phong terms in single precision.");
+phong_terms!(double, glam::DVec3, f64, "The Phong terms in double precision.");
+
+pub use single::{local_brdf_term, specular_lobe};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::ShadingModel;
 
     #[test]
     fn offset_moves_to_the_right_side_at_every_scale() {
