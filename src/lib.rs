@@ -14,5 +14,6 @@ pub mod ray;
 pub mod render;
 pub mod scene;
 pub mod shading;
+pub mod tradeoff;
 
 pub use ray::{Coherence, Hit, Ray};

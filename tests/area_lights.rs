@@ -29,7 +29,12 @@ fn square_light_scene(samples: u32) -> (Scene, [Vec3; 4]) {
     floor.diffuse_color = Vec3::splat(0.5 / std::f32::consts::PI); // albedo 0.5
     let mut lamp = material("lamp");
     lamp.emission = Vec3::splat(3.0);
-    let corners = [Vec3::new(-0.5, -0.5, 1.0), Vec3::new(0.5, -0.5, 1.0), Vec3::new(0.5, 0.5, 1.0), Vec3::new(-0.5, 0.5, 1.0)];
+    let corners = [
+        Vec3::new(-0.5, -0.5, 1.0),
+        Vec3::new(0.5, -0.5, 1.0),
+        Vec3::new(0.5, 0.5, 1.0),
+        Vec3::new(-0.5, 0.5, 1.0),
+    ];
     let light = Mesh {
         name: "lamp".into(),
         positions: corners.to_vec(),
@@ -39,10 +44,20 @@ fn square_light_scene(samples: u32) -> (Scene, [Vec3; 4]) {
         material: 1,
     };
     let mut s = scene(
-        camera(Vec3::new(2.5, -2.0, 0.6), Vec3::new(0.2, 0.1, 0.0), Vec3::Z, 8.0, 16, 16),
+        camera(
+            Vec3::new(2.5, -2.0, 0.6),
+            Vec3::new(0.2, 0.1, 0.0),
+            Vec3::Z,
+            8.0,
+            16,
+            16,
+        ),
         vec![],
         vec![floor, lamp],
-        vec![quad("floor", Vec3::ZERO, Vec3::X * 4.0, Vec3::Y * 4.0, 0), light],
+        vec![
+            quad("floor", Vec3::ZERO, Vec3::X * 4.0, Vec3::Y * 4.0, 0),
+            light,
+        ],
     );
     s.render.area_lights = AreaLightMode::Sampled;
     s.render.area_light_samples = samples;
@@ -55,7 +70,11 @@ fn errors(samples: u32, seed: u64) -> (f64, f64) {
     let (mut s, corners) = square_light_scene(samples);
     s.render.seed = seed;
     let out = render_with(&s, BackendKind::Embree);
-    assert_eq!(out.counts.area_shadow, 256 * samples as u64, "one shadow ray per area sample");
+    assert_eq!(
+        out.counts.area_shadow,
+        256 * samples as u64,
+        "one shadow ray per area sample"
+    );
     let poly: Vec<DVec3> = corners.iter().map(|c| c.as_dvec3()).collect();
     let frame = s.camera.frame().unwrap();
     let (mut rel, mut ratio) = (0.0, 0.0);
@@ -81,7 +100,11 @@ fn monte_carlo_area_light_converges_to_the_analytic_irradiance() {
         if k > 0 {
             // The error falls with the sample count; with √N × √N jittered strata it falls
             // faster than 1/√N (measured: 0.35, 0.11, 0.034, 0.0091, 0.0023, 0.0006).
-            assert!(*rel < errs[k - 1].0, "{n} samples: {rel} not below {}", errs[k - 1].0);
+            assert!(
+                *rel < errs[k - 1].0,
+                "{n} samples: {rel} not below {}",
+                errs[k - 1].0
+            );
         }
     }
     // At 1024 stratified samples per point the estimate is within 0.2% (measured 0.06%).
@@ -103,7 +126,10 @@ fn point_approximation_and_sampling_agree_far_from_a_small_light() {
     let sampled = render_with(&s, BackendKind::Embree);
     s.render.area_lights = AreaLightMode::Point;
     let point = render_with(&s, BackendKind::Embree);
-    assert_eq!(point.counts.area_shadow, 16, "one shadow ray per pixel to the centroid");
+    assert_eq!(
+        point.counts.area_shadow, 16,
+        "one shadow ray per pixel to the centroid"
+    );
     for (a, b) in sampled.film.rgb.iter().zip(&point.film.rgb) {
         assert!((a.x - b.x).abs() < 0.01 * b.x, "{a} vs {b}");
     }
@@ -122,7 +148,10 @@ fn emitters_light_nothing_when_area_lights_are_off_and_f64_matches_f32() {
     let double = render_with(&s, BackendKind::Embree);
     // Same samples, same rays; only the shading arithmetic differs: 1e-5 relative.
     for (a, b) in single.film.rgb.iter().zip(&double.film.rgb) {
-        assert!((*a - *b).abs().max_element() <= 1e-5 * b.max_element(), "{a} vs {b}");
+        assert!(
+            (*a - *b).abs().max_element() <= 1e-5 * b.max_element(),
+            "{a} vs {b}"
+        );
     }
     assert_ne!(single.film, double.film, "f64 shading must actually run");
 }

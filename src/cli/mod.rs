@@ -2,6 +2,7 @@
 
 mod info;
 mod render;
+mod tradeoff;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -20,6 +21,9 @@ pub struct Cli {
 enum Command {
     /// Render a scene file (or the built-in Cornell box) to PNG or EXR.
     Render(RenderArgs),
+    /// Sweep the settings that trade accuracy for time against a cached reference; write
+    /// CSV, tables, Pareto plots and error images.
+    Tradeoff(tradeoff::TradeoffArgs),
     /// Print a scene's meshes, materials, lights and effects analysis without rendering.
     Info {
         /// The scene file; the built-in scene when omitted.
@@ -99,7 +103,9 @@ fn parse_area(s: &str) -> Result<whitted::scene::AreaLightMode, String> {
         "off" => Ok(A::Off),
         "point" => Ok(A::Point),
         "sampled" => Ok(A::Sampled),
-        _ => Err(format!("unknown area-light mode '{s}'; expected off, point or sampled")),
+        _ => Err(format!(
+            "unknown area-light mode '{s}'; expected off, point or sampled"
+        )),
     }
 }
 
@@ -115,7 +121,9 @@ fn parse_model(s: &str) -> Result<whitted::scene::ShadingModel, String> {
     match s {
         "phong" => Ok(whitted::scene::ShadingModel::Phong),
         "blinn" => Ok(whitted::scene::ShadingModel::Blinn),
-        _ => Err(format!("unknown shading model '{s}'; expected phong or blinn")),
+        _ => Err(format!(
+            "unknown shading model '{s}'; expected phong or blinn"
+        )),
     }
 }
 
@@ -246,5 +254,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => render::run(args),
         Command::Info { scene, overrides } => info::run(scene.as_deref(), &overrides),
+        Command::Tradeoff(args) => tradeoff::run(args),
     }
 }

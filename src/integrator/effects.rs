@@ -145,7 +145,10 @@ impl Effects {
             "no material emits".into(),
         );
         let emitters = scene.render.area_lights != crate::scene::AreaLightMode::Off
-            && scene.meshes.iter().any(|m| nonzero(mats[m.material as usize].emission));
+            && scene
+                .meshes
+                .iter()
+                .any(|m| nonzero(mats[m.material as usize].emission));
         let lit = scene.lights.iter().any(|l| nonzero(l.intensity)) || emitters;
         let diffuse = decide(
             Effect::Diffuse,
@@ -195,7 +198,11 @@ impl Effects {
             Effect::AreaLights,
             !area_mode_off,
             emitters && (diffuse || specular),
-            if !emitters { "no mesh has an emissive material".into() } else { "no material has a diffuse or specular term".into() },
+            if !emitters {
+                "no mesh has an emissive material".into()
+            } else {
+                "no material has a diffuse or specular term".into()
+            },
         );
         let area_shadows = decide(
             Effect::AreaShadows,
@@ -241,8 +248,12 @@ impl Effects {
         });
         if area_mode_off {
             // Off by the scene's choice of lighting, not by an effect switch.
-            for d in decisions.iter_mut().filter(|d| matches!(d.effect, Effect::AreaLights | Effect::AreaShadows)) {
-                d.reason = "render.area_lights = \"off\": emitters are seen but light nothing".into();
+            for d in decisions
+                .iter_mut()
+                .filter(|d| matches!(d.effect, Effect::AreaLights | Effect::AreaShadows))
+            {
+                d.reason =
+                    "render.area_lights = \"off\": emitters are seen but light nothing".into();
             }
         }
         let spp = if antialiasing {

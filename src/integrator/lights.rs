@@ -29,7 +29,11 @@ impl AreaLight {
             if mat.emission.max_element() <= 0.0 {
                 continue;
             }
-            let triangles: Vec<[Vec3; 3]> = m.triangles.iter().map(|t| t.map(|k| m.positions[k as usize])).collect();
+            let triangles: Vec<[Vec3; 3]> = m
+                .triangles
+                .iter()
+                .map(|t| t.map(|k| m.positions[k as usize]))
+                .collect();
             let mut total = 0.0f64;
             let mut centroid = glam::DVec3::ZERO;
             let mut cdf = Vec::with_capacity(triangles.len());
@@ -63,11 +67,18 @@ impl AreaLight {
     /// normal of its triangle. `u` picks the triangle (stratifying `u` stratifies the area).
     #[inline]
     pub fn sample(&self, u: f32, v: f32) -> (Vec3, Vec3) {
-        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .min(self.cdf.len() - 1);
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
         let width = self.cdf[i] - lo;
         // Reuse what is left of u inside the chosen triangle.
-        let u = if width > 0.0 { ((u - lo) / width).clamp(0.0, 1.0) } else { 0.5 };
+        let u = if width > 0.0 {
+            ((u - lo) / width).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
         let su = u.sqrt();
         let (b0, b1) = (1.0 - su, v * su);
         let [a, b, c] = self.triangles[i];
@@ -84,8 +95,16 @@ mod tests {
     fn samples_are_uniform_by_area() {
         // Two triangles of areas 1 and 3 (a 1x2 and 3x2 right triangle pair).
         let tris = vec![
-            [Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 2.0, 0.0)],
-            [Vec3::new(10.0, 0.0, 0.0), Vec3::new(13.0, 0.0, 0.0), Vec3::new(10.0, 2.0, 0.0)],
+            [
+                Vec3::ZERO,
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 2.0, 0.0),
+            ],
+            [
+                Vec3::new(10.0, 0.0, 0.0),
+                Vec3::new(13.0, 0.0, 0.0),
+                Vec3::new(10.0, 2.0, 0.0),
+            ],
         ];
         let light = AreaLight {
             mesh: 0,
@@ -114,6 +133,9 @@ mod tests {
         assert_eq!(in_second, 75_000, "stratified u splits exactly by area");
         // The centroid of the first triangle is (1/3, 2/3); 25,000 samples: ±0.01.
         let m = mean_first / 25_000.0;
-        assert!((m - Vec3::new(1.0 / 3.0, 2.0 / 3.0, 0.0)).length() < 0.01, "{m}");
+        assert!(
+            (m - Vec3::new(1.0 / 3.0, 2.0 / 3.0, 0.0)).length() < 0.01,
+            "{m}"
+        );
     }
 }

@@ -13,10 +13,10 @@
 //! as in Whitted's original model without shadow attenuation. Light through glass is not
 //! simulated (it would need caustics).
 
+use super::lights::AreaLight;
 use super::{Effects, RayCounts};
 use crate::accel::Intersector;
 use crate::ray::{Coherence, Hit, Ray};
-use super::lights::AreaLight;
 use crate::scene::{AreaLightMode, CameraFrame, Material, Precision, Scene, ShadingModel};
 use crate::shading::{offset_ray_origin, reflect, refract, Terms};
 use glam::Vec3;
@@ -209,7 +209,11 @@ impl<'a> TileIntegrator<'a> {
             seed: scene.render.seed,
             strata: strata(effects.spp),
             precision: scene.render.precision,
-            area_lights: if effects.area_lights { AreaLight::collect(scene) } else { Vec::new() },
+            area_lights: if effects.area_lights {
+                AreaLight::collect(scene)
+            } else {
+                Vec::new()
+            },
             area_mode: scene.render.area_lights,
             area_samples: match scene.render.area_lights {
                 AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
@@ -232,8 +236,15 @@ impl<'a> TileIntegrator<'a> {
         // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
         let base = (py as u64 * self.scene.camera.width as u64 + px as u64) * n as u64;
         if !self.effects.antialiasing {
-            s.rays.push(self.frame.ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5));
-            s.paths.push(Path { pixel, weight: 1.0, key: hash(self.seed ^ base) });
+            s.rays.push(
+                self.frame
+                    .ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5),
+            );
+            s.paths.push(Path {
+                pixel,
+                weight: 1.0,
+                key: hash(self.seed ^ base),
+            });
             return;
         }
         let (sx, sy) = self.strata;
@@ -246,7 +257,11 @@ impl<'a> TileIntegrator<'a> {
                 let x = px as f32 + (cx as f32 + jx) * inv_x;
                 let y = py as f32 + (cy as f32 + jy) * inv_y;
                 s.rays.push(self.frame.ray_unnormalized(x, y));
-                s.paths.push(Path { pixel, weight: 1.0, key });
+                s.paths.push(Path {
+                    pixel,
+                    weight: 1.0,
+                    key,
+                });
                 k += 1;
             }
         }
@@ -408,7 +423,15 @@ impl<'a> TileIntegrator<'a> {
         }
 
         if fx.diffuse || fx.specular {
-            let surface = Surface { p, ng, ns, v, b: (b0, b1, b2), tri: [i0, i1, i2], mesh: hit.geom_id };
+            let surface = Surface {
+                p,
+                ng,
+                ns,
+                v,
+                b: (b0, b1, b2),
+                tri: [i0, i1, i2],
+                mesh: hit.geom_id,
+            };
             match self.precision {
                 Precision::F32 => self.direct_single(&surface, m, path, depth, o),
                 Precision::F64 => self.direct_double(&surface, m, path, depth, o),
@@ -438,7 +461,11 @@ impl<'a> TileIntegrator<'a> {
                 match t {
                     Some(t) => {
                         o.next_rays.push(Ray::new(offset_ray_origin(p, -ng), t));
-                        o.next_paths.push(Path { pixel: path.pixel, weight: wt, key: hash(path.key ^ 0x7472_616e) });
+                        o.next_paths.push(Path {
+                            pixel: path.pixel,
+                            weight: wt,
+                            key: hash(path.key ^ 0x7472_616e),
+                        });
                         o.counts.refraction += 1;
                     }
                     None => {
@@ -455,7 +482,15 @@ impl<'a> TileIntegrator<'a> {
 
     /// Queues the mirror ray of `dir` at `p` for the next wave, carrying `path`'s weight.
     #[inline]
-    fn push_reflection(&self, p: Vec3, dir: Vec3, ns: Vec3, ng: Vec3, path: Path, o: &mut ShadeOut<'_>) {
+    fn push_reflection(
+        &self,
+        p: Vec3,
+        dir: Vec3,
+        ns: Vec3,
+        ng: Vec3,
+        path: Path,
+        o: &mut ShadeOut<'_>,
+    ) {
         let mut r = reflect(dir, ns);
         if r.dot(ng) <= 0.0 {
             // The shading normal would send the ray into the surface.
@@ -463,7 +498,10 @@ impl<'a> TileIntegrator<'a> {
         }
         o.next_rays
             .push(Ray::new(offset_ray_origin(p, ng), r.normalize()));
-        o.next_paths.push(Path { key: hash(path.key ^ 0x7265_666c), ..path });
+        o.next_paths.push(Path {
+            key: hash(path.key ^ 0x7265_666c),
+            ..path
+        });
         o.counts.reflection += 1;
     }
 
@@ -500,7 +538,11 @@ macro_rules! direct_lighting {
                     Some(nrm) if s.ns != s.ng => {
                         let [na, nb, nc] = s.tri.map(|i| up(nrm[i as usize]));
                         let n = (na * b0 + nb * b1 + nc * b2).normalize_or_zero();
-                        if n.dot(ng) < 0.0 { -n } else { n }
+                        if n.dot(ng) < 0.0 {
+                            -n
+                        } else {
+                            n
+                        }
                     }
                     _ => ng,
                 };
@@ -508,7 +550,12 @@ macro_rules! direct_lighting {
             };
             let w = path.weight as $F;
             let mut shadow_origin = None;
-            let mut light_at = |pos: $V, intensity: $V, falloff: Falloff<'_>, shadows: bool, light: u32, o: &mut ShadeOut<'_>| {
+            let mut light_at = |pos: $V,
+                                intensity: $V,
+                                falloff: Falloff<'_>,
+                                shadows: bool,
+                                light: u32,
+                                o: &mut ShadeOut<'_>| {
                 let to_light = pos - p;
                 let d2 = to_light.length_squared();
                 if !(d2 > 0.0 && d2.is_finite()) {
@@ -537,11 +584,19 @@ macro_rules! direct_lighting {
                 let c = saturate(Vec3::new(c.x as f32, c.y as f32, c.z as f32), o.counts);
                 if shadows {
                     let origin = *shadow_origin.get_or_insert_with(|| {
-                        offset_ray_origin(Vec3::new(p.x as f32, p.y as f32, p.z as f32), Vec3::new(ng.x as f32, ng.y as f32, ng.z as f32))
+                        offset_ray_origin(
+                            Vec3::new(p.x as f32, p.y as f32, p.z as f32),
+                            Vec3::new(ng.x as f32, ng.y as f32, ng.z as f32),
+                        )
                     });
                     let target = Vec3::new(pos.x as f32, pos.y as f32, pos.z as f32);
-                    o.shadow_rays.push(Ray::segment(origin, target - origin, 0.0, SHADOW_END));
-                    o.shadow_pending.push(PendingShadow { pixel: path.pixel, light, radiance: c });
+                    o.shadow_rays
+                        .push(Ray::segment(origin, target - origin, 0.0, SHADOW_END));
+                    o.shadow_pending.push(PendingShadow {
+                        pixel: path.pixel,
+                        light,
+                        radiance: c,
+                    });
                 } else {
                     o.radiance[path.pixel as usize] += c;
                 }
@@ -551,8 +606,19 @@ macro_rules! direct_lighting {
                 if !fx.light_active[li] {
                     continue;
                 }
-                let falloff = if fx.attenuation[li] { Falloff::Lecture(&light.attenuation) } else { Falloff::None };
-                light_at(up(light.position), up(light.intensity), falloff, fx.shadows[li], li as u32, o);
+                let falloff = if fx.attenuation[li] {
+                    Falloff::Lecture(&light.attenuation)
+                } else {
+                    Falloff::None
+                };
+                light_at(
+                    up(light.position),
+                    up(light.intensity),
+                    falloff,
+                    fx.shadows[li],
+                    li as u32,
+                    o,
+                );
             }
 
             let n = self.area_samples;
@@ -565,7 +631,14 @@ macro_rules! direct_lighting {
                 match self.area_mode {
                     AreaLightMode::Point => {
                         // One isotropic point light of intensity L_e·A at the centroid.
-                        light_at(up(al.centroid), le * al.area as $F, Falloff::InverseSquare, fx.area_shadows, AREA, o);
+                        light_at(
+                            up(al.centroid),
+                            le * al.area as $F,
+                            Falloff::InverseSquare,
+                            fx.area_shadows,
+                            AREA,
+                            o,
+                        );
                     }
                     _ => {
                         // N stratified samples of the emitter's area: each is a point light of
@@ -573,20 +646,31 @@ macro_rules! direct_lighting {
                         // reflection equation over the emitter).
                         let (sx, sy) = self.area_strata;
                         for k in 0..n {
-                            let h = hash(path.key ^ hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64));
+                            let h = hash(
+                                path.key
+                                    ^ hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64),
+                            );
                             let (j0, j1) = unit_floats(h);
                             // Jittered strata: √N × √N cells of (u, v) when N is a square.
                             let (cx, cy) = (k % sx, k / sx);
-                            let (q, nl) = al.sample((cx as f32 + j0) / sx as f32, (cy as f32 + j1) / sy as f32);
+                            let (q, nl) = al
+                                .sample((cx as f32 + j0) / sx as f32, (cy as f32 + j1) / sy as f32);
                             let q = up(q);
                             let to = p - q;
                             let len = to.length();
-                            if !(len > 0.0) {
+                            if len.is_nan() || len <= 0.0 {
                                 continue;
                             }
                             let cos_l = (up(nl).dot(to) / len).abs();
                             let intensity = le * (cos_l * al.area as $F / n as $F);
-                            light_at(q, intensity, Falloff::InverseSquare, fx.area_shadows, AREA, o);
+                            light_at(
+                                q,
+                                intensity,
+                                Falloff::InverseSquare,
+                                fx.area_shadows,
+                                AREA,
+                                o,
+                            );
                         }
                     }
                 }
@@ -596,8 +680,20 @@ macro_rules! direct_lighting {
 }
 
 impl TileIntegrator<'_> {
-    direct_lighting!(direct_single, glam::Vec3, f32, crate::shading::single, |v: Vec3| v);
-    direct_lighting!(direct_double, glam::DVec3, f64, crate::shading::double, |v: Vec3| v.as_dvec3());
+    direct_lighting!(
+        direct_single,
+        glam::Vec3,
+        f32,
+        crate::shading::single,
+        |v: Vec3| v
+    );
+    direct_lighting!(
+        direct_double,
+        glam::DVec3,
+        f64,
+        crate::shading::double,
+        |v: Vec3| v.as_dvec3()
+    );
 }
 
 struct ShadeOut<'b> {

@@ -10,8 +10,8 @@ use super::obj::{self, ObjData};
 use super::transform::Transform;
 use super::validate::{self, fmt_vec3, Issue, Limits};
 use super::{
-    AreaLightMode, Attenuation, Camera, EffectSwitches, Material, MaterialId, Mesh, PointLight, RenderSettings,
-    Precision, Scene, ShadingModel,
+    AreaLightMode, Attenuation, Camera, EffectSwitches, Material, MaterialId, Mesh, PointLight,
+    Precision, RenderSettings, Scene, ShadingModel,
 };
 use crate::accel::{BackendKind, BackendOptions, EmbreeQuality, ObvhsPreset};
 use glam::Vec3;
@@ -903,7 +903,10 @@ pub(crate) fn load_with(
         ));
     }
     let emitters_light = scene.render.area_lights != AreaLightMode::Off
-        && scene.meshes.iter().any(|m| scene.materials[m.material as usize].emission.max_element() > 0.0);
+        && scene
+            .meshes
+            .iter()
+            .any(|m| scene.materials[m.material as usize].emission.max_element() > 0.0);
     if scene.lights.is_empty() && !emitters_light {
         warnings.push(format!(
             "{label}: the scene has no [[lights]] (and no emissive mesh with render.area_lights on); only ambient light and emission will show"

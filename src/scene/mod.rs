@@ -230,7 +230,9 @@ pub enum ShadingModel {
 }
 
 /// How emissive meshes light the scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum AreaLightMode {
     /// Emitters are seen (their emission is added where rays hit them) but light nothing:
@@ -247,7 +249,9 @@ pub enum AreaLightMode {
 }
 
 /// Arithmetic precision of shading (hit points, light vectors, the Phong terms).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Precision {
     /// Single precision, like the intersectors.

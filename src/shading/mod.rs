@@ -90,7 +90,14 @@ macro_rules! phong_terms {
             ///
             /// All vectors are unit length; `l` points to the light and `v` to the viewer.
             #[inline]
-            pub fn specular_lobe(model: ShadingModel, n: $V, l: $V, v: $V, n_dot_l: $F, shininess: $F) -> $F {
+            pub fn specular_lobe(
+                model: ShadingModel,
+                n: $V,
+                l: $V,
+                v: $V,
+                n_dot_l: $F,
+                shininess: $F,
+            ) -> $F {
                 let base = match model {
                     ShadingModel::Phong => {
                         let r = n * (2.0 * n_dot_l) - l;
@@ -116,13 +123,19 @@ macro_rules! phong_terms {
             ) -> $V {
                 let mut c = <$V>::ZERO;
                 if terms.diffuse && m.kd > 0.0 {
-                    c += <$V>::new(m.diffuse_color.x as $F, m.diffuse_color.y as $F, m.diffuse_color.z as $F)
-                        * (m.kd as $F * n_dot_l);
+                    c += <$V>::new(
+                        m.diffuse_color.x as $F,
+                        m.diffuse_color.y as $F,
+                        m.diffuse_color.z as $F,
+                    ) * (m.kd as $F * n_dot_l);
                 }
                 if terms.specular && m.ks > 0.0 {
                     let lobe = specular_lobe(model, n, l, v, n_dot_l, m.shininess as $F);
-                    c += <$V>::new(m.specular_color.x as $F, m.specular_color.y as $F, m.specular_color.z as $F)
-                        * (m.ks as $F * lobe);
+                    c += <$V>::new(
+                        m.specular_color.x as $F,
+                        m.specular_color.y as $F,
+                        m.specular_color.z as $F,
+                    ) * (m.ks as $F * lobe);
                 }
                 c
             }
@@ -130,8 +143,18 @@ macro_rules! phong_terms {
     };
 }
 
-phong_terms!(single, glam::Vec3, f32, "The Phong terms in single precision.");
-phong_terms!(double, glam::DVec3, f64, "The Phong terms in double precision.");
+phong_terms!(
+    single,
+    glam::Vec3,
+    f32,
+    "The Phong terms in single precision."
+);
+phong_terms!(
+    double,
+    glam::DVec3,
+    f64,
+    "The Phong terms in double precision."
+);
 
 pub use single::{local_brdf_term, specular_lobe};
 
