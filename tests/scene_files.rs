@@ -37,7 +37,13 @@ fn every_shipped_scene_loads() {
         }
         let l = scene::load(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(l.scene.triangle_count() > 0, "{}", path.display());
-        assert!(!l.scene.lights.is_empty(), "{}", path.display());
+        // Lit by point lights or, since area lights, by an emissive material (the Cornell box).
+        let emits = l
+            .scene
+            .materials
+            .iter()
+            .any(|m| m.emission.max_element() > 0.0);
+        assert!(!l.scene.lights.is_empty() || emits, "{}", path.display());
         l.scene.validate().unwrap();
         eprintln!(
             "{}: {} meshes, {} triangles, {} warnings, {:?}",

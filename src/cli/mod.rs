@@ -2,6 +2,7 @@
 
 mod info;
 mod render;
+mod tradeoff;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -20,10 +21,15 @@ pub struct Cli {
 enum Command {
     /// Render a scene file (or the built-in Cornell box) to PNG or EXR.
     Render(RenderArgs),
+    /// Sweep the settings that trade accuracy for time against a cached reference; write
+    /// CSV, tables, Pareto plots and error images.
+    Tradeoff(tradeoff::TradeoffArgs),
     /// Print a scene's meshes, materials, lights and effects analysis without rendering.
     Info {
         /// The scene file; the built-in scene when omitted.
         scene: Option<PathBuf>,
+        #[command(flatten)]
+        overrides: Overrides,
     },
 }
 
@@ -57,6 +63,27 @@ pub struct Overrides {
     /// Image height (with --width).
     #[arg(long, requires = "width")]
     pub height: Option<u32>,
+    /// How emissive meshes light the scene: off, point or sampled.
+    #[arg(long, value_parser = parse_area)]
+    pub area_lights: Option<whitted::scene::AreaLightMode>,
+    /// Area-light samples per emitter and shading point (implies --area-lights sampled).
+    #[arg(long)]
+    pub area_samples: Option<u32>,
+    /// Shading precision: f32 or f64.
+    #[arg(long, value_parser = parse_precision)]
+    pub precision: Option<whitted::scene::Precision>,
+    /// Shading model: phong or blinn.
+    #[arg(long, value_parser = parse_model)]
+    pub model: Option<whitted::scene::ShadingModel>,
+    /// Largest scene, OBJ or MTL file to read, in bytes (default 512 MiB).
+    #[arg(long)]
+    pub max_file_size: Option<u64>,
+    /// Most triangles over all meshes (default 50 million).
+    #[arg(long)]
+    pub max_triangles: Option<u64>,
+    /// Most camera samples, width × height × spp (default 2^33).
+    #[arg(long)]
+    pub max_samples: Option<u64>,
 }
 
 fn parse_quality(s: &str) -> Result<EmbreeQuality, String> {
@@ -66,6 +93,36 @@ fn parse_quality(s: &str) -> Result<EmbreeQuality, String> {
         "high" => Ok(EmbreeQuality::High),
         _ => Err(format!(
             "unknown Embree build quality '{s}'; expected low, medium or high"
+        )),
+    }
+}
+
+fn parse_area(s: &str) -> Result<whitted::scene::AreaLightMode, String> {
+    use whitted::scene::AreaLightMode as A;
+    match s {
+        "off" => Ok(A::Off),
+        "point" => Ok(A::Point),
+        "sampled" => Ok(A::Sampled),
+        _ => Err(format!(
+            "unknown area-light mode '{s}'; expected off, point or sampled"
+        )),
+    }
+}
+
+fn parse_precision(s: &str) -> Result<whitted::scene::Precision, String> {
+    match s {
+        "f32" => Ok(whitted::scene::Precision::F32),
+        "f64" => Ok(whitted::scene::Precision::F64),
+        _ => Err(format!("unknown precision '{s}'; expected f32 or f64")),
+    }
+}
+
+fn parse_model(s: &str) -> Result<whitted::scene::ShadingModel, String> {
+    match s {
+        "phong" => Ok(whitted::scene::ShadingModel::Phong),
+        "blinn" => Ok(whitted::scene::ShadingModel::Blinn),
+        _ => Err(format!(
+            "unknown shading model '{s}'; expected phong or blinn"
         )),
     }
 }
@@ -84,6 +141,16 @@ fn parse_preset(s: &str) -> Result<ObvhsPreset, String> {
 }
 
 impl Overrides {
+    /// The resource caps, defaults raised (or lowered) by the flags.
+    pub fn limits(&self) -> whitted::scene::Limits {
+        let d = whitted::scene::Limits::default();
+        whitted::scene::Limits {
+            max_file_bytes: self.max_file_size.unwrap_or(d.max_file_bytes),
+            max_triangles: self.max_triangles.unwrap_or(d.max_triangles),
+            max_samples: self.max_samples.unwrap_or(d.max_samples),
+        }
+    }
+
     /// Applies the overrides to a loaded scene.
     pub fn apply(&self, scene: &mut whitted::scene::Scene) {
         let r = &mut scene.render;
@@ -107,6 +174,19 @@ impl Overrides {
         }
         if let Some(s) = self.seed {
             r.seed = s;
+        }
+        if let Some(a) = self.area_lights {
+            r.area_lights = a;
+        }
+        if let Some(n) = self.area_samples {
+            r.area_light_samples = n;
+            r.area_lights = whitted::scene::AreaLightMode::Sampled;
+        }
+        if let Some(p) = self.precision {
+            r.precision = p;
+        }
+        if let Some(m) = self.model {
+            r.model = m;
         }
         if let (Some(w), Some(h)) = (self.width, self.height) {
             scene.camera.width = w;
@@ -139,19 +219,19 @@ pub struct RenderArgs {
     pub overrides: Overrides,
 }
 
-/// Loads a scene file, or the built-in scene; prints load warnings to stderr.
+/// Loads a scene file (or the built-in scene), prints load warnings to stderr, applies the
+/// overrides and validates the result against the limits.
 pub fn load_scene(
     path: Option<&std::path::Path>,
+    overrides: &Overrides,
 ) -> anyhow::Result<(whitted::scene::Scene, std::time::Duration, String)> {
+    use anyhow::Context;
     let t0 = std::time::Instant::now();
-    match path {
-        None => Ok((
-            whitted::scene::default_scene(),
-            t0.elapsed(),
-            "default".into(),
-        )),
+    let limits = overrides.limits();
+    let (mut scene, name) = match path {
+        None => (whitted::scene::default_scene(), "default".to_string()),
         Some(p) => {
-            let loaded = whitted::scene::load(p)?;
+            let loaded = whitted::scene::load_with_limits(p, &limits)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }
@@ -159,15 +239,21 @@ pub fn load_scene(
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scene".into());
-            Ok((loaded.scene, t0.elapsed(), name))
+            (loaded.scene, name)
         }
-    }
+    };
+    overrides.apply(&mut scene);
+    scene
+        .validate_with(&limits)
+        .context("the scene with the command-line settings is not valid")?;
+    Ok((scene, t0.elapsed(), name))
 }
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => render::run(args),
-        Command::Info { scene } => info::run(scene.as_deref()),
+        Command::Info { scene, overrides } => info::run(scene.as_deref(), &overrides),
+        Command::Tradeoff(args) => tradeoff::run(args),
     }
 }

@@ -25,7 +25,7 @@ use crate::common::{camera, material, point_light, quad, scene};
 use crate::support::*;
 use glam::Vec3;
 use whitted::procedural::icosphere;
-use whitted::scene::{Attenuation, Scene, ShadingModel};
+use whitted::scene::{Attenuation, Precision, Scene, ShadingModel};
 use whitted::shading::specular_lobe;
 
 /// The lobe `(R·V)^n` / `(N·H)^n` for extreme exponents and bases at and around 0 is finite
@@ -146,11 +146,11 @@ fn extreme_shininess_renders_the_analytic_lobe() {
 
 /// A Lambertian plane and a light lowered onto it along the normal from d = 0.1 to d = 1e-30
 /// (where it rounds onto the surface point) and to d = 0 exactly.
-fn light_on_surface_scene(d: f32, att: Attenuation) -> Scene {
+fn light_on_surface_scene(d: f32, att: Attenuation, precision: Precision) -> Scene {
     let mut m = material("matte");
     m.kd = 1.0;
     let target = Vec3::new(0.25, 0.5, 0.0);
-    scene(
+    let mut sc = scene(
         camera(
             target + Vec3::new(0.0, -1.0, 1.0),
             target,
@@ -162,7 +162,9 @@ fn light_on_surface_scene(d: f32, att: Attenuation) -> Scene {
         vec![point_light(target + Vec3::Z * d, 2.0, att)],
         vec![m],
         vec![quad("floor", Vec3::ZERO, Vec3::X * 4.0, Vec3::Y * 4.0, 0)],
-    )
+    );
+    sc.render.precision = precision;
+    sc
 }
 
 /// Attenuation (1, 1, 1): as the light approaches the surface along the normal the radiance
@@ -184,12 +186,12 @@ fn attenuation_as_the_light_reaches_the_surface() {
         ..Attenuation::INVERSE_SQUARE
     };
     let ds: Vec<f32> = (1..=30).map(|k| 10f32.powi(-k)).chain([0.0]).collect();
-    for b in backends() {
+    for (precision, b) in PRECISIONS.iter().flat_map(|p| backends().map(|b| (*p, b))) {
         let mut failures = 0;
         let mut saturated = 0;
         for &d in &ds {
             // (1, 1, 1): the analytic value while the light is distinct from the point.
-            let out = render_on(&light_on_surface_scene(d, smooth), &b);
+            let out = render_on(&light_on_surface_scene(d, smooth, precision), &b);
             assert_film_sane(&out, b.label);
             let got = out.film.rgb[0].x as f64;
             let dd = d as f64;
@@ -208,14 +210,17 @@ fn attenuation_as_the_light_reaches_the_surface() {
                 eprintln!("  {} (1,1,1) d={d:e}: {got} vs {want}", b.label);
             }
             // Inverse square unclamped: saturates, never Inf or NaN.
-            let out = render_on(&light_on_surface_scene(d, Attenuation::INVERSE_SQUARE), &b);
+            let out = render_on(
+                &light_on_surface_scene(d, Attenuation::INVERSE_SQUARE, precision),
+                &b,
+            );
             assert_film_sane(&out, b.label);
             saturated += out.counts.nonfinite;
             // Clamped: at most I k_d (to a few ulps), nothing saturated. This needs L to be
             // unit length for a light 1e-22 above the point, where |L|² is subnormal: the
             // integrator scales L by its largest component first (before, N·L came out 2%
             // above 1 there).
-            let out = render_on(&light_on_surface_scene(d, clamped), &b);
+            let out = render_on(&light_on_surface_scene(d, clamped, precision), &b);
             assert_film_sane(&out, b.label);
             assert_eq!(out.counts.nonfinite, 0);
             assert!(
@@ -226,7 +231,7 @@ fn attenuation_as_the_light_reaches_the_surface() {
         }
         report(
             "5 attenuation d→0",
-            "(1,1,1), 1/d², clamped 1/d²",
+            &format!("(1,1,1), 1/d², clamped, {precision:?}"),
             b.label,
             1.0,
             failures,
@@ -241,8 +246,11 @@ fn attenuation_as_the_light_reaches_the_surface() {
 /// `k_d I N·L` without attenuation (before, the light was skipped as if at the point).
 #[test]
 fn a_light_far_away_still_lights_the_surface() {
-    for far in [1e20f32, 1e30] {
-        let mut sc = light_on_surface_scene(1.0, Attenuation::default());
+    for (far, precision) in [1e20f32, 1e30]
+        .into_iter()
+        .flat_map(|f| PRECISIONS.map(|p| (f, p)))
+    {
+        let mut sc = light_on_surface_scene(1.0, Attenuation::default(), precision);
         let target = Vec3::new(0.25, 0.5, 0.0);
         sc.lights[0].position = target + Vec3::new(0.6, 0.0, 0.8) * far;
         for b in backends() {
@@ -252,7 +260,7 @@ fn a_light_far_away_still_lights_the_surface() {
             // k_d I N·L = 1 · 2 · 0.8, to f32 rounding of O(1) factors.
             report(
                 "5 far light",
-                &format!("light {far:e} away"),
+                &format!("light {far:e} away, {precision:?}"),
                 b.label,
                 1.0,
                 usize::from((got - 1.6).abs() > 1e-5),
@@ -311,18 +319,21 @@ attenuation = { constant = 0, linear = 0, quadratic = 0 }
 #[test]
 fn light_at_the_shading_point_gives_a_finite_film() {
     for s in SCALES {
-        for (what, light) in [
+        for ((what, light), precision) in [
             ("at vertex (0,0,0)", Vec3::ZERO),
             ("1e-30 above vertex (0,0,0)", Vec3::new(0.0, 0.0, 1e-30)),
             ("at vertex (s,0,0)", Vec3::new(s, 0.0, 0.0)),
-        ] {
+        ]
+        .into_iter()
+        .flat_map(|l| PRECISIONS.map(|p| (l, p)))
+        {
             let mut m = material("matte");
             m.kd = 1.0;
             m.ks = 1.0;
             m.shininess = 2.5;
             // A grid(2) over [-s, s]²: (0, 0) and (s, 0) are vertices; the centre pixel of the
             // odd image looks at (0, 0).
-            let sc = scene(
+            let mut sc = scene(
                 camera(Vec3::new(0.0, -s, s), Vec3::ZERO, Vec3::Z, 90.0, 33, 33),
                 vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
                 vec![m],
@@ -332,12 +343,13 @@ fn light_at_the_shading_point_gives_a_finite_film() {
                     0,
                 )],
             );
+            sc.render.precision = precision;
             for b in backends() {
                 let out = render_on(&sc, &b);
                 assert_film_sane(&out, b.label);
                 report(
                     "5 light at point",
-                    what,
+                    &format!("{what}, {precision:?}"),
                     b.label,
                     s,
                     0,

@@ -250,9 +250,10 @@ fn acne_scene(s: f32, sphere: bool) -> (Scene, whitted::procedural::TriMesh) {
 /// shadow rays, traced from the same camera hits, are counted for comparison.
 #[test]
 fn no_shadow_acne_on_unoccluded_lit_surfaces() {
-    for s in SCALES {
+    for (s, precision) in SCALES.into_iter().flat_map(|s| PRECISIONS.map(|p| (s, p))) {
         for sphere in [true, false] {
-            let (sc, m) = acne_scene(s, sphere);
+            let (mut sc, m) = acne_scene(s, sphere);
+            sc.render.precision = precision;
             let light = sc.lights[0].position;
             let rays = pixel_rays(&sc);
             for b in backends() {
@@ -286,14 +287,17 @@ fn no_shadow_acne_on_unoccluded_lit_surfaces() {
                         naive_acne += 1;
                     }
                 }
-                let name = if sphere {
-                    "icosphere(3) image"
-                } else {
-                    "tilted grid image"
-                };
+                let name = format!(
+                    "{} image, {precision:?}",
+                    if sphere {
+                        "icosphere(3)"
+                    } else {
+                        "tilted grid"
+                    }
+                );
                 report(
                     "1 shadow acne",
-                    name,
+                    &name,
                     b.label,
                     s,
                     acne,

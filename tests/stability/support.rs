@@ -11,6 +11,13 @@ use whitted::{Hit, Ray};
 /// The coordinate magnitudes every scale-dependent case runs at.
 pub const SCALES: [f32; 4] = [1.0, 1e2, 1e4, 1e6];
 
+/// Both shading precisions (`[render] precision`): cases about light vectors and hit points
+/// run in each, since the f64 path rebuilds them from the mesh.
+pub const PRECISIONS: [whitted::scene::Precision; 2] = [
+    whitted::scene::Precision::F32,
+    whitted::scene::Precision::F64,
+];
+
 /// One backend configuration under test.
 #[derive(Clone, Copy, Debug)]
 pub struct Backend {
