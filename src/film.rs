@@ -232,10 +232,16 @@ impl Film {
             channels.push(chan("albedo.G", &|i| a.albedo[i].y));
             channels.push(chan("albedo.B", &|i| a.albedo[i].z));
         }
+        // Increasing line order: exr compresses blocks in parallel and would otherwise write
+        // them in completion order, making the file's bytes differ from run to run.
+        let encoding = Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::FAST_LOSSLESS
+        };
         let layer = Layer::new(
             size,
             LayerAttributes::named("whitted"),
-            Encoding::FAST_LOSSLESS,
+            encoding,
             AnyChannels::sort(channels),
         );
         Image::from_layer(layer)
