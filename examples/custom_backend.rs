@@ -12,7 +12,7 @@
 use glam::Vec3;
 use std::time::{Duration, Instant};
 use whitted::accel::watertight::{triangle_normal, ShearedRay};
-use whitted::accel::{BuildStats, Geometry, Intersector};
+use whitted::accel::{BuildStats, Geometry, Intersector, TriangleSoup};
 use whitted::{Hit, Ray};
 
 /// A node: a box and either two children or a run of triangles.
@@ -37,14 +37,12 @@ impl MedianBvh {
     /// Builds the tree over every triangle of `meshes`.
     pub fn build(meshes: &[Geometry<'_>]) -> Self {
         let start = Instant::now();
-        let mut tris = Vec::new();
-        let mut ids = Vec::new();
-        for (g, m) in meshes.iter().enumerate() {
-            for (p, t) in m.triangles.iter().enumerate() {
-                tris.push(t.map(|i| m.positions[i as usize]));
-                ids.push((g as u32, p as u32));
-            }
-        }
+        // Every triangle with area, with its (mesh, triangle) ids: the library's helper.
+        let TriangleSoup {
+            triangles: tris,
+            ids,
+            ..
+        } = TriangleSoup::new(meshes);
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
         let mut nodes = vec![Node {
             lo: Vec3::ZERO,

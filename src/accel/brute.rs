@@ -3,8 +3,8 @@
 //! No acceleration at all, so it is slow (O(triangles) per ray) and obviously right: the
 //! ground truth that the tests hold every fast backend to.
 
-use super::watertight::{is_degenerate, triangle_normal, ShearedRay};
-use super::{BuildStats, Geometry, Hit, Intersector, Ray};
+use super::watertight::{triangle_normal, ShearedRay};
+use super::{BuildStats, Geometry, Hit, Intersector, Ray, TriangleSoup};
 use glam::Vec3;
 use std::time::Instant;
 
@@ -17,23 +17,15 @@ pub struct BruteForce {
 
 impl BruteForce {
     /// Copies the triangles of `meshes` (already validated by [`super::build`]), leaving out
-    /// those without area ([`is_degenerate`]): no ray can hit them, and the watertight test
+    /// those without area ([`super::watertight::is_degenerate`]): no ray can hit them, and the watertight test
     /// would report hits with a zero normal on them.
     pub fn build(meshes: &[Geometry<'_>]) -> Self {
         let start = Instant::now();
-        let mut triangles = Vec::new();
-        let mut ids = Vec::new();
-        let mut count = 0;
-        for (g, m) in meshes.iter().enumerate() {
-            for (p, t) in m.triangles.iter().enumerate() {
-                count += 1;
-                let [a, b, c] = t.map(|i| m.positions[i as usize]);
-                if !is_degenerate(a, b, c) {
-                    triangles.push([a, b, c]);
-                    ids.push((g as u32, p as u32));
-                }
-            }
-        }
+        let TriangleSoup {
+            triangles,
+            ids,
+            total: count,
+        } = TriangleSoup::new(meshes);
         let memory_bytes = triangles.len() * std::mem::size_of::<[Vec3; 3]>() + ids.len() * 8;
         let stats = BuildStats {
             build_time: start.elapsed(),

@@ -26,6 +26,38 @@ pub struct Geometry<'a> {
     pub triangles: &'a [[u32; 3]],
 }
 
+/// Every triangle of a list of meshes that has area, as vertex triples with their
+/// `(geometry id, primitive id)`: what a backend that keeps its own copy of the geometry
+/// builds from. Triangles without area ([`watertight::is_degenerate`]) are left out: no ray
+/// can hit them, and a hit on one would have no normal.
+#[derive(Clone, Debug, Default)]
+pub struct TriangleSoup {
+    /// Vertices of each kept triangle.
+    pub triangles: Vec<[Vec3; 3]>,
+    /// `(geometry id, primitive id)` of each kept triangle.
+    pub ids: Vec<(u32, u32)>,
+    /// Triangles before leaving out the degenerate ones.
+    pub total: usize,
+}
+
+impl TriangleSoup {
+    /// Flattens `meshes`.
+    pub fn new(meshes: &[Geometry<'_>]) -> Self {
+        let mut soup = Self::default();
+        for (g, m) in meshes.iter().enumerate() {
+            for (p, t) in m.triangles.iter().enumerate() {
+                soup.total += 1;
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                if !watertight::is_degenerate(a, b, c) {
+                    soup.triangles.push([a, b, c]);
+                    soup.ids.push((g as u32, p as u32));
+                }
+            }
+        }
+        soup
+    }
+}
+
 /// What a backend reports about its build.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BuildStats {

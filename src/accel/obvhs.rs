@@ -22,8 +22,10 @@
 //! Triangles without area are left out of the BVH ([`super::watertight::is_degenerate`]):
 //! no ray can hit them, and the watertight test would report hits with a zero normal.
 
-use super::watertight::{is_degenerate, triangle_normal, ShearedRay, TriangleHit};
-use super::{BackendOptions, BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray};
+use super::watertight::{triangle_normal, ShearedRay, TriangleHit};
+use super::{
+    BackendOptions, BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup,
+};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
@@ -117,19 +119,11 @@ impl ObvhsBackend {
     fn build(preset: ObvhsPreset, meshes: &[Geometry<'_>], wide: bool) -> Self {
         let start = Instant::now();
         let config = params(preset);
-        let mut tris = Vec::new();
-        let mut ids = Vec::new();
-        let mut count = 0;
-        for (g, m) in meshes.iter().enumerate() {
-            for (p, t) in m.triangles.iter().enumerate() {
-                count += 1;
-                let [a, b, c] = t.map(|i| m.positions[i as usize]);
-                if !is_degenerate(a, b, c) {
-                    tris.push([a, b, c]);
-                    ids.push((g as u32, p as u32));
-                }
-            }
-        }
+        let TriangleSoup {
+            triangles: tris,
+            ids,
+            total: count,
+        } = TriangleSoup::new(meshes);
         let name = if wide { "obvhs-cwbvh" } else { "obvhs-bvh2" };
         if tris.is_empty() {
             return Self {
