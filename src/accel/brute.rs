@@ -4,11 +4,11 @@
 //! ground truth that the tests hold every fast backend to.
 
 use super::watertight::{triangle_normal, ShearedRay};
-use super::{BuildStats, Geometry, Hit, Intersector, Ray};
+use super::{BuildStats, Geometry, Hit, Intersector, Ray, TriangleSoup};
 use glam::Vec3;
 use std::time::Instant;
 
-/// All triangles, flattened, with their mesh and primitive ids.
+/// All triangles that have area, flattened, with their mesh and primitive ids.
 pub struct BruteForce {
     triangles: Vec<[Vec3; 3]>,
     ids: Vec<(u32, u32)>,
@@ -16,22 +16,21 @@ pub struct BruteForce {
 }
 
 impl BruteForce {
-    /// Copies the triangles of `meshes` (already validated by [`super::build`]).
+    /// Copies the triangles of `meshes` (already validated by [`super::build`]), leaving out
+    /// those without area ([`super::watertight::is_degenerate`]): no ray can hit them, and the watertight test
+    /// would report hits with a zero normal on them.
     pub fn build(meshes: &[Geometry<'_>]) -> Self {
         let start = Instant::now();
-        let mut triangles = Vec::new();
-        let mut ids = Vec::new();
-        for (g, m) in meshes.iter().enumerate() {
-            for (p, t) in m.triangles.iter().enumerate() {
-                triangles.push(t.map(|i| m.positions[i as usize]));
-                ids.push((g as u32, p as u32));
-            }
-        }
+        let TriangleSoup {
+            triangles,
+            ids,
+            total: count,
+        } = TriangleSoup::new(meshes);
         let memory_bytes = triangles.len() * std::mem::size_of::<[Vec3; 3]>() + ids.len() * 8;
         let stats = BuildStats {
             build_time: start.elapsed(),
             memory_bytes,
-            triangles: triangles.len(),
+            triangles: count,
         };
         Self {
             triangles,

@@ -134,8 +134,11 @@ impl ShearedRay {
         }
         let inv = 1.0 / det;
         let t = t_scaled * inv;
-        if !(t >= self.tmin && t <= tmax_now) {
-            // The division rounded across a bound.
+        if !(t >= self.tmin && t <= tmax_now && t.is_finite()) {
+            // The division rounded across a bound, or overflowed: a ray parallel to the
+            // plane and a subnormal distance off it has a subnormal det, 1/det = inf, and
+            // would otherwise report a hit at t = inf with NaN barycentrics when tmax = inf
+            // (tests/stability/axis_parallel.rs).
             return None;
         }
         Some(TriangleHit {
@@ -150,6 +153,22 @@ impl ShearedRay {
 #[inline]
 pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
     (p1 - p0).cross(p2 - p0).normalize_or_zero()
+}
+
+/// Whether a triangle has no area and so can never be legitimately hit: its corners are
+/// collinear (exactly, in f64, where differences and products of f32 coordinates are
+/// exact up to one rounding) or its f32 normal vanishes, underflows or overflows.
+///
+/// The watertight test must not see such triangles: the shear to ray space rounds the
+/// corners of a collinear triangle off their line, which gives it a tiny area and a hit
+/// whose normal is zero (measured in `tests/stability/degenerate.rs`). Backends drop them
+/// at build time, so the check costs nothing per ray.
+pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
+    if triangle_normal(p0, p1, p2) == Vec3::ZERO {
+        return true;
+    }
+    let (a, b, c) = (p0.as_dvec3(), p1.as_dvec3(), p2.as_dvec3());
+    (b - a).cross(c - a) == glam::DVec3::ZERO
 }
 
 #[cfg(test)]
@@ -210,6 +229,52 @@ mod tests {
                 "ray at ({x}, {x}) leaked through the shared edge"
             );
         }
+    }
+
+    #[test]
+    fn rays_parallel_to_the_plane_a_subnormal_distance_off_never_hit_at_infinity() {
+        // Found by tests/stability/axis_parallel.rs: this ray runs 1e-45 above the plane of
+        // the triangle, parallel to it (and away from it); det is subnormal, 1/det = inf, and
+        // the test used to report t = inf with NaN barycentrics for tmax = inf.
+        let (a, b, c) = (
+            Vec3::new(0.125, 0.125, 0.0),
+            Vec3::new(0.5, 0.125, 0.0),
+            Vec3::new(0.5, 0.375, 0.0),
+        );
+        let r = Ray::new(Vec3::new(-1.25, -0.875, 1e-45), Vec3::new(-1.0, 1.0, 0.0));
+        assert_eq!(ShearedRay::new(&r).intersect(a, b, c), None);
+        // The same for other subnormal offsets and directions in the plane: never a hit, and
+        // above all never one at infinity.
+        for z in [1e-45f32, -1e-45, 3e-45, 1e-40, 0.0] {
+            for d in [
+                Vec3::new(-1.0, 1.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, -1.0, -0.0),
+            ] {
+                for (x, y) in [(-1.25, -0.875), (0.0, 0.0), (1.0, 0.25), (0.3, -1.0)] {
+                    let r = Ray::new(Vec3::new(x, y, z), d);
+                    if let Some(h) = ShearedRay::new(&r).intersect(a, b, c) {
+                        assert!(
+                            h.t.is_finite() && h.u.is_finite() && h.v.is_finite(),
+                            "z = {z}, d = {d}: {h:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn zero_area_triangles_are_degenerate_and_needles_are_not() {
+        let (a, b) = (Vec3::new(-0.9, -0.9, 0.0), Vec3::new(-0.1, -0.9, 0.0));
+        assert!(is_degenerate(a, b, (a + b) * 0.5));
+        assert!(is_degenerate(a, a, b));
+        assert!(is_degenerate(b, b, b));
+        // Coordinates of magnitude 1e-30: the f32 cross product underflows to zero.
+        assert!(is_degenerate(Vec3::ZERO, Vec3::X * 1e-30, Vec3::Y * 1e-30));
+        // A needle of aspect ratio 1e6 has area.
+        assert!(!is_degenerate(a, b, Vec3::new(-0.5, -0.899_999, 0.0)));
     }
 
     #[test]

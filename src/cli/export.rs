@@ -34,7 +34,7 @@ fn v3(v: Vec3) -> String {
 }
 
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
-    let (scene, _, name) = load_scene(Some(&args.scene))?;
+    let (scene, _, name) = load_scene(Some(&args.scene), &super::Overrides::default())?;
     let light = scene
         .lights
         .iter()
@@ -149,7 +149,7 @@ pub struct WorkerArgs {
 pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
     use std::io::{BufRead, Write};
     use whitted::render::{render, RenderOptions};
-    let (scene, load_time, _) = load_scene(Some(&args.scene))?;
+    let (scene, load_time, _) = load_scene(Some(&args.scene), &super::Overrides::default())?;
     let t = std::time::Instant::now();
     let accel = whitted::accel::build(
         scene.render.backend,

@@ -11,6 +11,7 @@ mod builtin;
 mod camera;
 mod error;
 mod file;
+pub mod fuzzing;
 mod mtl;
 mod obj;
 mod transform;
@@ -21,30 +22,63 @@ pub use camera::{Camera, CameraFrame};
 pub use error::{Location, SceneError};
 pub use file::{LoadStats, LoadedScene};
 pub use transform::Transform;
-pub use validate::{MAX_DEPTH, MAX_PIXELS, MAX_SPP};
+pub use validate::{Limits, MAX_DEPTH, MAX_PIXELS, MAX_SPP};
 
 use std::path::Path;
 
 /// Loads a scene file and the OBJ/MTL files it names (paths relative to the scene file's
-/// folder), and validates the result. Warnings are returned, not printed.
+/// folder), and validates the result, with the default [`Limits`]. Warnings are returned,
+/// not printed.
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
-    let text = file::Disk
-        .read_scene(path)
-        .map_err(|source| SceneError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    load_with_limits(path, &Limits::default())
+}
+
+/// [`load`] with explicit resource caps (file size, triangles, samples).
+pub fn load_with_limits(path: &Path, limits: &Limits) -> Result<LoadedScene, SceneError> {
+    let disk = file::Disk {
+        max_bytes: limits.max_file_bytes,
+    };
+    let text = disk.read_scene(path).map_err(|source| SceneError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let base_dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    file::load_with(&file::Disk, &text, base_dir, &path.display().to_string())
+    file::load_with(&disk, &text, base_dir, &path.display().to_string(), limits)
 }
 
 /// Loads a scene from TOML text; OBJ paths are relative to `base_dir`, and `label` names the
 /// text in messages (usually its file name).
 pub fn load_str(toml_text: &str, base_dir: &Path, label: &str) -> Result<LoadedScene, SceneError> {
-    file::load_with(&file::Disk, toml_text, base_dir, label)
+    let limits = Limits::default();
+    file::load_with(
+        &file::Disk {
+            max_bytes: limits.max_file_bytes,
+        },
+        toml_text,
+        base_dir,
+        label,
+        &limits,
+    )
+}
+
+/// Loads a scene from TOML text whose OBJ and MTL files are given in memory as
+/// `(path, text)` pairs (paths as the scene file names them, relative to `""`). Nothing is
+/// read from disk: for fuzzing and tests.
+pub fn load_in_memory(
+    toml_text: &str,
+    files: &[(std::path::PathBuf, String)],
+    label: &str,
+) -> Result<LoadedScene, SceneError> {
+    file::load_with(
+        &file::InMemory(files),
+        toml_text,
+        Path::new(""),
+        label,
+        &Limits::default(),
+    )
 }
 
 use crate::accel::{BackendKind, BackendOptions, Geometry};
@@ -195,6 +229,38 @@ pub enum ShadingModel {
     Blinn,
 }
 
+/// How emissive meshes light the scene.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum AreaLightMode {
+    /// Emitters are seen (their emission is added where rays hit them) but light nothing:
+    /// Whitted's model, where only point lights illuminate.
+    #[default]
+    Off,
+    /// Each emissive mesh is replaced, for lighting, by one isotropic point light at its
+    /// area-weighted centroid with intensity `L_e · A` and inverse-square falloff: the
+    /// cheapest approximation of the area light.
+    Point,
+    /// The reflection equation over each emissive mesh, by Monte Carlo: `area_light_samples`
+    /// stratified points per mesh, each with its own shadow ray.
+    Sampled,
+}
+
+/// Arithmetic precision of shading (hit points, light vectors, the Phong terms).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    /// Single precision, like the intersectors.
+    #[default]
+    F32,
+    /// Double precision for shading; rays are still traced in single precision.
+    F64,
+}
+
 /// Explicit effect switches from the scene file: an effect that is switched off is never
 /// simulated; one that is on is simulated only if the scene can produce it (see
 /// `integrator::Effects`).
@@ -258,6 +324,12 @@ pub struct RenderSettings {
     /// A path whose weight (the product of k_r / k_t along it) falls below this is not traced
     /// further.
     pub min_weight: f32,
+    /// How emissive meshes light the scene.
+    pub area_lights: AreaLightMode,
+    /// Samples per emissive mesh and shading point with [`AreaLightMode::Sampled`].
+    pub area_light_samples: u32,
+    /// Shading precision.
+    pub precision: Precision,
 }
 
 impl Default for RenderSettings {
@@ -272,6 +344,9 @@ impl Default for RenderSettings {
             effects: EffectSwitches::default(),
             exposure: 0.0,
             min_weight: 1e-3,
+            area_lights: AreaLightMode::Off,
+            area_light_samples: 16,
+            precision: Precision::F32,
         }
     }
 }

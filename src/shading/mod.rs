@@ -8,7 +8,6 @@
 //! Also here: mirror reflection, Snell refraction with total internal reflection, and the
 //! robust origin offset for spawned rays (no fixed epsilon).
 
-use crate::scene::{Material, ShadingModel};
 use glam::Vec3;
 
 /// Moves a point off a surface along `n` by an amount that scales with the point's magnitude
@@ -59,38 +58,16 @@ pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
 #[inline]
 pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
     let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
-    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
-    if sin2_t >= 1.0 {
+    // cos²θt = 1 − η²(1 − cos²θi), evaluated as (1 − η)(1 + η) + η² cos²θi: the textbook
+    // order computes sin²θt ≈ 1 first and then 1 − sin²θt, which cancels for grazing rays
+    // (at cos θi = 1e-3 it bends rays by 0.7% even for η = 1); this order is exact for
+    // η = 1 and cancels only near the critical angle, where the answer is ill-conditioned.
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * (cos_i * cos_i);
+    if cos2_t <= 0.0 {
         return None;
     }
-    let cos_t = (1.0 - sin2_t).sqrt();
+    let cos_t = cos2_t.sqrt();
     Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
-}
-
-/// The specular lobe value `(R·V)^n` (Phong) or `(N·H)^n` (Blinn), clamped to non-negative
-/// bases so that fractional exponents never take the power of a negative number.
-///
-/// All vectors are unit length; `l` points to the light and `v` to the viewer.
-#[inline]
-pub fn specular_lobe(
-    model: ShadingModel,
-    n: Vec3,
-    l: Vec3,
-    v: Vec3,
-    n_dot_l: f32,
-    shininess: f32,
-) -> f32 {
-    let base = match model {
-        ShadingModel::Phong => {
-            let r = 2.0 * n_dot_l * n - l;
-            r.dot(v)
-        }
-        ShadingModel::Blinn => {
-            let h = (l + v).normalize_or_zero();
-            n.dot(h)
-        }
-    };
-    base.clamp(0.0, 1.0).powf(shininess)
 }
 
 /// Which terms of the local model to evaluate: the integrator switches off what the scene
@@ -103,31 +80,92 @@ pub struct Terms {
     pub specular: bool,
 }
 
-/// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel, before
-/// `f_att · I_p`. `n_dot_l` must be positive (the caller rejects lights below the surface).
-#[inline]
-pub fn local_brdf_term(
-    m: &Material,
-    model: ShadingModel,
-    terms: Terms,
-    n: Vec3,
-    l: Vec3,
-    v: Vec3,
-    n_dot_l: f32,
-) -> Vec3 {
-    let mut c = Vec3::ZERO;
-    if terms.diffuse && m.kd > 0.0 {
-        c += (m.kd * n_dot_l) * m.diffuse_color;
-    }
-    if terms.specular && m.ks > 0.0 {
-        c += (m.ks * specular_lobe(model, n, l, v, n_dot_l, m.shininess)) * m.specular_color;
-    }
-    c
+/// The Phong terms in one precision; instantiated for f32 ([`single`]) and f64 ([`double`]).
+macro_rules! phong_terms {
+    ($module:ident, $V:ty, $F:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub mod $module {
+            use super::Terms;
+            use crate::scene::{Material, ShadingModel};
+
+            /// The specular lobe value `(R·V)^n` (Phong) or `(N·H)^n` (Blinn), clamped to
+            /// non-negative bases so that fractional exponents never take the power of a
+            /// negative number.
+            ///
+            /// All vectors are unit length; `l` points to the light and `v` to the viewer.
+            #[inline]
+            pub fn specular_lobe(
+                model: ShadingModel,
+                n: $V,
+                l: $V,
+                v: $V,
+                n_dot_l: $F,
+                shininess: $F,
+            ) -> $F {
+                let base = match model {
+                    ShadingModel::Phong => {
+                        let r = n * (2.0 * n_dot_l) - l;
+                        r.dot(v)
+                    }
+                    ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
+                };
+                base.clamp(0.0, 1.0).powf(shininess)
+            }
+
+            /// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel,
+            /// before `f_att · I_p`. `n_dot_l` must be positive (the caller rejects lights
+            /// below the surface).
+            #[inline]
+            pub fn local_brdf_term(
+                m: &Material,
+                model: ShadingModel,
+                terms: Terms,
+                n: $V,
+                l: $V,
+                v: $V,
+                n_dot_l: $F,
+            ) -> $V {
+                let mut c = <$V>::ZERO;
+                if terms.diffuse && m.kd > 0.0 {
+                    c += <$V>::new(
+                        m.diffuse_color.x as $F,
+                        m.diffuse_color.y as $F,
+                        m.diffuse_color.z as $F,
+                    ) * (m.kd as $F * n_dot_l);
+                }
+                if terms.specular && m.ks > 0.0 {
+                    let lobe = specular_lobe(model, n, l, v, n_dot_l, m.shininess as $F);
+                    c += <$V>::new(
+                        m.specular_color.x as $F,
+                        m.specular_color.y as $F,
+                        m.specular_color.z as $F,
+                    ) * (m.ks as $F * lobe);
+                }
+                c
+            }
+        }
+    };
 }
+
+phong_terms!(
+    single,
+    glam::Vec3,
+    f32,
+    "The Phong terms in single precision."
+);
+phong_terms!(
+    double,
+    glam::DVec3,
+    f64,
+    "The Phong terms in double precision."
+);
+
+pub use single::{local_brdf_term, specular_lobe};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::ShadingModel;
 
     #[test]
     fn offset_moves_to_the_right_side_at_every_scale() {
@@ -153,8 +191,10 @@ mod tests {
     fn reflect_and_refract() {
         let d = Vec3::new(1.0, -1.0, 0.0).normalize();
         assert!((reflect(d, Vec3::Y) - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-6);
-        // ior 1: no bending.
+        // ior 1: no bending, also at grazing incidence (cos θ = 1e-3).
         assert!((refract(d, Vec3::Y, 1.0).unwrap() - d).length() < 1e-6);
+        let graze = Vec3::new(1.0, -1e-3, 0.0).normalize();
+        assert!((refract(graze, Vec3::Y, 1.0).unwrap() - graze).length() < 1e-7);
         // Snell: sin θt = sin θi / 1.5.
         let t = refract(d, Vec3::Y, 1.0 / 1.5).unwrap();
         assert!((t.x - (45f32.to_radians().sin() / 1.5)).abs() < 1e-6);
