@@ -6,7 +6,8 @@
 //! with a shadow ray. whitted computes the same with `k_d O_d = ρ/π`, attenuation `(0, 0, 1)`
 //! unclamped, no ambient, no specular and maximum depth 0. So the export keeps the scene's
 //! meshes (after their transforms), camera, image size and samples per pixel, keeps one light
-//! (the first that casts shadows), and turns every material into a matte one with
+//! (the first point light that casts shadows, or else the first emitter as a point light of
+//! intensity `L_e · A` at its centroid), and turns every material into a matte one with
 //! `ρ = min(π k_d O_d, 1)`. It writes one OBJ per mesh, `whitted.toml` and `mitsuba.json`.
 
 use super::load_scene;
@@ -35,12 +36,34 @@ fn v3(v: Vec3) -> String {
 
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     let (scene, _, name) = load_scene(Some(&args.scene), &super::Overrides::default())?;
-    let light = scene
+    // The first point light that casts shadows; else the first emissive mesh as the point
+    // light that `area_lights = "point"` makes of it (intensity L_e·A at its centroid).
+    let light = match scene
         .lights
         .iter()
         .find(|l| l.shadows)
         .or(scene.lights.first())
-        .with_context(|| format!("{}: the scene has no point light", args.scene.display()))?;
+    {
+        Some(l) => l.clone(),
+        None => {
+            let a = whitted::integrator::lights::AreaLight::collect(&scene)
+                .into_iter()
+                .next()
+                .with_context(|| {
+                    format!(
+                        "{}: the scene has neither a point light nor an emitter",
+                        args.scene.display()
+                    )
+                })?;
+            whitted::scene::PointLight {
+                name: format!("{} as a point light", scene.meshes[a.mesh].name),
+                position: a.centroid,
+                intensity: a.emission * a.area,
+                attenuation: whitted::scene::Attenuation::INVERSE_SQUARE,
+                shadows: true,
+            }
+        }
+    };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let spp = args.spp.unwrap_or(scene.render.spp).max(1);
