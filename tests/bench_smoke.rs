@@ -190,3 +190,57 @@ fn export_direct_writes_a_scene_whitted_loads() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn export_direct_turns_an_emitter_into_the_point_light() {
+    let dir = scratch("export-emitter");
+    // A 2×2 glowing panel at y = 2 facing down over a floor, no point light.
+    std::fs::write(
+        dir.join("panel.obj"),
+        "v -1 2 -1\nv 1 2 -1\nv 1 2 1\nv -1 2 1\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("floor.obj"),
+        "v -3 0 -3\nv 3 0 -3\nv 3 0 3\nv -3 0 3\nf 1 3 2\nf 1 4 3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "ambient = 0\n[camera]\nposition = [0, 1, 5]\nlook_at = [0, 1, 0]\n\
+         [materials.glow]\nkd = 0\nemission = 5\n\
+         [[meshes]]\nfile = \"panel.obj\"\nmaterial = \"glow\"\n\
+         [[meshes]]\nfile = \"floor.obj\"\n\
+         [render]\narea_lights = \"point\"\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .arg("export-direct")
+        .arg(dir.join("scene.toml"))
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = whitted::scene::load(&out_dir.join("whitted.toml"))
+        .unwrap()
+        .scene;
+    assert_eq!(s.lights.len(), 1);
+    let l = &s.lights[0];
+    // L_e · A = 5 · 4 at the panel's centroid.
+    assert!(
+        (l.position - glam::Vec3::new(0.0, 2.0, 0.0)).length() < 1e-5,
+        "{l:?}"
+    );
+    assert!(
+        (l.intensity - glam::Vec3::splat(20.0)).length() < 1e-4,
+        "{l:?}"
+    );
+    assert!(s.materials.iter().all(|m| m.emission == glam::Vec3::ZERO));
+    let _ = std::fs::remove_dir_all(&dir);
+}
