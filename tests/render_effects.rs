@@ -105,11 +105,11 @@ fn diffuse_scene_traces_no_bounce_rays_and_gating_changes_no_pixel() {
 fn ray_counts_are_what_the_scene_implies() {
     let mut s = diffuse_scene();
     let out = run(&s, &RenderOptions::default());
-    assert_eq!(out.counts.camera, 64 * 48 * 4);
+    assert_eq!(out.counts.camera + out.counts.camera_culled, 64 * 48 * 4);
     // With antialiasing off every sample would be the same ray: one per pixel is traced.
     s.render.effects.antialiasing = false;
     let one = run(&s, &RenderOptions::default());
-    assert_eq!(one.counts.camera, 64 * 48);
+    assert_eq!(one.counts.camera + one.counts.camera_culled, 64 * 48);
 
     // Switching one light's shadows off removes exactly that light's shadow rays.
     let mut s = diffuse_scene();
@@ -244,4 +244,43 @@ fn no_nan_or_inf_reaches_the_film_with_extreme_values() {
         .rgb
         .iter()
         .all(|c| c.is_finite() && c.min_element() >= 0.0));
+}
+
+/// Tiles outside the image of the scene's bounding box trace no camera rays, and the image is
+/// the same bits as when every camera ray is traced.
+#[test]
+fn tiles_that_cannot_see_the_scene_are_culled_without_changing_a_pixel() {
+    let mut s = diffuse_scene();
+    // Only the small pebble, far away: most tiles see nothing.
+    s.meshes.retain(|m| m.name == "pebble");
+    s.camera.width = 160;
+    s.camera.height = 120;
+    let gated = run(&s, &RenderOptions::default());
+    let all = run(
+        &s,
+        &RenderOptions {
+            gated: false,
+            ..Default::default()
+        },
+    );
+    assert_eq!(
+        gated.counts.camera + gated.counts.camera_culled,
+        160 * 120 * 4
+    );
+    assert!(
+        gated.counts.camera_culled > gated.counts.camera,
+        "{:?}",
+        gated.counts
+    );
+    assert_eq!(all.counts.camera_culled, 0);
+    assert!(
+        gated.film.rgb.iter().any(|c| c.max_element() > 0.0),
+        "the pebble is visible"
+    );
+    assert!(gated
+        .film
+        .rgb
+        .iter()
+        .zip(&all.film.rgb)
+        .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
 }

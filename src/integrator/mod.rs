@@ -1,6 +1,7 @@
 //! Whitted's recursive ray tracing, traced in batches: the effects analysis ([`effects`]),
 //! the per-tile wavefront integrator ([`whitted`]) and the ray counters it reports.
 
+pub mod coverage;
 pub mod effects;
 pub mod lights;
 pub mod whitted;
@@ -11,8 +12,12 @@ pub use whitted::{Scratch, TileIntegrator, TileOutput};
 /// Rays traced, by kind, counted exactly.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct RayCounts {
-    /// Primary rays from the camera.
+    /// Primary rays from the camera that were traced.
     pub camera: u64,
+    /// Camera rays resolved without tracing: no triangle's image covers their 4×4 pixel
+    /// block (`integrator::coverage`), so they provably miss. `camera + camera_culled` is
+    /// width × height × samples.
+    pub camera_culled: u64,
     /// Shadow rays, per light (index as in `Scene::lights`).
     pub shadow: Vec<u64>,
     /// Shadow rays towards area-light samples (or their point approximations).
@@ -42,6 +47,7 @@ impl RayCounts {
     /// Adds another set of counters (same light count) to this one.
     pub fn add(&mut self, o: &RayCounts) {
         self.camera += o.camera;
+        self.camera_culled += o.camera_culled;
         if self.shadow.len() < o.shadow.len() {
             self.shadow.resize(o.shadow.len(), 0);
         }
@@ -61,7 +67,7 @@ impl RayCounts {
         self.shadow.iter().sum::<u64>() + self.area_shadow
     }
 
-    /// Every ray traced.
+    /// Every ray traced (culled camera rays are not traced).
     pub fn total(&self) -> u64 {
         self.camera + self.shadow_total() + self.reflection + self.refraction
     }

@@ -13,6 +13,7 @@
 //! as in Whitted's original model without shadow attenuation. Light through glass is not
 //! simulated (it would need caustics).
 
+use super::coverage::Coverage;
 use super::lights::AreaLight;
 use super::{Effects, RayCounts};
 use crate::accel::Intersector;
@@ -93,7 +94,11 @@ enum Falloff<'a> {
 #[derive(Default)]
 pub struct Scratch {
     rays: Vec<Ray>,
+    /// Paths of the rays of a wave after the first (camera rays imply theirs).
     paths: Vec<Path>,
+    /// Per camera pixel, in generation order: its tile pixel index and its first sample's
+    /// global index.
+    camera_pixels: Vec<(u32, u64)>,
     hits: Vec<Option<Hit>>,
     next_rays: Vec<Ray>,
     next_paths: Vec<Path>,
@@ -142,6 +147,9 @@ pub struct TileIntegrator<'a> {
     area_samples: u32,
     /// Their strata: `√N × √N` for a square `N`, otherwise `N × 1`.
     area_strata: (u32, u32),
+    /// Which 4×4 pixel blocks can see geometry; camera rays elsewhere are not traced.
+    /// `None` when geometry lies behind the eye (or gating is off): every block is traced.
+    coverage: Option<Coverage>,
     /// Whether to fill the depth / normal / albedo sums.
     pub aovs: bool,
 }
@@ -223,6 +231,12 @@ impl<'a> TileIntegrator<'a> {
                 AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
                 _ => 1,
             }),
+            // Culling is part of the gating: the ungated plan traces every camera ray.
+            coverage: if effects.gated {
+                Coverage::build(scene, &scene.camera.frame()?)
+            } else {
+                None
+            },
             aovs: false,
         })
     }
@@ -235,16 +249,14 @@ impl<'a> TileIntegrator<'a> {
         let n = self.effects.spp;
         // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
         let base = (py as u64 * self.scene.camera.width as u64 + px as u64) * n as u64;
+        // The path of a camera ray is implied by its index: pixel = index / spp (see
+        // `camera_path`), so only the ray is stored.
+        s.camera_pixels.push((pixel, base));
         if !self.effects.antialiasing {
             s.rays.push(
                 self.frame
                     .ray_unnormalized(px as f32 + 0.5, py as f32 + 0.5),
             );
-            s.paths.push(Path {
-                pixel,
-                weight: 1.0,
-                key: hash(self.seed ^ base),
-            });
             return;
         }
         let (sx, sy) = self.strata;
@@ -252,18 +264,25 @@ impl<'a> TileIntegrator<'a> {
         let mut k = 0u64;
         for cy in 0..sy {
             for cx in 0..sx {
-                let key = hash(self.seed ^ (base + k));
-                let (jx, jy) = unit_floats(key);
+                let (jx, jy) = unit_floats(hash(self.seed ^ (base + k)));
                 let x = px as f32 + (cx as f32 + jx) * inv_x;
                 let y = py as f32 + (cy as f32 + jy) * inv_y;
                 s.rays.push(self.frame.ray_unnormalized(x, y));
-                s.paths.push(Path {
-                    pixel,
-                    weight: 1.0,
-                    key,
-                });
                 k += 1;
             }
+        }
+    }
+
+    /// The path of camera ray `i` of the tile: its pixel from the order the rays were
+    /// generated in, weight 1, and the same key the jitter was drawn from.
+    #[inline]
+    fn camera_path(&self, i: usize, s: &Scratch) -> Path {
+        let n = self.effects.spp as usize;
+        let (pixel, base) = s.camera_pixels[i / n];
+        Path {
+            pixel,
+            weight: 1.0,
+            key: hash(self.seed ^ (base + (i % n) as u64)),
         }
     }
 
@@ -287,8 +306,22 @@ impl<'a> TileIntegrator<'a> {
         let s = scratch;
         s.rays.clear();
         s.paths.clear();
+        s.camera_pixels.clear();
+        // Blocks that cannot see geometry trace nothing (their pixels stay black).
+        let spp = self.effects.spp as u64;
         for by in (0..tile.h).step_by(4) {
             for bx in (0..tile.w).step_by(4) {
+                let (bw, bh) = (4.min(tile.w - bx), 4.min(tile.h - by));
+                let (x, y) = (tile.x0 + bx, tile.y0 + by);
+                if self
+                    .coverage
+                    .as_ref()
+                    .is_some_and(|c| !c.covered(x, y, x + bw, y + bh))
+                {
+                    let pixels = (bw * bh) as u64;
+                    out.counts.camera_culled += pixels * spp;
+                    continue;
+                }
                 for y in by..(by + 4).min(tile.h) {
                     for x in bx..(bx + 4).min(tile.w) {
                         self.push_camera_rays(tile.x0 + x, tile.y0 + y, y * tile.w + x, s);
@@ -300,27 +333,36 @@ impl<'a> TileIntegrator<'a> {
 
         let mut depth = 0;
         while !s.rays.is_empty() {
-            s.hits.clear();
-            s.hits.resize(s.rays.len(), None);
+            // Every entry is overwritten by the batch call: grow the buffer, never clear it.
+            let n = s.rays.len();
+            if s.hits.len() < n {
+                s.hits.resize(n, None);
+            }
             let t0 = Instant::now();
             let coherence = if depth == 0 {
                 Coherence::Coherent
             } else {
                 Coherence::Incoherent
             };
-            self.accel.intersect_batch(&s.rays, &mut s.hits, coherence);
+            self.accel
+                .intersect_batch(&s.rays, &mut s.hits[..n], coherence);
             out.trace_time += t0.elapsed();
 
             s.next_rays.clear();
             s.next_paths.clear();
             s.shadow_rays.clear();
             s.shadow_pending.clear();
-            for i in 0..s.rays.len() {
+            for i in 0..n {
                 let Some(hit) = s.hits[i] else { continue };
+                let path = if depth == 0 {
+                    self.camera_path(i, s)
+                } else {
+                    s.paths[i]
+                };
                 self.shade(
                     depth,
                     &s.rays[i],
-                    s.paths[i],
+                    path,
                     &hit,
                     &mut ShadeOut {
                         radiance: &mut out.radiance,
@@ -332,7 +374,7 @@ impl<'a> TileIntegrator<'a> {
                     },
                 );
                 if depth == 0 && self.aovs {
-                    self.record_aovs(&s.rays[i], &hit, s.paths[i].pixel as usize, out);
+                    self.record_aovs(&s.rays[i], &hit, path.pixel as usize, out);
                 }
             }
 
@@ -557,6 +599,12 @@ macro_rules! direct_lighting {
                                 light: u32,
                                 o: &mut ShadeOut<'_>| {
                 let to_light = pos - p;
+                // A light behind the geometric surface, or below the shading normal,
+                // contributes nothing: sign tests need no normalisation, so most unlit
+                // points leave here cheaply.
+                if ng.dot(to_light) <= 0.0 || ns.dot(to_light) <= 0.0 {
+                    return;
+                }
                 // Scaled by its largest component before squaring, so that |L|² neither
                 // underflows (a light 1e-22 above the point: d² subnormal, L off unit length
                 // by 2%, N·L > 1) nor overflows (a light 1e20 away would be skipped):
@@ -566,14 +614,10 @@ macro_rules! direct_lighting {
                     // The light sits at the shading point: no direction, no contribution.
                     return;
                 }
-                let u = to_light / big;
+                let u = to_light * (1.0 / big);
                 let len = u.length();
                 let d = big * len;
-                let l = u / len;
-                // A light behind the geometric surface contributes nothing.
-                if ng.dot(l) <= 0.0 {
-                    return;
-                }
+                let l = u * (1.0 / len);
                 let n_dot_l = ns.dot(l);
                 if n_dot_l <= 0.0 {
                     return;

@@ -93,6 +93,51 @@ impl CameraFrame {
     pub fn origin(&self) -> Vec3 {
         self.origin
     }
+
+    /// Where `p` appears in the image, in pixels from the top-left corner (the inverse of
+    /// [`ray`](Self::ray)), or `None` when it lies at or behind the eye's plane. Exact up to
+    /// rounding.
+    #[inline]
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
+        let v = p - self.origin;
+        let z = v.dot(self.forward);
+        if !(z > 1e-6 * v.length()) {
+            return None;
+        }
+        let x = self.centre_x + v.dot(self.dx) / (self.dx.length_squared() * z);
+        let y = self.centre_y + v.dot(self.dy) / (self.dy.length_squared() * z);
+        (x.is_finite() && y.is_finite()).then_some((x, y))
+    }
+
+    /// The rectangle `(x0, y0, x1, y1)` in pixels that contains the image of the box
+    /// `[lo, hi]`, or `None` when some corner lies at or behind the eye's plane (then the
+    /// box may cover any pixel). A camera ray through a pixel outside the rectangle cannot
+    /// hit anything inside the box. The rectangle is exact up to rounding; callers add a
+    /// margin.
+    pub fn project_box(&self, lo: Vec3, hi: Vec3) -> Option<(f32, f32, f32, f32)> {
+        let (dx2, dy2) = (self.dx.length_squared(), self.dy.length_squared());
+        let mut r = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+        for k in 0..8 {
+            let c = Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            let v = c - self.origin;
+            let z = v.dot(self.forward);
+            // Points near or behind the eye's plane project to infinity: no useful bound.
+            if !(z > 1e-6 * v.length()) {
+                return None;
+            }
+            let x = self.centre_x + v.dot(self.dx) / (dx2 * z);
+            let y = self.centre_y + v.dot(self.dy) / (dy2 * z);
+            if !(x.is_finite() && y.is_finite()) {
+                return None;
+            }
+            r = (r.0.min(x), r.1.min(y), r.2.max(x), r.3.max(y));
+        }
+        Some(r)
+    }
 }
 
 #[cfg(test)]
@@ -120,6 +165,32 @@ mod tests {
         assert!((top.y.atan2(-top.z).to_degrees() - 45.0).abs() < 1e-4);
         let right = f.ray(200.0, 50.0).dir;
         assert!((right.x.atan2(-right.z) - 2f32.atan()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn projected_boxes_contain_the_pixels_whose_rays_hit_them() {
+        let f = cam(64, 48, 50.0).frame().unwrap();
+        let (lo, hi) = (Vec3::new(-1.0, -0.5, -1.0), Vec3::new(0.5, 1.0, 0.2));
+        let (x0, y0, x1, y1) = f.project_box(lo, hi).unwrap();
+        for y in 0..48 {
+            for x in 0..64 {
+                let r = f.ray(x as f32 + 0.5, y as f32 + 0.5);
+                // Slab test of the ray against the box.
+                let inv = r.dir.recip();
+                let (t1, t2) = ((lo - r.origin) * inv, (hi - r.origin) * inv);
+                let hits = t1.min(t2).max_element() <= t1.max(t2).min_element();
+                let inside =
+                    (x0..=x1).contains(&(x as f32 + 0.5)) && (y0..=y1).contains(&(y as f32 + 0.5));
+                assert!(
+                    !hits || inside,
+                    "pixel ({x},{y}) hits the box outside {x0},{y0}..{x1},{y1}"
+                );
+            }
+        }
+        // A box around the eye has no bound.
+        assert!(f
+            .project_box(Vec3::splat(-10.0), Vec3::splat(10.0))
+            .is_none());
     }
 
     #[test]

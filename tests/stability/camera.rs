@@ -153,7 +153,10 @@ fn extreme_cameras_render_finite_images() {
                 let sc = lit_plane(cam(fov, w, h));
                 let out = render_on(&sc, &b);
                 assert_film_sane(&out, b.label);
-                assert_eq!(out.counts.camera, u64::from(w * h));
+                assert_eq!(
+                    out.counts.camera + out.counts.camera_culled,
+                    u64::from(w * h)
+                );
             }
         }
         report(
