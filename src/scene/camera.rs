@@ -101,7 +101,8 @@ impl CameraFrame {
     pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
         let v = p - self.origin;
         let z = v.dot(self.forward);
-        if !(z > 1e-6 * v.length()) {
+        // Near or behind the eye's plane (or NaN): the projection is unbounded.
+        if z.is_nan() || z <= 1e-6 * v.length() {
             return None;
         }
         let x = self.centre_x + v.dot(self.dx) / (self.dx.length_squared() * z);
@@ -115,7 +116,6 @@ impl CameraFrame {
     /// hit anything inside the box. The rectangle is exact up to rounding; callers add a
     /// margin.
     pub fn project_box(&self, lo: Vec3, hi: Vec3) -> Option<(f32, f32, f32, f32)> {
-        let (dx2, dy2) = (self.dx.length_squared(), self.dy.length_squared());
         let mut r = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
         for k in 0..8 {
             let c = Vec3::new(
@@ -123,17 +123,7 @@ impl CameraFrame {
                 if k & 2 == 0 { lo.y } else { hi.y },
                 if k & 4 == 0 { lo.z } else { hi.z },
             );
-            let v = c - self.origin;
-            let z = v.dot(self.forward);
-            // Points near or behind the eye's plane project to infinity: no useful bound.
-            if !(z > 1e-6 * v.length()) {
-                return None;
-            }
-            let x = self.centre_x + v.dot(self.dx) / (dx2 * z);
-            let y = self.centre_y + v.dot(self.dy) / (dy2 * z);
-            if !(x.is_finite() && y.is_finite()) {
-                return None;
-            }
+            let (x, y) = self.project(c)?;
             r = (r.0.min(x), r.1.min(y), r.2.max(x), r.3.max(y));
         }
         Some(r)
