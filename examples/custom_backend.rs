@@ -11,7 +11,7 @@
 
 use glam::Vec3;
 use std::time::{Duration, Instant};
-use whitted::accel::watertight::{triangle_normal, ShearedRay};
+use whitted::accel::watertight::ShearedRay;
 use whitted::accel::{BuildStats, Geometry, Intersector, TriangleSoup};
 use whitted::{Hit, Ray};
 
@@ -172,18 +172,8 @@ impl Intersector for MedianBvh {
                 _ => (tmax, false),
             }
         });
-        best.map(|(i, h)| {
-            let [a, b, c] = self.tris[i];
-            let (geom_id, prim_id) = self.ids[i];
-            Hit {
-                t: h.t,
-                geom_id,
-                prim_id,
-                u: h.u,
-                v: h.v,
-                normal: triangle_normal(a, b, c),
-            }
-        })
+        // The library builds the hit record (normal from the winding) from the test's result.
+        best.map(|(i, h)| h.into_hit(self.tris[i], self.ids[i]))
     }
 
     fn occluded(&self, ray: &Ray) -> bool {

@@ -3,7 +3,7 @@
 //! No acceleration at all, so it is slow (O(triangles) per ray) and obviously right: the
 //! ground truth that the tests hold every fast backend to.
 
-use super::watertight::{triangle_normal, ShearedRay};
+use super::watertight::ShearedRay;
 use super::{BuildStats, Geometry, Hit, Intersector, Ray, TriangleSoup};
 use glam::Vec3;
 use std::time::Instant;
@@ -62,18 +62,7 @@ impl Intersector for BruteForce {
                 }
             }
         }
-        best.map(|(i, h)| {
-            let (geom_id, prim_id) = self.ids[i];
-            let [a, b, c] = self.triangles[i];
-            Hit {
-                t: h.t,
-                geom_id,
-                prim_id,
-                u: h.u,
-                v: h.v,
-                normal: triangle_normal(a, b, c),
-            }
-        })
+        best.map(|(i, h)| h.into_hit(self.triangles[i], self.ids[i]))
     }
 
     fn occluded(&self, ray: &Ray) -> bool {

@@ -22,7 +22,7 @@
 //! Triangles without area are left out of the BVH ([`super::watertight::is_degenerate`]):
 //! no ray can hit them, and the watertight test would report hits with a zero normal.
 
-use super::watertight::{triangle_normal, ShearedRay, TriangleHit};
+use super::watertight::{ShearedRay, TriangleHit};
 use super::{
     BackendOptions, BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup,
 };
@@ -222,16 +222,7 @@ impl ObvhsBackend {
     }
 
     fn hit(&self, slot: usize, h: TriangleHit) -> Hit {
-        let (geom_id, prim_id) = self.slot_ids[slot];
-        let [a, b, c] = self.slot_tris[slot];
-        Hit {
-            t: h.t,
-            geom_id,
-            prim_id,
-            u: h.u,
-            v: h.v,
-            normal: triangle_normal(a, b, c),
-        }
+        h.into_hit(self.slot_tris[slot], self.slot_ids[slot])
     }
 }
 

@@ -149,6 +149,22 @@ impl ShearedRay {
     }
 }
 
+impl TriangleHit {
+    /// The [`Hit`](crate::Hit) record for this hit on triangle `tri` with ids
+    /// `(geometry id, primitive id)`: the normal follows the triangle's winding.
+    #[inline]
+    pub fn into_hit(self, tri: [Vec3; 3], (geom_id, prim_id): (u32, u32)) -> crate::Hit {
+        crate::Hit {
+            t: self.t,
+            geom_id,
+            prim_id,
+            u: self.u,
+            v: self.v,
+            normal: triangle_normal(tri[0], tri[1], tri[2]),
+        }
+    }
+}
+
 /// The unit normal `normalize((p1 - p0) × (p2 - p0))` of a triangle, or zero if degenerate.
 #[inline]
 pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {

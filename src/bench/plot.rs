@@ -14,7 +14,8 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> BenchError {
     }
 }
 
-fn colour(i: usize) -> RGBColor {
+/// The `i`-th colour of a fixed, distinguishable palette (shared with the tradeoff plots).
+pub(crate) fn colour(i: usize) -> RGBColor {
     // A fixed, distinguishable palette (Tableau 20, dark then light).
     const C: [(u8, u8, u8); 20] = [
         (31, 119, 180),

@@ -39,20 +39,8 @@ impl RawRays {
         let single = rays
             .iter()
             .map(|r| sys::RTCRayHit {
-                ray: sys::RTCRay {
-                    org_x: r.origin.x,
-                    org_y: r.origin.y,
-                    org_z: r.origin.z,
-                    tnear: r.tmin,
-                    dir_x: r.dir.x,
-                    dir_y: r.dir.y,
-                    dir_z: r.dir.z,
-                    time: 0.0,
-                    tfar: r.tmax,
-                    mask: u32::MAX,
-                    id: 0,
-                    flags: 0,
-                },
+                // Conversion happens once, outside any timing: sharing it costs the ceiling nothing.
+                ray: super::scene::to_rtc_ray(r),
                 hit: sys::RTCHit {
                     geomID: sys::RTC_INVALID_GEOMETRY_ID,
                     ..Default::default()

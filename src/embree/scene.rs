@@ -324,8 +324,9 @@ unsafe impl Sync for CommittedScene {}
 #[repr(C, align(64))]
 struct Valid<const N: usize>([c_int; N]);
 
+/// Our ray as Embree's single-ray struct (all lanes of the mask, time 0).
 #[inline]
-fn to_rtc_ray(r: &Ray) -> sys::RTCRay {
+pub(super) fn to_rtc_ray(r: &Ray) -> sys::RTCRay {
     sys::RTCRay {
         org_x: r.origin.x,
         org_y: r.origin.y,

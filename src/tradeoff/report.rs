@@ -67,22 +67,11 @@ const FAMILIES: &[&str] = &[
 ];
 
 fn colour(knob: &str) -> RGBColor {
-    const C: [(u8, u8, u8); 11] = [
-        (0, 0, 0),
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (214, 39, 40),
-        (148, 103, 189),
-        (140, 86, 75),
-        (227, 119, 194),
-        (127, 127, 127),
-        (188, 189, 34),
-        (23, 190, 207),
-    ];
-    let i = FAMILIES.iter().position(|f| *f == knob).unwrap_or(0);
-    let (r, g, b) = C[i % C.len()];
-    RGBColor(r, g, b)
+    // The base point in black; every knob family its own colour of the shared palette.
+    match FAMILIES.iter().position(|f| *f == knob) {
+        Some(0) | None => BLACK,
+        Some(i) => crate::bench::plot::colour(i - 1),
+    }
 }
 
 /// A short tick label: three significant digits, no float noise.
