@@ -93,21 +93,23 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<ExitCode> {
             None => dir.display().to_string(),
         };
         let md = report::write(&result, &name, scene.render.exposure, &dir, &link)?;
-        let best = result
-            .points
-            .iter()
-            .map(|p| p.error.flip)
-            .fold(f64::MAX, f64::min);
-        let rec = result
-            .pareto_front(|e| e.flip)
-            .into_iter()
-            .find(|p| p.error.flip <= best * 1.25 + 1e-6)
-            .map(|p| (p.label(), p.time(), p.error.flip));
+        let rec = report::recommendation(&result).map(|p| (p.label(), p.time(), p.error.flip));
+        let same =
+            report::same_time_recommendation(&result).map(|p| (p.label(), p.time(), p.error.flip));
         let base = &result.points[0];
+        // The scene's class, for the recommendations: what its lighting and materials call for.
+        let mirrors = scene.materials.iter().any(|m| m.kr > 0.0 || m.kt > 0.0);
+        let class = match (result.has_area_lights, mirrors) {
+            (true, true) => "area-lit, mirrors or glass",
+            (true, false) => "area-lit, matte",
+            (false, true) => "point-lit, mirrors or glass",
+            (false, false) => "point-lit, matte or glossy",
+        };
         summary.push((
-            name.clone(),
+            format!("{name} ({class})"),
             base.time(),
             base.error.flip,
+            same,
             rec,
             result.reference.render_time.as_secs_f64(),
         ));
@@ -128,23 +130,22 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<ExitCode> {
         );
         let _ = writeln!(
             md,
-            "Each scene is rendered at its own settings (`base`), then with one knob changed at a time, then in combinations; every setting {} times, interleaved, and the median time is reported (render only; acceleration structures are built once per backend configuration and their build times are in the CSV). The error is against a reference: the same scene at {} spp, depth 12, f64 shading, brute force (up to 100 triangles) or Embree robust, and where emissive meshes light the scene, the reflection equation over them by Monte Carlo ({} samples per emitter). Metrics: RMSE and mean relative error (|a−b|/(b+ε), ε = 1% of the mean) in linear radiance, and mean FLIP (NVIDIA, via `nv-flip`) of the tone-mapped 8-bit images. The reference itself has noise, so errors level off at its noise floor.\n",
+            "Each scene is rendered at its own settings (`base`), then with one knob changed at a time, then in combinations; every setting {} times, interleaved, and the median time is reported (render only; acceleration structures are built once per backend configuration and their build times are in the CSV). The error is against a reference: the same scene at {} spp, depth 12, f64 shading, brute force (up to 100 triangles) or Embree robust, and where emissive meshes light the scene, the reflection equation over them by Monte Carlo ({} samples per emitter). Metrics: RMSE and mean relative error (|a−b|/(b+ε), ε = 1% of the mean) in linear radiance, and mean FLIP (NVIDIA, via `nv-flip`) of the tone-mapped 8-bit images. The reference itself has noise, so errors level off at its noise floor. RMSE is dominated by rare bright outliers (Monte Carlo samples of an area light very close to its edge, where 1/d² is huge), so it jumps between neighbouring settings; FLIP and the mean relative error are the steadier measures and the ones the readings use.\n",
             args.runs, args.reference_spp, args.reference_area_samples
         );
-        let _ = writeln!(md, "| scene | base time (s) | base FLIP | recommended | its time (s) | its FLIP | reference time (s) |");
-        let _ = writeln!(md, "|---|---:|---:|---|---:|---:|---:|");
-        for (name, t, f, rec, rt) in &summary {
-            match rec {
-                Some((l, rtime, rf)) => {
-                    let _ = writeln!(
-                        md,
-                        "| {name} | {t:.3} | {f:.4} | `{l}` | {rtime:.3} | {rf:.4} | {rt:.1} |"
-                    );
-                }
-                None => {
-                    let _ = writeln!(md, "| {name} | {t:.3} | {f:.4} | – | – | – | {rt:.1} |");
-                }
-            }
+        let _ = writeln!(md, "| scene (class) | base time (s) | base FLIP | best at base time | its FLIP | best for accuracy | its time (s) | its FLIP | reference time (s) |");
+        let _ = writeln!(md, "|---|---:|---:|---|---:|---|---:|---:|---:|");
+        let cell = |r: &Option<(String, f64, f64)>| match r {
+            Some((l, t, f)) => (format!("`{l}`"), format!("{t:.3}"), format!("{f:.4}")),
+            None => ("–".into(), "–".into(), "–".into()),
+        };
+        for (name, t, f, same, rec, rt) in &summary {
+            let (sl, _, sf) = cell(same);
+            let (rl, rtime, rf) = cell(rec);
+            let _ = writeln!(
+                md,
+                "| {name} | {t:.3} | {f:.4} | {sl} | {sf} | {rl} | {rtime} | {rf} | {rt:.1} |"
+            );
         }
         md.push('\n');
         for s in &sections {

@@ -225,19 +225,25 @@ fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
         return None;
     }
     let mut s = String::new();
-    let mut vanished = None;
     let mut best_rate = (0.0f64, String::new());
-    for w in pts.windows(2) {
+    // The last step that still cut FLIP by at least 5%: after its value, returns vanish.
+    let mut last_paying: Option<usize> = None;
+    for (k, w) in pts.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
         let de = a.error.flip - b.error.flip;
         let dt = b.time() - a.time();
         if dt > 0.0 && de / dt > best_rate.0 {
             best_rate = (de / dt, format!("{} → {}", a.value, b.value));
         }
-        if vanished.is_none() && b.error.flip > a.error.flip * 0.95 && b.time() >= a.time() {
-            vanished = Some(a.value.clone());
+        if b.error.flip <= a.error.flip * 0.95 {
+            last_paying = Some(k + 1);
         }
     }
+    let vanished = match last_paying {
+        Some(k) if k + 1 < pts.len() => Some(pts[k].value.clone()),
+        Some(_) => None,
+        None => Some(pts[0].value.clone()),
+    };
     let first = pts.first()?;
     let last = pts.last()?;
     let _ = write!(
@@ -261,7 +267,7 @@ fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
         Some(v) => {
             let _ = write!(
                 s,
-                " Returns vanish after {knob} = {v} (the next step buys less than 5%)."
+                " Returns vanish after {knob} = {v} (no later step cuts FLIP by 5%)."
             );
         }
         None => {
@@ -271,8 +277,9 @@ fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
     Some(s)
 }
 
-/// The recommended settings: the cheapest Pareto point within 25% of the best FLIP.
-fn recommendation(r: &SweepResult) -> Option<&Point> {
+/// The recommended settings for accuracy: the cheapest Pareto point within 25% of the best
+/// FLIP.
+pub fn recommendation(r: &SweepResult) -> Option<&Point> {
     let best = r
         .points
         .iter()
@@ -281,6 +288,29 @@ fn recommendation(r: &SweepResult) -> Option<&Point> {
     r.pareto_front(|e| e.flip)
         .into_iter()
         .find(|p| p.error.flip <= best * 1.25 + 1e-6)
+}
+
+/// The recommended settings for the scene's own time budget: the lowest FLIP among the
+/// points no slower than the base setting (same time, the most accuracy it can buy), or the
+/// base itself when nothing that fast cuts its FLIP by 5%.
+pub fn same_time_recommendation(r: &SweepResult) -> Option<&Point> {
+    let base = r.points.first()?;
+    let best = r
+        .points
+        .iter()
+        .filter(|p| p.time() <= base.time())
+        .min_by(|a, b| {
+            a.error
+                .flip
+                .total_cmp(&b.error.flip)
+                .then(a.time().total_cmp(&b.time()))
+        })?;
+    // Only a setting that cuts FLIP by 5% counts; otherwise the scene's own settings stand.
+    Some(if best.error.flip <= base.error.flip * 0.95 {
+        best
+    } else {
+        base
+    })
 }
 
 /// Writes CSV, plots and images into `dir` and returns the markdown section for the scene
@@ -337,9 +367,37 @@ pub fn write(
     );
     let _ = writeln!(md, "![Pareto: FLIP]({link_prefix}/pareto-flip.svg)\n");
     let _ = writeln!(md, "Reading (generated from the numbers below):\n");
-    for k in ["spp", "depth", "area", "spp×area", "spp×depth"] {
+    for k in ["spp", "depth", "area"] {
         if let Some(line) = knob_reading(r, k) {
             let _ = writeln!(md, "{line}");
+        }
+    }
+    for k in ["spp×area", "spp×depth"] {
+        // Combinations vary two knobs, so steps between them mean nothing: name the one
+        // that buys the most FLIP per second over the base, and the most accurate.
+        let pts: Vec<&Point> = r.points.iter().filter(|p| p.knob == k).collect();
+        let base = &r.points[0];
+        let gain = |p: &Point| (base.error.flip - p.error.flip) / p.time().max(1e-6);
+        let best_rate = pts
+            .iter()
+            .copied()
+            .filter(|p| p.error.flip < base.error.flip)
+            .max_by(|a, b| gain(a).total_cmp(&gain(b)));
+        let best = pts
+            .iter()
+            .copied()
+            .min_by(|a, b| a.error.flip.total_cmp(&b.error.flip));
+        if let (Some(b), Some(best)) = (best_rate, best) {
+            let _ = writeln!(
+                md,
+                "- **{k}**: below the base FLIP, `{}` buys the most per second ({:.3}s, FLIP {:.4}); the most accurate is `{}` ({:.3}s, FLIP {:.4}).",
+                b.label(),
+                b.time(),
+                b.error.flip,
+                best.label(),
+                best.time(),
+                best.error.flip
+            );
         }
     }
     let pair = |knob: &str, a: &str, b: &str| -> Option<String> {
@@ -377,10 +435,20 @@ pub fn write(
             p.time()
         );
     }
+    if let Some(p) = same_time_recommendation(r) {
+        let _ = writeln!(
+            md,
+            "- **Recommended at the scene's own time** (lowest FLIP no slower than `base`): `{}` — {:.3}s, FLIP {:.4} (base: {:.4}).",
+            p.label(),
+            p.time(),
+            p.error.flip,
+            r.points[0].error.flip
+        );
+    }
     if let Some(p) = recommendation(r) {
         let _ = writeln!(
             md,
-            "- **Recommended** (cheapest setting within 25% of the best FLIP): `{}` — {:.3}s, FLIP {:.4}.",
+            "- **Recommended for accuracy** (cheapest setting within 25% of the best FLIP): `{}` — {:.3}s, FLIP {:.4}.",
             p.label(),
             p.time(),
             p.error.flip
