@@ -24,6 +24,20 @@ fn tri(a: Vec3, b: Vec3, c: Vec3) -> Triangle {
     }
 }
 
+/// The mesh as obvhs's own triangles, for the naive uses.
+fn obvhs_triangles(m: &TriMesh) -> Vec<Triangle> {
+    m.triangles
+        .iter()
+        .map(|t| {
+            tri(
+                m.positions[t[0] as usize],
+                m.positions[t[1] as usize],
+                m.positions[t[2] as usize],
+            )
+        })
+        .collect()
+}
+
 fn both(m: &TriMesh) -> [Box<dyn Intersector>; 2] {
     let g = [geometry("m", m)];
     let o = BackendOptions::default();
@@ -74,17 +88,7 @@ fn barycentrics_are_right() {
 #[test]
 fn cwbvh_keeps_hits_closer_than_1e_4() {
     let m = scattered_spheres(30, 1, 9);
-    let tris: Vec<Triangle> = m
-        .triangles
-        .iter()
-        .map(|t| {
-            tri(
-                m.positions[t[0] as usize],
-                m.positions[t[1] as usize],
-                m.positions[t[2] as usize],
-            )
-        })
-        .collect();
+    let tris = obvhs_triangles(&m);
     let naive = obvhs::cwbvh::builder::build_cwbvh_from_tris(
         &tris,
         BvhBuildParams::medium_build(),
@@ -170,17 +174,7 @@ fn axis_parallel_rays_near_box_faces_hit() {
 #[test]
 fn slot_ids_are_mapped_to_triangles() {
     let m = scattered_spheres(40, 2, 4);
-    let tris: Vec<Triangle> = m
-        .triangles
-        .iter()
-        .map(|t| {
-            tri(
-                m.positions[t[0] as usize],
-                m.positions[t[1] as usize],
-                m.positions[t[2] as usize],
-            )
-        })
-        .collect();
+    let tris = obvhs_triangles(&m);
     let naive = obvhs::bvh2::builder::build_bvh2_from_tris(
         &tris,
         BvhBuildParams::medium_build(),
