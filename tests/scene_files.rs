@@ -13,9 +13,13 @@ fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
 
+/// Whether a scene file names a mesh under `../shared` (in a key, not in a comment).
 fn needs_shared(path: &Path) -> bool {
     std::fs::read_to_string(path)
-        .map(|t| t.contains("shared/scenes/meshes"))
+        .map(|t| {
+            t.lines()
+                .any(|l| !l.trim_start().starts_with('#') && l.contains("shared/scenes/meshes"))
+        })
         .unwrap_or(false)
 }
 
