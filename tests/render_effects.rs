@@ -124,6 +124,85 @@ fn ray_counts_are_what_the_scene_implies() {
     assert_eq!(run(&s, &RenderOptions::default()).counts.shadow_total(), 0);
 }
 
+/// A plane filling the whole frame, seen from above, one light above it and one below: every
+/// count follows from the scene alone. Each camera ray hits the plane (no culling), each hit
+/// sends one shadow ray to the light above and none to the light below (it is behind the
+/// surface), one reflection ray when k_r > 0 and one refraction ray when k_t > 0, and every
+/// secondary ray leaves into empty space.
+#[test]
+fn exact_counts_for_a_frame_filling_plane() {
+    let (w, h, spp) = (32u32, 24u32, 4u32);
+    let n = (w * h * spp) as u64;
+    let mut m = material("plane");
+    m.kd = 0.8;
+    let mut s = scene(
+        camera(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 45.0, w, h),
+        vec![
+            point_light(Vec3::new(0.3, -0.2, 3.0), 10.0, Attenuation::default()),
+            point_light(Vec3::new(0.0, 0.0, -3.0), 10.0, Attenuation::default()),
+        ],
+        vec![m],
+        // Half-size 100 at distance 5 with a 45° fov: the frame sees about ±2.7.
+        vec![quad(
+            "plane",
+            Vec3::ZERO,
+            Vec3::X * 100.0,
+            Vec3::Y * 100.0,
+            0,
+        )],
+    );
+    s.render.spp = spp;
+    s.render.max_depth = 3;
+    let diffuse = run(&s, &RenderOptions::default());
+    let c = &diffuse.counts;
+    assert_eq!((c.camera, c.camera_culled), (n, 0));
+    assert_eq!(c.shadow, vec![n, 0]);
+    assert_eq!((c.reflection, c.refraction, c.cut_off), (0, 0, 0));
+
+    // A half mirror, half glass: one reflection and one refraction ray per camera hit; the
+    // secondary rays hit nothing, so no further shadow rays.
+    s.materials[0].kr = 0.4;
+    s.materials[0].kt = 0.5;
+    s.materials[0].ior = 1.5;
+    let glass = run(&s, &RenderOptions::default());
+    let c = &glass.counts;
+    assert_eq!((c.camera, c.camera_culled), (n, 0));
+    assert_eq!(c.shadow, vec![n, 0]);
+    assert_eq!((c.reflection, c.refraction), (n, n));
+    assert_eq!((c.total_internal_reflections, c.cut_off), (0, 0));
+
+    // Weights below the cutoff (1e-3) are not traced, and each one is counted.
+    s.materials[0].kr = 1e-4;
+    let cut = run(&s, &RenderOptions::default());
+    assert_eq!((cut.counts.reflection, cut.counts.refraction), (0, n));
+    assert_eq!(cut.counts.cut_off, n);
+
+    // Depth 0: no secondary rays at all, whatever the material.
+    s.render.max_depth = 0;
+    let flat = run(&s, &RenderOptions::default());
+    assert_eq!((flat.counts.reflection, flat.counts.refraction), (0, 0));
+    assert_eq!(flat.counts.shadow, vec![n, 0]);
+}
+
+/// A light whose own `shadows = false` is reported as such, not as an effect switch.
+#[test]
+fn per_light_shadow_switch_is_reported_with_its_reason() {
+    let mut s = diffuse_scene();
+    s.lights[1].shadows = false;
+    let fx = whitted::integrator::Effects::analyse(&s);
+    let report = fx.report();
+    let line = report
+        .lines()
+        .find(|l| l.contains("shadows[light 1]"))
+        .expect("a line for light 1's shadows");
+    assert!(
+        line.contains(" off ") && line.contains("has shadows = false"),
+        "{line}"
+    );
+    assert!(!line.contains("[render.effects]"), "{line}");
+    assert!(fx.shadows[0] && !fx.shadows[1]);
+}
+
 /// A mirror and a glass sphere: reflection and refraction rays are traced, and each kind's
 /// count is bounded by what the depth allows.
 #[test]
@@ -185,30 +264,70 @@ fn same_image_for_any_thread_count_and_tile_size() {
     }
 }
 
-/// Embree and obvhs render the same image; only pixels on silhouette edges may differ (a
-/// ray through an edge may hit or miss depending on rounding in each backend).
+/// Embree and obvhs render the same image; only pixels on image edges may differ (a ray
+/// through a triangle edge may take either triangle, or hit or miss, depending on rounding in
+/// each backend, and that shows only where the radiance jumps: a silhouette, a shadow
+/// boundary, or such an edge seen in the mirror or through the glass).
 #[test]
 fn embree_and_obvhs_images_agree() {
-    let s = diffuse_scene();
-    let reference = render_with(&s, BackendKind::Embree);
-    for kind in [BackendKind::ObvhsBvh2, BackendKind::ObvhsCwbvh] {
-        let out = render_with(&s, kind);
-        let mut differing = 0;
-        for (a, b) in reference.film.rgb.iter().zip(&out.film.rgb) {
-            // Same hits give the same shading up to rounding of t (1e-5 relative).
-            if (*a - *b).abs().max_element() > 1e-4 * a.max_element().max(1e-3) {
-                differing += 1;
+    // The diffuse scene, and the built-in Cornell box with its mirror and glass (reflection
+    // and refraction waves, depth 5), at 1 and 4 samples per pixel.
+    let mut cornell = whitted::scene::default_scene();
+    cornell.camera.width = 128;
+    cornell.camera.height = 128;
+    cornell.render.spp = 1;
+    cornell.render.effects.antialiasing = false;
+    assert!(
+        cornell.materials.iter().any(|m| m.kr > 0.0)
+            && cornell.materials.iter().any(|m| m.kt > 0.0)
+    );
+    let mut cornell4 = cornell.clone();
+    cornell4.render.spp = 4;
+    cornell4.render.effects.antialiasing = true;
+    for (name, s) in [
+        ("diffuse", diffuse_scene()),
+        ("cornell", cornell),
+        ("cornell 4 spp", cornell4),
+    ] {
+        let reference = render_with(&s, BackendKind::Embree);
+        assert!(reference.counts.reflection + reference.counts.refraction > 0 || name == "diffuse");
+        let (w, h) = (s.camera.width as usize, s.camera.height as usize);
+        let px = |x: usize, y: usize| reference.film.rgb[y * w + x];
+        for kind in [BackendKind::ObvhsBvh2, BackendKind::ObvhsCwbvh] {
+            let out = render_with(&s, kind);
+            let mut differing = 0;
+            for y in 0..h {
+                for x in 0..w {
+                    let (a, b) = (px(x, y), out.film.rgb[y * w + x]);
+                    // Same hits give the same shading up to rounding of t (1e-5 relative).
+                    if (a - b).abs().max_element() <= 1e-4 * a.max_element().max(1e-3) {
+                        continue;
+                    }
+                    differing += 1;
+                    // An edge pixel: some neighbour's radiance differs from its own by more
+                    // than 10% (of the brighter), or it is on the image border.
+                    let on_edge = (y.saturating_sub(1)..(y + 2).min(h)).any(|ny| {
+                        (x.saturating_sub(1)..(x + 2).min(w)).any(|nx| {
+                            let n = px(nx, ny);
+                            (n - a).abs().max_element() > 0.1 * n.max_element().max(a.max_element())
+                        })
+                    }) || x == 0
+                        || y == 0
+                        || x + 1 == w
+                        || y + 1 == h;
+                    assert!(on_edge, "{name}, {kind}: pixel ({x}, {y}) differs ({a} vs {b}) inside a smooth region");
+                }
             }
+            // Edge pixels that differ are rare: a sample ray must graze an edge.
+            assert!(
+                differing <= w * h / 200,
+                "{name}, {kind}: {differing} pixels differ"
+            );
+            eprintln!(
+                "{name}, {kind}: {differing} of {} pixels differ from Embree",
+                w * h
+            );
         }
-        // 4 samples per pixel: a pixel differs only where a sample ray grazes an edge.
-        assert!(
-            differing <= reference.film.rgb.len() / 200,
-            "{kind}: {differing} pixels differ"
-        );
-        eprintln!(
-            "{kind}: {differing} of {} pixels differ from Embree",
-            out.film.rgb.len()
-        );
     }
 }
 

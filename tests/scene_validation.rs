@@ -719,3 +719,18 @@ fn fixture_helper_writes_files() {
     let dir = fixture("helper", &[("tri.obj", TRIANGLE_OBJ)]);
     assert!(dir.join("tri.obj").is_file());
 }
+
+#[test]
+fn more_reflected_plus_refracted_than_arrives_is_a_warning() {
+    let loaded = load(&with_head(
+        "\n[materials.odd]\nkr = 0.7\nkt = 0.6\n\n[materials.fine]\nkr = 0.5\nkt = 0.5\n\n[[meshes]]\nfile = \"tri.obj\"\nmaterial = \"odd\"\n\n[[meshes]]\nfile = \"tri.obj\"\nmaterial = \"fine\"\n",
+    ))
+    .unwrap();
+    let odd: Vec<_> = loaded
+        .warnings
+        .iter()
+        .filter(|w| w.contains("k_r + k_t"))
+        .collect();
+    assert_eq!(odd.len(), 1, "{:?}", loaded.warnings);
+    assert_has(odd[0], &["material 'odd'", "1.3", "> 1", "energy"]);
+}

@@ -155,8 +155,10 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
     );
     let shadow: Vec<String> = c.shadow.iter().map(u64::to_string).collect();
     println!(
-        "  rays     {} camera, {} shadow [point lights {}; area lights {}], {} reflection, {} refraction ({} total internal reflections, {} cut off by weight)",
+        "  rays     {} camera ({} traced + {} culled: their 4x4 pixel block sees no triangle), {} shadow [point lights {}; area lights {}], {} reflection, {} refraction ({} total internal reflections, {} cut off by weight)",
+        c.camera + c.camera_culled,
         c.camera,
+        c.camera_culled,
         c.shadow_total(),
         shadow.join(", "),
         c.area_shadow,

@@ -246,6 +246,17 @@ impl Effects {
                 "one sample per pixel".into()
             },
         });
+        for (i, l) in scene.lights.iter().enumerate() {
+            if sw.shadows && !l.shadows {
+                // Off by the light's own `shadows = false`, not by `[render.effects]`.
+                if let Some(d) = decisions
+                    .iter_mut()
+                    .find(|d| d.effect == Effect::Shadows(i))
+                {
+                    d.reason = format!("light '{}' has shadows = false", l.name);
+                }
+            }
+        }
         if area_mode_off {
             // Off by the scene's choice of lighting, not by an effect switch.
             for d in decisions

@@ -912,6 +912,18 @@ pub(crate) fn load_with(
             "{label}: the scene has no [[lights]] (and no emissive mesh with render.area_lights on); only ambient light and emission will show"
         ));
     }
+    // Allowed (the lecture's model does not forbid it), but the user should know: the
+    // reflected and refracted paths then carry more than the light that arrived.
+    for (i, m) in scene.materials.iter().enumerate() {
+        let used = scene.meshes.iter().any(|mesh| mesh.material as usize == i);
+        if used && m.kr + m.kt > 1.0 {
+            warnings.push(format!(
+                "{label}: material '{}' has k_r + k_t = {} > 1, so it returns more light than reaches it (not energy conserving); k_r + k_t <= 1 keeps every path's energy from growing",
+                m.name,
+                m.kr + m.kt
+            ));
+        }
+    }
     // The final safety net: everything the renderer relies on, with the same rules.
     scene.validate_with(limits).map_err(|e| match e {
         SceneError::Limit {
