@@ -43,6 +43,10 @@ pub struct RenderOptions<'a> {
     /// Simulate only the effects the scene needs (the default); `false` forces every
     /// switched-on effect, for tests that show the gating changes nothing.
     pub gated: bool,
+    /// Resolve camera rays whose 4×4 pixel block sees no triangle without tracing them (the
+    /// default, part of the gating); `false` traces every camera ray, for measuring what the
+    /// culling saves. The image is the same either way.
+    pub cull: bool,
     /// Called after each finished tile with (tiles done, tiles in all).
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
     /// When set, no new tile is started; the film holds the finished tiles.
@@ -56,6 +60,7 @@ impl Default for RenderOptions<'_> {
             tile_size: 16,
             aovs: false,
             gated: true,
+            cull: true,
             progress: None,
             cancel: None,
         }
@@ -146,6 +151,9 @@ fn render_in_pool(
     let mut integrator =
         TileIntegrator::new(scene, accel, &effects).ok_or(RenderError::DegenerateCamera)?;
     integrator.aovs = opts.aovs;
+    if !opts.cull {
+        integrator.trace_every_camera_ray();
+    }
     let (w, h) = (scene.camera.width, scene.camera.height);
     let tiles = tiles(w, h, opts.tile_size);
     let done = AtomicUsize::new(0);

@@ -392,14 +392,27 @@ fn tiles_that_cannot_see_the_scene_are_culled_without_changing_a_pixel() {
         gated.counts
     );
     assert_eq!(all.counts.camera_culled, 0);
+    // Culling alone off (the rest of the gating on), as `scripts/peer-bench` measures it.
+    let unculled = run(
+        &s,
+        &RenderOptions {
+            cull: false,
+            ..Default::default()
+        },
+    );
+    assert_eq!(unculled.counts.camera_culled, 0);
+    assert_eq!(unculled.counts.camera, 160 * 120 * 4);
+    assert_eq!(unculled.counts.shadow, gated.counts.shadow);
     assert!(
         gated.film.rgb.iter().any(|c| c.max_element() > 0.0),
         "the pebble is visible"
     );
-    assert!(gated
-        .film
-        .rgb
-        .iter()
-        .zip(&all.film.rgb)
-        .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
+    for other in [&all, &unculled] {
+        assert!(gated
+            .film
+            .rgb
+            .iter()
+            .zip(&other.film.rgb)
+            .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
+    }
 }

@@ -340,6 +340,10 @@ fn scaled_size(width: u32, height: u32, max_pixels: usize) -> (u32, u32) {
 /// `scene` with its image scaled down to at most `max_pixels`.
 fn scaled(scene: &Scene, max_pixels: usize) -> Scene {
     let mut s = scene.clone();
+    if max_pixels == 0 {
+        // 0: the scene's own resolution.
+        return s;
+    }
     (s.camera.width, s.camera.height) = scaled_size(s.camera.width, s.camera.height, max_pixels);
     s
 }
@@ -486,8 +490,9 @@ pub struct BenchOptions {
     pub render_configs: Vec<Config>,
     /// Of those, the ones that also render on one thread.
     pub render_single_thread: Vec<Config>,
-    /// Renders are scaled down (aspect kept) to at most this many pixels, so that the
-    /// deep glass and mirror scenes stay affordable; depth, spp and effects are the scene's.
+    /// Renders are scaled down (aspect kept) to at most this many pixels, 0 for the scene's
+    /// own resolution (the default: the frame a user renders); depth, spp and effects are
+    /// always the scene's.
     pub render_max_pixels: usize,
     /// Camera rays per scene at most (the scene's image is scaled down to fit).
     pub max_camera_rays: usize,
@@ -544,7 +549,7 @@ impl Default for BenchOptions {
                     preset: ObvhsPreset::Medium,
                 },
             ],
-            render_max_pixels: 320 * 240,
+            render_max_pixels: 0,
             max_camera_rays: 256 * 512,
             series_camera_rays: 256 * 256,
             min_sample: Duration::from_millis(30),

@@ -49,8 +49,8 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
     pub render_single_thread: Option<Vec<Config>>,
     /// Renders are scaled down to at most this many pixels (aspect kept; depth, spp and
-    /// effects stay the scene's).
-    #[arg(long, default_value_t = 320 * 240)]
+    /// effects stay the scene's); 0 renders at the scene's own resolution.
+    #[arg(long, default_value_t = 0)]
     pub render_pixels: usize,
     /// Thread counts for ray throughput, comma-separated (default: 1 and all).
     #[arg(long, value_delimiter = ',')]
@@ -162,7 +162,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         opts.build_reps = 1;
         opts.render_reps = opts.render_reps.min(1);
         opts.max_camera_rays = opts.max_camera_rays.min(32 * 32);
-        opts.render_max_pixels = opts.render_max_pixels.min(32 * 32);
+        // 0 means the scene's own size, which is not quick.
+        opts.render_max_pixels = match opts.render_max_pixels {
+            0 => 32 * 32,
+            n => n.min(32 * 32),
+        };
         opts.series_camera_rays = opts.series_camera_rays.min(16 * 16);
         opts.min_sample = Duration::ZERO;
         opts.render_single_thread.clear();

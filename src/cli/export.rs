@@ -167,7 +167,8 @@ pub struct WorkerArgs {
 /// `whitted peer-worker`: the counterpart of `scripts/peer-bench`'s Mitsuba workers. Loads the
 /// scene and builds the Embree backend once, renders once (the cold render: thread start-up,
 /// first touch of the buffers) and writes that image, then renders again for every `render`
-/// line on standard input, answering each with one JSON line of timings. Both renderers are
+/// line on standard input (`render-all`: with every camera ray traced, no culling), answering
+/// each with one JSON line of timings. Both renderers are
 /// thus timed warm, in a process that has its scene loaded.
 pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
     use std::io::{BufRead, Write};
@@ -181,8 +182,12 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
     )
     .context("building the acceleration structure")?;
     let build_time = t.elapsed();
-    let once = || -> anyhow::Result<String> {
-        let out = render(&scene, accel.as_ref(), &RenderOptions::default())?;
+    let once = |cull: bool| -> anyhow::Result<String> {
+        let opts = RenderOptions {
+            cull,
+            ..RenderOptions::default()
+        };
+        let out = render(&scene, accel.as_ref(), &opts)?;
         let share = out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-12);
         Ok(format!(
             "\"render\": {:.6}, \"camera\": {}, \"shadow\": {}, \"share\": {:.4}",
@@ -204,10 +209,14 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
     )?;
     stdout.flush()?;
     for line in std::io::stdin().lock().lines() {
-        if line?.trim() != "render" {
-            break;
-        }
-        writeln!(stdout, "{{{}}}", once()?)?;
+        // "render": as `whitted render` does; "render-all": every camera ray traced (no
+        // coverage culling), to show what the culling contributes.
+        let cull = match line?.trim() {
+            "render" => true,
+            "render-all" => false,
+            _ => break,
+        };
+        writeln!(stdout, "{{{}}}", once(cull)?)?;
         stdout.flush()?;
     }
     Ok(ExitCode::SUCCESS)

@@ -241,6 +241,12 @@ impl<'a> TileIntegrator<'a> {
         })
     }
 
+    /// Traces every camera ray, also in pixel blocks that no triangle covers (for measuring
+    /// what the culling saves; the image is the same).
+    pub fn trace_every_camera_ray(&mut self) {
+        self.coverage = None;
+    }
+
     /// Pushes the camera rays of pixel `(px, py)` (tile pixel index `pixel`): `spp` jittered,
     /// stratified samples, or the pixel centre without antialiasing. Directions are not
     /// normalised here (the backends do not need it); shading normalises at hits only.
