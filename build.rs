@@ -23,10 +23,16 @@ struct Embree {
     from_env: bool,
 }
 
+/// Stops the build with one clear message instead of a wall of linker errors.
+///
+/// `cargo::error` (Cargo 1.84 and later; our `rust-version` is 1.85) makes Cargo print the
+/// message once and fail the build (exit status 101). The script itself then exits with 0 on
+/// purpose: a panic or a non-zero exit would make Cargo also dump the script's whole stdout,
+/// repeating the message, and a panic adds a backtrace under `RUST_BACKTRACE=1`.
 fn fail(msg: &str) -> ! {
-    // One clear message instead of a wall of linker errors.
-    eprintln!("\nerror: {msg}\n");
-    panic!("{msg}");
+    // One line: Cargo reads a directive up to the end of the line.
+    println!("cargo::error={}", msg.replace('\n', " "));
+    std::process::exit(0);
 }
 
 fn read_version(config_h: &Path) -> Option<(u32, u32, u32)> {
@@ -55,7 +61,13 @@ fn find_embree() -> Embree {
     let arch = env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_else(|_| "x86_64".into());
     let multiarch = format!("{arch}-linux-gnu");
 
-    if let Some(dir) = env::var_os("EMBREE_DIR").map(PathBuf::from) {
+    // EMBREE_DIR, when set and not empty, is the only place looked at: a wrong path must fail
+    // loudly rather than fall back to a system Embree the user did not ask for. An empty value
+    // (`EMBREE_DIR= cargo build`) counts as unset instead of meaning the package folder.
+    if let Some(dir) = env::var_os("EMBREE_DIR")
+        .filter(|d| !d.is_empty())
+        .map(PathBuf::from)
+    {
         let include_dir = dir.join("include");
         let config = include_dir.join("embree4/rtcore_config.h");
         let Some(version) = read_version(&config) else {
@@ -74,7 +86,9 @@ fn find_embree() -> Embree {
         ];
         let Some(lib_dir) = find_lib_dir(&libs) else {
             fail(&format!(
-                "EMBREE_DIR={} has Embree headers but no libembree4.so in lib/, lib64/ or lib/{multiarch}/",
+                "EMBREE_DIR={} has Embree 4 headers but no libembree4.so in lib/, lib64/ or \
+                 lib/{multiarch}/. Point EMBREE_DIR at a complete Embree 4 installation, or unset \
+                 it and run scripts/install-deps.",
                 dir.display()
             ))
         };
@@ -106,9 +120,10 @@ fn find_embree() -> Embree {
         }
     }
     fail(
-        "Embree 4 was not found (looked at $EMBREE_DIR, /usr and /usr/local for \
-         include/embree4/rtcore_config.h and libembree4.so). Run `bash scripts/install-deps` \
-         (Debian 12 or later), or set EMBREE_DIR to an Embree 4 installation.",
+        "Embree 4 was not found: EMBREE_DIR is not set, and neither /usr nor /usr/local has \
+         include/embree4/rtcore_config.h and libembree4.so. Run `bash scripts/install-deps` \
+         (Debian 12 or later), or set EMBREE_DIR to an Embree 4 installation (a folder with \
+         include/embree4/ and lib/libembree4.so).",
     )
 }
 

@@ -1,8 +1,8 @@
 //! Every fast backend agrees with the brute-force watertight reference.
 //!
-//! Meshes: the shared bunny, dragon and kitchen (skipped when `../shared` is absent) and
-//! procedural ones. Ray sets: camera rays, random rays from inside the bounding box, and rays
-//! aimed exactly at vertices and edge midpoints.
+//! Meshes: the shared bunny, dragon and kitchen (skipped when `../shared` is absent, failing
+//! under `WHITTED_REQUIRE_SHARED=1`) and procedural ones. Ray sets: camera rays, random rays
+//! from inside the bounding box, and rays aimed exactly at vertices and edge midpoints.
 
 mod common;
 
@@ -16,15 +16,30 @@ use whitted::{Hit, Ray};
 #[derive(Default, Debug)]
 struct Counts {
     rays: usize,
+    /// Both hit.
     hits: usize,
     /// Same triangle.
     same: usize,
     /// A different triangle, verified to be hit at the same distance (shared edge/vertex).
     tie: usize,
-    /// Hit vs miss.
-    hit_miss: usize,
-    /// Different triangle not hit at the reported t, or t out of tolerance.
+    /// A farther hit than the reference's, on a triangle verified to be hit at the reported t:
+    /// the ray slipped through the nearest surface (a leak).
+    farther: usize,
+    /// The reference hits, the backend reports nothing (a leak).
+    missed: usize,
+    /// Of the leaks, those on rays aimed at a vertex (the rest aim at edge midpoints); only
+    /// counted for the vertex/edge set, whose even-numbered rays aim at vertices.
+    vertex_leaks: usize,
+    /// Never acceptable: a hit where the reference has none, a hit closer than the closest,
+    /// or a reported triangle that is not hit at the reported t.
     wrong: usize,
+}
+
+impl Counts {
+    /// Rays that slipped through the surface the reference hit.
+    fn leaks(&self) -> usize {
+        self.farther + self.missed
+    }
 }
 
 /// t agrees to 2^-14 relative to the distances involved: both tests are exact up to a few
@@ -60,6 +75,7 @@ fn compare(
     backend: &dyn Intersector,
     refs: &[Option<Hit>],
     rays: &[Ray],
+    vertex_edge: bool,
 ) -> Counts {
     let mut got = vec![None; rays.len()];
     backend.intersect_batch(rays, &mut got, whitted::Coherence::Incoherent);
@@ -67,29 +83,35 @@ fn compare(
         rays: rays.len(),
         ..Default::default()
     };
-    for ((r, want), got) in rays.iter().zip(refs).zip(&got) {
+    // The reported triangle really is hit at the reported t: the point there lies on it, up
+    // to rounding of the coordinates.
+    let on_triangle = |r: &Ray, g: &Hit| {
+        let m = &meshes[g.geom_id as usize];
+        let tri = m.triangles[g.prim_id as usize].map(|i| m.positions[i as usize]);
+        point_triangle_distance(r.at(g.t), tri) <= t_tolerance(r, g.t, scale) * r.dir.length()
+    };
+    for (i, ((r, want), got)) in rays.iter().zip(refs).zip(&got).enumerate() {
+        let leaks_before = c.leaks();
         match (want, got) {
             (None, None) => {}
-            (Some(_), None) | (None, Some(_)) => c.hit_miss += 1,
+            (Some(_), None) => c.missed += 1,
+            (None, Some(_)) => c.wrong += 1,
             (Some(w), Some(g)) => {
                 c.hits += 1;
                 let tol = t_tolerance(r, w.t, scale);
-                if (g.t - w.t).abs() > tol {
-                    c.wrong += 1;
-                } else if (g.geom_id, g.prim_id) == (w.geom_id, w.prim_id) {
+                if (g.t - w.t).abs() <= tol && (g.geom_id, g.prim_id) == (w.geom_id, w.prim_id) {
                     c.same += 1;
+                } else if !on_triangle(r, g) || g.t < w.t - tol {
+                    c.wrong += 1;
+                } else if g.t > w.t + tol {
+                    c.farther += 1;
                 } else {
-                    // Check the reported triangle really is hit there: the point at the
-                    // reported t lies on it, up to rounding of the coordinates.
-                    let m = &meshes[g.geom_id as usize];
-                    let tri = m.triangles[g.prim_id as usize].map(|i| m.positions[i as usize]);
-                    if point_triangle_distance(r.at(g.t), tri) <= tol * r.dir.length() {
-                        c.tie += 1;
-                    } else {
-                        c.wrong += 1;
-                    }
+                    c.tie += 1;
                 }
             }
+        }
+        if vertex_edge && i % 2 == 0 && c.leaks() > leaks_before {
+            c.vertex_leaks += 1;
         }
     }
     c
@@ -125,47 +147,90 @@ fn check_mesh(label: &str, m: &TriMesh, n: usize) -> Vec<(String, &'static str, 
     for (set, rays) in &sets {
         let refs: Vec<Option<Hit>> = rays.par_iter().map(|r| brute.intersect(r)).collect();
         for b in &backends {
-            let c = compare(&g, scale, b.as_ref(), &refs, rays);
-            eprintln!("{label:>18} {:<13} {set:<12} {c:?}", b.name());
+            let c = compare(&g, scale, b.as_ref(), &refs, rays, *set == "vertex/edge");
+            // Run with --nocapture to see the table (the source of EMBREE_LEAKS_MEASURED).
+            eprintln!(
+                "{label:>18} {:<13} {set:<12} leaks {:>4} {c:?}",
+                b.name(),
+                c.leaks()
+            );
             out.push((b.name().to_string(), *set, c));
         }
     }
     out
 }
 
+/// Embree's leaks (missed + farther) on the vertex/edge rays of each mesh, measured on this
+/// project's machine (Debian's Embree 4.3.3, AVX-512 code path; 4096 rays per procedural mesh,
+/// 2048 per shared one; run with `--nocapture` to see them): `(mesh, default, ROBUST)`.
+///
+/// Why Embree cannot reach zero: its default triangle test is not watertight. Two triangles
+/// sharing an edge evaluate it in float from different corners, so a ray exactly through the
+/// edge or a vertex can round to "outside" in all of them and either reach the surface behind
+/// (farther) or escape (missed); flat meshes are worst (the grid: a quarter of the rays), where
+/// nothing lies behind. `RTC_SCENE_FLAG_ROBUST` closes the edges but is still not exactly
+/// watertight at shared vertices: every ROBUST leak measured here is on a ray aimed at a vertex
+/// (`vertex_leaks`). docs/stability.md (case 2) has the fan-ordering experiment. The counts
+/// depend on Embree's version and on the ISA path it dispatches to, so they are bounds with a
+/// margin, not equalities.
+const EMBREE_LEAKS_MEASURED: &[(&str, usize, usize)] = &[
+    ("icosphere(4)", 193, 8),
+    ("50 spheres", 160, 13),
+    ("grid(40)", 1077, 24),
+    ("fan(64)", 466, 0),
+    ("stanford-bunny.obj", 138, 5),
+    ("dragon.obj", 107, 6),
+    ("kitchen.obj", 0, 0),
+];
+
+/// The leak bound for one Embree backend on one mesh: the measured count × 1.5 + 5. Close
+/// enough that a regression (or a broken wrapper) by a few percent of the rays fails, loose
+/// enough for other CPUs' code paths and Embree builds (run to run, the counts above repeat
+/// exactly here).
+fn embree_leak_bound(mesh: &str, backend: &str) -> usize {
+    let &(_, default, robust) = EMBREE_LEAKS_MEASURED
+        .iter()
+        .find(|(m, _, _)| *m == mesh)
+        .unwrap_or_else(|| panic!("no measured Embree leak count for mesh {mesh}"));
+    let measured = if backend == "embree-robust" {
+        robust
+    } else {
+        default
+    };
+    measured + measured / 2 + 5
+}
+
 /// The assertions shared by all meshes.
 ///
-/// - Camera and random rays: every backend agrees exactly (hit/miss, triangle or a verified
-///   tie, t within tolerance).
-/// - Vertex/edge rays: the obvhs backends run our watertight test in their leaves and agree
-///   exactly. Embree's triangle test is not watertight at exact vertices and edges (a known
-///   Embree limitation, also with ROBUST; see DESIGN.md): some rays slip through and report
-///   a farther hit or none. Those are counted as leaks and bounded, so that a regression (or
-///   a broken wrapper) still fails; the measured counts are in the issue notes and
-///   docs/stability.md.
-fn assert_agreement(rows: &[(String, &'static str, Counts)]) {
+/// - No backend ever reports a triangle that is not hit at the reported t, a hit closer than
+///   the reference's, or a hit where the reference has none (`wrong == 0`).
+/// - Camera and random rays: every backend agrees exactly (no leaks either).
+/// - Vertex/edge rays: the obvhs backends run our watertight test in their leaves and leak
+///   nowhere. Embree's leaks are bounded per mesh and per flag set ([`embree_leak_bound`]).
+fn assert_agreement(mesh: &str, rows: &[(String, &'static str, Counts)]) {
     for (backend, set, c) in rows {
-        let leaks = c.hit_miss + c.wrong;
+        assert_eq!(
+            c.wrong, 0,
+            "{backend} on {mesh}, {set} rays: hits that are not on the reported triangle, or \
+             closer than the closest: {c:?}"
+        );
+        assert_eq!(c.same + c.tie + c.farther + c.wrong, c.hits);
         if *set != "vertex/edge" || backend.starts_with("obvhs") {
             assert_eq!(
-                leaks, 0,
-                "{backend} on {set} rays disagrees with brute force: {c:?}"
+                c.leaks(),
+                0,
+                "{backend} on {mesh}, {set} rays disagrees with brute force: {c:?}"
             );
         } else {
-            // Regression guards well above the measured worst cases (flat grids are worst:
-            // 28% of exact vertex/edge rays leak through default Embree, 2% with ROBUST).
-            let bound = if backend == "embree-robust" {
-                c.rays / 20
-            } else {
-                c.rays / 3
-            };
+            let bound = embree_leak_bound(mesh, backend);
             assert!(
-                leaks <= bound,
-                "{backend} leaks at {leaks} of {} vertex/edge rays (bound {bound}): {c:?}",
+                c.leaks() <= bound,
+                "{backend} on {mesh} leaks at {} of {} vertex/edge rays (bound {bound}: the \
+                 measured count × 1.5 + 5): {c:?}",
+                c.leaks(),
                 c.rays
             );
         }
-        assert_eq!(c.same + c.tie + c.wrong, c.hits);
     }
 }
 
@@ -181,7 +246,7 @@ fn procedural_meshes_agree_with_brute_force() {
         ),
     ];
     for (label, m) in &meshes {
-        assert_agreement(&check_mesh(label, m, 4096));
+        assert_agreement(label, &check_mesh(label, m, 4096));
     }
 }
 
@@ -189,7 +254,7 @@ fn procedural_meshes_agree_with_brute_force() {
 fn shared_meshes_agree_with_brute_force() {
     for name in ["stanford-bunny.obj", "dragon.obj", "kitchen.obj"] {
         if let Some(m) = shared_obj(name) {
-            assert_agreement(&check_mesh(name, &m, 2048));
+            assert_agreement(name, &check_mesh(name, &m, 2048));
         }
     }
 }

@@ -1,13 +1,27 @@
 //! The shipped scenes load; the kitchen's MTL maps to Phong as documented; the shared Cornell
 //! box's `Ka 20` light becomes emission. Scenes that need `../shared` are skipped (with a note)
-//! when it is absent.
+//! when it is absent, or fail under `WHITTED_REQUIRE_SHARED=1`.
 
 mod scene_support;
 
 use glam::Vec3;
-use scene_support::{assert_has, shared_meshes};
+use scene_support::assert_has;
 use std::path::{Path, PathBuf};
 use whitted::scene::{self, Material, Scene};
+
+/// `scene_support::shared_meshes`, except that under `WHITTED_REQUIRE_SHARED=1` a missing
+/// folder fails the test instead of skipping it (same rule as `tests/common`).
+fn shared_meshes(test: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/meshes");
+    if !dir.is_dir() && std::env::var_os("WHITTED_REQUIRE_SHARED").is_some_and(|v| v == "1") {
+        panic!(
+            "{test}: WHITTED_REQUIRE_SHARED=1 but {} is not a folder: put the shared meshes \
+             there, or unset WHITTED_REQUIRE_SHARED to skip this test",
+            dir.display()
+        );
+    }
+    scene_support::shared_meshes(test)
+}
 
 fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")

@@ -7,14 +7,32 @@ use whitted::accel::{self, BackendKind, BackendOptions, Geometry, Intersector};
 use whitted::procedural::{SplitMix64, TriMesh};
 use whitted::Ray;
 
-/// `../shared/scenes/meshes` next to the repository, if it is there.
+/// Whether `WHITTED_REQUIRE_SHARED=1` is set: then a missing `../shared/scenes/meshes` fails
+/// the tests that need it instead of skipping them, so that a machine that is meant to have
+/// the shared meshes cannot pass by silently testing less.
+pub fn require_shared() -> bool {
+    std::env::var_os("WHITTED_REQUIRE_SHARED").is_some_and(|v| v == "1")
+}
+
+/// `../shared/scenes/meshes` next to the repository, if it is there. Panics instead of
+/// returning `None` under `WHITTED_REQUIRE_SHARED=1`.
 pub fn shared_meshes() -> Option<PathBuf> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes/meshes");
-    p.is_dir().then_some(p)
+    if p.is_dir() {
+        Some(p)
+    } else if require_shared() {
+        panic!(
+            "WHITTED_REQUIRE_SHARED=1 but {} is not a folder: put the shared meshes there, or \
+             unset WHITTED_REQUIRE_SHARED to skip the tests that need them",
+            p.display()
+        );
+    } else {
+        None
+    }
 }
 
 /// Loads positions and triangles of a shared OBJ (all objects merged), or `None` (with a
-/// message) when `../shared/scenes/meshes` is absent.
+/// message) when `../shared/scenes/meshes` is absent (a panic under `WHITTED_REQUIRE_SHARED=1`).
 pub fn shared_obj(name: &str) -> Option<TriMesh> {
     let Some(dir) = shared_meshes() else {
         eprintln!("skipped {name}: ../shared/scenes/meshes is absent");
@@ -145,8 +163,15 @@ pub fn interior_edges_and_vertices(m: &TriMesh) -> (Vec<(u32, u32)>, Vec<u32>) {
 
 /// Rays from outside the bounding box aimed exactly at interior vertices and at midpoints of
 /// shared edges (so they pass through them up to float rounding); `t = 1` is the target.
-/// Boundary edges are left out: there a hit or a miss are both right.
+/// Even-numbered rays aim at vertices, odd-numbered ones at edges.
+///
+/// Left out, because there a hit and a miss are both right: boundary edges, and targets that
+/// the ray may only graze. A ray is kept only if it crosses every triangle around its target
+/// from the same side and at least 0.1 (in cosine, about 6°) away from parallel; otherwise it
+/// can touch the surface at a silhouette vertex or edge and nowhere else, and near grazing
+/// incidence the distance t is ill-conditioned for any float triangle test.
 pub fn vertex_edge_rays(m: &TriMesh, n: usize, seed: u64) -> Vec<Ray> {
+    use std::collections::HashMap;
     let (lo, hi) = bounds(m);
     let centre = (lo + hi) * 0.5;
     let r = (hi - lo).length();
@@ -155,19 +180,48 @@ pub fn vertex_edge_rays(m: &TriMesh, n: usize, seed: u64) -> Vec<Ray> {
         !edges.is_empty() && !vertices.is_empty(),
         "mesh has no interior edges and vertices"
     );
+    // Unit normals of the triangles around each vertex and each edge.
+    let mut around_vertex: HashMap<u32, Vec<Vec3>> = HashMap::new();
+    let mut around_edge: HashMap<(u32, u32), Vec<Vec3>> = HashMap::new();
+    for t in &m.triangles {
+        let [a, b, c] = t.map(|i| m.positions[i as usize]);
+        let normal = (b - a).cross(c - a).normalize_or_zero();
+        for k in 0..3 {
+            around_vertex.entry(t[k]).or_default().push(normal);
+            let (u, v) = (t[k], t[(k + 1) % 3]);
+            around_edge
+                .entry((u.min(v), u.max(v)))
+                .or_default()
+                .push(normal);
+        }
+    }
+    let crosses = |normals: &[Vec3], dir: Vec3| {
+        let d = dir.normalize();
+        normals.iter().all(|nrm| nrm.dot(d) >= 0.1) || normals.iter().all(|nrm| nrm.dot(d) <= -0.1)
+    };
     let mut rng = SplitMix64(seed);
-    (0..n)
-        .map(|i| {
-            let target = if i % 2 == 0 {
-                m.positions[vertices[(rng.next_u64() % vertices.len() as u64) as usize] as usize]
-            } else {
-                let (a, b) = edges[(rng.next_u64() % edges.len() as u64) as usize];
-                (m.positions[a as usize] + m.positions[b as usize]) * 0.5
-            };
-            let o = centre + rng.direction() * r;
-            Ray::new(o, target - o)
-        })
-        .collect()
+    let mut rays = Vec::with_capacity(n);
+    let mut tries = 0;
+    while rays.len() < n {
+        tries += 1;
+        assert!(
+            tries <= 100 * n,
+            "too few vertices and edges that a ray crosses"
+        );
+        let (target, normals) = if rays.len() % 2 == 0 {
+            let i = vertices[(rng.next_u64() % vertices.len() as u64) as usize];
+            (m.positions[i as usize], &around_vertex[&i])
+        } else {
+            let e = edges[(rng.next_u64() % edges.len() as u64) as usize];
+            let (a, b) = (m.positions[e.0 as usize], m.positions[e.1 as usize]);
+            ((a + b) * 0.5, &around_edge[&e])
+        };
+        let o = centre + rng.direction() * r;
+        if crosses(normals, target - o) {
+            rays.push(Ray::new(o, target - o));
+        }
+    }
+    rays
 }
 
 use whitted::scene::{Attenuation, Camera, Material, Mesh, PointLight, RenderSettings, Scene};
