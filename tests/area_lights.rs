@@ -114,24 +114,76 @@ fn monte_carlo_area_light_converges_to_the_analytic_irradiance() {
     assert!((errs[2].1 - 1.0).abs() < 1e-2, "{:?}", errs[2]);
 }
 
+/// Far from a small emitter, its Monte Carlo estimate and its point approximation agree,
+/// and the approximation is the emitter's far field: intensity L_e·A·|cos θ_l| about the
+/// emitter's normal (emitters are two-sided), not an isotropic L_e·A. Checked under a 1×1
+/// light 10 units up (straight below it, and 8 to the side, where cos θ_l = 0.78), and under
+/// the same light turned on edge (cos θ_l = 0.62 at the side point).
 #[test]
-fn point_approximation_and_sampling_agree_far_from_a_small_light() {
-    // Far from a small emitter the point approximation L_e·A·cos/d² and the sampled
-    // estimate agree: at the floor under a 1×1 light 10 units up, within 1%.
-    let (mut s, _) = square_light_scene(64);
-    for m in &mut s.meshes[1].positions {
-        m.z = 10.0;
-    }
-    s.camera = camera(Vec3::new(0.0, -1.0, 0.5), Vec3::ZERO, Vec3::Z, 1.0, 4, 4);
-    let sampled = render_with(&s, BackendKind::Embree);
-    s.render.area_lights = AreaLightMode::Point;
-    let point = render_with(&s, BackendKind::Embree);
-    assert_eq!(
-        point.counts.area_shadow, 16,
-        "one shadow ray per pixel to the centroid"
-    );
-    for (a, b) in sampled.film.rgb.iter().zip(&point.film.rgb) {
-        assert!((a.x - b.x).abs() < 0.01 * b.x, "{a} vs {b}");
+fn point_approximation_is_the_far_field_of_the_emitter() {
+    for (on_edge, side) in [(false, 0.0f32), (false, 8.0), (true, 8.0)] {
+        let (mut s, _) = square_light_scene(64);
+        // A floor out to x = ±12, past the side point.
+        s.meshes[0] = quad("floor", Vec3::ZERO, Vec3::X * 12.0, Vec3::Y * 12.0, 0);
+        for q in &mut s.meshes[1].positions {
+            *q = if on_edge {
+                Vec3::new(0.0, q.y, 10.0 + q.x)
+            } else {
+                Vec3::new(q.x, q.y, 10.0)
+            };
+        }
+        let target = Vec3::new(side, 0.0, 0.0);
+        s.camera = camera(
+            target + Vec3::new(0.0, -1.0, 0.5),
+            target,
+            Vec3::Z,
+            1.0,
+            4,
+            4,
+        );
+        let sampled = render_with(&s, BackendKind::Embree);
+        s.render.area_lights = AreaLightMode::Point;
+        let point = render_with(&s, BackendKind::Embree);
+        assert_eq!(
+            point.counts.area_shadow, 16,
+            "one shadow ray per pixel to the centroid"
+        );
+        let frame = s.camera.frame().unwrap();
+        let normal = if on_edge { DVec3::X } else { DVec3::Z };
+        let centroid = DVec3::new(0.0, 0.0, 10.0);
+        for y in 0..4 {
+            for x in 0..4 {
+                let r = frame.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let p = r.at(-r.origin.z / r.dir.z).as_dvec3();
+                let to = centroid - p;
+                let (d2, l) = (to.length_squared(), to.normalize());
+                // ρ/π · I(θ_l) · cos θ_r / d², with ρ = 0.5, L_e = 3 and A = 1.
+                let isotropic = 0.5 / std::f64::consts::PI * 3.0 * l.z / d2;
+                let lobe = isotropic * normal.dot(l).abs();
+                let (got, mc) = (
+                    point.film.get(x, y).x as f64,
+                    sampled.film.get(x, y).x as f64,
+                );
+                assert!((got - lobe).abs() < 1e-4 * lobe, "{got} vs the lobe {lobe}");
+                assert!((mc - got).abs() < 0.01 * got, "sampled {mc} vs point {got}");
+                if side > 0.0 {
+                    // Where the test can tell: an isotropic light would be 28% or 60% off.
+                    assert!((isotropic - mc).abs() > 0.2 * mc, "{isotropic} vs {mc}");
+                }
+            }
+        }
+        // Two-sided: the emitter's winding does not change the point light at all, nor the
+        // sampled estimate beyond its noise (the samples land elsewhere on the emitter;
+        // measured 0.15% apart at 64 samples).
+        for t in &mut s.meshes[1].triangles {
+            t.swap(1, 2);
+        }
+        assert_eq!(render_with(&s, BackendKind::Embree).film, point.film);
+        s.render.area_lights = AreaLightMode::Sampled;
+        let flipped = render_with(&s, BackendKind::Embree);
+        for (a, b) in flipped.film.rgb.iter().zip(&sampled.film.rgb) {
+            assert!((a.x - b.x).abs() < 5e-3 * b.x, "{a} vs {b}");
+        }
     }
 }
 

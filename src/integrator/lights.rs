@@ -1,7 +1,46 @@
-//! Emissive meshes as area lights: their triangles, areas and a sampling distribution.
+//! Emissive meshes as area lights: their triangles, areas, a sampling distribution, and
+//! their far field for the point approximation.
 
 use crate::scene::Scene;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
+
+/// Orientation cells per axis of the octahedral map of the hemisphere that groups an
+/// emitter's triangles into far-field lobes.
+const LOBE_CELLS: usize = 8;
+
+/// The most lobes an emitter can have: the point approximation evaluates each of them per
+/// shading point, so a curved emitter of many triangles must not cost one term per triangle.
+pub const MAX_LOBES: usize = LOBE_CELLS * LOBE_CELLS;
+
+/// Groups `(unit normal, area)` pairs into at most [`MAX_LOBES`] lobes. Emitters emit on both
+/// sides, so a normal and its opposite are one orientation: each is first turned into the
+/// upper hemisphere, then binned on its octahedral map. Within a cell the lobe's normal is
+/// the area-weighted mean and its area the sum; that is exact when the cell's normals agree
+/// (a flat emitter split over cells is still exact, since `|n · ω|` adds), and a first-order
+/// approximation for the ≤ 20° spread of a cell otherwise.
+fn lobes(pieces: impl Iterator<Item = (Vec3, f64)>) -> Vec<(Vec3, f32)> {
+    let mut cells = vec![(DVec3::ZERO, 0.0f64); MAX_LOBES];
+    for (n, area) in pieces {
+        if n == Vec3::ZERO || area.is_nan() || area <= 0.0 {
+            continue;
+        }
+        let mut n = n.as_dvec3();
+        if n.z < 0.0 || (n.z == 0.0 && (n.y < 0.0 || (n.y == 0.0 && n.x < 0.0))) {
+            n = -n;
+        }
+        let l1 = n.x.abs() + n.y.abs() + n.z.abs();
+        let cell =
+            |c: f64| (((c / l1 + 1.0) * 0.5 * LOBE_CELLS as f64) as usize).min(LOBE_CELLS - 1);
+        let (sum, total) = &mut cells[cell(n.y) * LOBE_CELLS + cell(n.x)];
+        *sum += n * area;
+        *total += area;
+    }
+    cells
+        .into_iter()
+        .filter(|(sum, total)| *total > 0.0 && sum.length() > 0.0)
+        .map(|(sum, total)| (sum.normalize().as_vec3(), total as f32))
+        .collect()
+}
 
 /// One emissive mesh, ready to be sampled uniformly by area.
 #[derive(Clone, Debug)]
@@ -14,6 +53,11 @@ pub struct AreaLight {
     pub area: f32,
     /// Area-weighted centroid (where [`crate::scene::AreaLightMode::Point`] puts its light).
     pub centroid: Vec3,
+    /// The far field: `(unit normal, area)` of the emitter's triangles grouped by orientation,
+    /// so that its intensity towards unit `ω` is `L_e · Σ_k A_k |n_k · ω|`
+    /// ([`AreaLight::projected_area`]). One lobe for a flat emitter; at most
+    /// [`MAX_LOBES`] for a curved one.
+    pub lobes: Vec<(Vec3, f32)>,
     triangles: Vec<[Vec3; 3]>,
     normals: Vec<Vec3>,
     /// Cumulative area fractions, ending at 1.
@@ -55,12 +99,26 @@ impl AreaLight {
                 emission: mat.emission,
                 area: total as f32,
                 centroid: (centroid / total).as_vec3(),
+                lobes: lobes(
+                    normals
+                        .iter()
+                        .zip(&triangles)
+                        .map(|(n, [a, b, c])| (*n, 0.5 * (*b - *a).cross(*c - *a).length() as f64)),
+                ),
                 triangles,
                 normals,
                 cdf,
             });
         }
         out
+    }
+
+    /// The emitter's area projected towards unit direction `dir`: `Σ_k A_k |n_k · dir|`, so
+    /// that `L_e` times it is the far-field radiant intensity of the two-sided Lambertian
+    /// emitter in that direction (`A |cos θ|` for a flat one; self-occlusion of a curved
+    /// emitter is ignored). [`crate::scene::AreaLightMode::Point`] lights with it.
+    pub fn projected_area(&self, dir: Vec3) -> f32 {
+        self.lobes.iter().map(|(n, a)| a * n.dot(dir).abs()).sum()
     }
 
     /// A point distributed uniformly by area for `(u, v)` uniform in [0, 1)², with the unit
@@ -111,6 +169,7 @@ mod tests {
             emission: Vec3::ONE,
             area: 4.0,
             centroid: Vec3::ZERO,
+            lobes: Vec::new(),
             normals: vec![Vec3::Z; 2],
             cdf: vec![0.25, 1.0],
             triangles: tris,
@@ -137,5 +196,75 @@ mod tests {
             (m - Vec3::new(1.0 / 3.0, 2.0 / 3.0, 0.0)).length() < 0.01,
             "{m}"
         );
+    }
+
+    fn pieces(m: &crate::procedural::TriMesh) -> Vec<(Vec3, f64)> {
+        m.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| m.positions[k as usize]);
+                let cross = (b - a).cross(c - a);
+                (cross.normalize_or_zero(), 0.5 * cross.length() as f64)
+            })
+            .collect()
+    }
+
+    fn light_with(lobes: Vec<(Vec3, f32)>) -> AreaLight {
+        AreaLight {
+            mesh: 0,
+            emission: Vec3::ONE,
+            area: 0.0,
+            centroid: Vec3::ZERO,
+            lobes,
+            triangles: Vec::new(),
+            normals: Vec::new(),
+            cdf: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_far_field_of_flat_and_boxed_emitters_is_exact() {
+        let mut rng = SplitMix64(7);
+        // A tilted flat quad of area 6 in two triangles, one of them wound the other way
+        // (two-sided: the winding must not matter): A |cos θ| about its normal.
+        let n = Vec3::new(1.0, 2.0, -2.0) / 3.0;
+        let flat = light_with(lobes([(n, 2.5), (-n, 3.5)].into_iter()));
+        // A box of sides 1, 2, 3: opposite faces are one orientation, so three lobes, and
+        // Σ A |n · ω| = 2 (6 |ω_x| + 3 |ω_y| + 2 |ω_z|).
+        let cuboid = crate::procedural::cuboid(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0));
+        let boxed = light_with(lobes(pieces(&cuboid).into_iter()));
+        assert_eq!(boxed.lobes.len(), 3, "{:?}", boxed.lobes);
+        for _ in 0..100 {
+            let w = rng.direction();
+            let want = 6.0 * n.dot(w).abs();
+            assert!((flat.projected_area(w) - want).abs() < 1e-5, "{w}");
+            let want = 2.0 * (6.0 * w.x.abs() + 3.0 * w.y.abs() + 2.0 * w.z.abs());
+            assert!((boxed.projected_area(w) - want).abs() < 1e-4 * want, "{w}");
+        }
+    }
+
+    #[test]
+    fn a_curved_emitter_has_few_lobes_and_a_close_far_field() {
+        // An icosphere (5120 triangles), nearly a sphere: from any direction its silhouette
+        // is a quarter of its area and is seen from both sides, so Σ A |n · ω| is half its
+        // area. 64 lobes at most, each grouping ≤ 20° of normals: within 3% (measured 1.3%).
+        let sphere = crate::procedural::icosphere(4);
+        let p = pieces(&sphere);
+        let total: f64 = p.iter().map(|(_, a)| a).sum();
+        let light = light_with(lobes(p.into_iter()));
+        assert!(light.lobes.len() <= MAX_LOBES && light.lobes.len() > 8);
+        let area_sum: f32 = light.lobes.iter().map(|(_, a)| a).sum();
+        assert!(
+            (area_sum as f64 - total).abs() < 1e-3 * total,
+            "areas are kept"
+        );
+        let mut rng = SplitMix64(3);
+        for _ in 0..50 {
+            let w = rng.direction();
+            // Its own area, a little under 4π: its flat faces sit inside the unit sphere.
+            let want = total as f32 / 2.0;
+            let got = light.projected_area(w);
+            assert!((got - want).abs() < 0.03 * want, "{w}: {got} vs {want}");
+        }
     }
 }

@@ -680,10 +680,23 @@ macro_rules! direct_lighting {
                 let le = up(al.emission);
                 match self.area_mode {
                     AreaLightMode::Point => {
-                        // One isotropic point light of intensity L_e·A at the centroid.
+                        // The emitter's far field: a point light at the centroid whose
+                        // intensity is L_e times the area it shows towards p, L_e·Σ A_k |n_k·ω|
+                        // (L_e·A·|cos θ_l| when flat; |cos| as emitters are two-sided). An
+                        // isotropic L_e·A would over-light what sees the emitter edge-on.
+                        let c = up(al.centroid);
+                        let to = p - c;
+                        let len = to.length();
+                        if len.is_nan() || len <= 0.0 {
+                            continue;
+                        }
+                        let mut shown: $F = 0.0;
+                        for (nk, ak) in &al.lobes {
+                            shown += (up(*nk).dot(to) / len).abs() * *ak as $F;
+                        }
                         light_at(
-                            up(al.centroid),
-                            le * al.area as $F,
+                            c,
+                            le * shown,
                             Falloff::InverseSquare,
                             fx.area_shadows,
                             AREA,
