@@ -46,6 +46,18 @@ fn the_reference_against_itself_has_zero_error_and_is_cached() {
     let second = load_or_render(&s, &plan, &dir, None).unwrap();
     assert!(second.cached);
     assert_eq!(second.film, first.film);
+    assert_eq!(second.halves, first.halves);
+    assert_eq!(second.noise, first.noise);
+    // The original render's cost comes back with it.
+    assert_eq!(second.rays, first.rays);
+    assert!(first.rays > 0);
+    let dt = second.render_time.as_secs_f64() - first.render_time.as_secs_f64();
+    assert!(
+        dt.abs() < 1e-6,
+        "{:?} vs {:?}",
+        second.render_time,
+        first.render_time
+    );
     // Rendering it again from scratch gives the same bits: zero error, not just small.
     let again = load_or_render(&s, &plan, &cache("self-again"), None).unwrap();
     assert!(!again.cached);
@@ -53,6 +65,13 @@ fn the_reference_against_itself_has_zero_error_and_is_cached() {
     // A different scene or plan is a different cache entry.
     let other = load_or_render(&s, &ReferencePlan { spp: 4, ..plan }, &dir, None).unwrap();
     assert!(!other.cached);
+    // The reference is the mean of two halves of its samples, each stratified √n × √n.
+    assert_eq!(plan.half_spp(&s), 9, "16 spp: two halves of 3 × 3");
+    assert_eq!(first.settings.spp, 18);
+    assert_ne!(
+        first.halves[0], first.halves[1],
+        "the halves have their own seeds"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -62,7 +81,8 @@ fn the_reference_against_itself_has_zero_error_and_is_cached() {
 #[test]
 fn error_falls_as_samples_rise() {
     let s = small_default(48);
-    // 256 spp: its own noise is half that of the best tested setting (64 spp).
+    // 256 spp or more (two halves of 12 × 12): its own noise is half that of the best tested
+    // setting (64 spp).
     let plan = ReferencePlan {
         spp: 256,
         max_depth: 6,
@@ -143,7 +163,105 @@ fn a_quick_sweep_measures_every_point_and_writes_its_report() {
         assert!(out.join(f).exists(), "{f}");
     }
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    assert_eq!(csv.lines().count(), r.points.len() + 1);
+    // A header, every point, and the reference's two noise rows.
+    assert_eq!(csv.lines().count(), r.points.len() + 3);
+    assert!(csv.contains("\nreference,noise-floor,"));
+    // One recommendation per budget, each within its budget (or the base itself).
+    let recs = whitted::tradeoff::report::budget_recommendations(&r);
+    assert_eq!(recs.len(), whitted::tradeoff::report::BUDGETS.len());
+    for (f, p) in &recs {
+        assert!(
+            p.time() <= r.points[0].time() * f,
+            "{} over {f}× budget",
+            p.label()
+        );
+    }
+    for w in recs.windows(2) {
+        assert!(
+            w[1].1.error.flip <= w[0].1.error.flip,
+            "more time, no worse"
+        );
+    }
+    assert!(md.contains("noise floor") && md.contains("For the scene class"));
     let _ = std::fs::remove_dir_all(out);
     let _ = std::fs::remove_dir_all(cache("sweep"));
+}
+
+/// The noise floor from the reference's two halves is the reference's own error. A render
+/// at one half's settings with a third, independent seed has noise σ_h; the reference (the
+/// mean of two halves) has σ_h/√2; so their mean square error is σ_h² + σ_h²/2, 3 × the
+/// floor's (σ_h²/2), and their FLIP and mean relative error are those of the reference plus
+/// √3 × its estimated noise. Checked for six scene seeds (six references, each with its own
+/// floor) at 96×96 with 36-sample halves: FLIP and mean relative error within 15% for each
+/// (measured 0.94–1.04 and 0.99–1.08), the RMSE pooled over the six within 25% (measured
+/// 0.88: squares of rare bright edge pixels rule it, and one render's rare values fall
+/// short of their expectation more often than the halves' do).
+#[test]
+fn the_noise_floor_predicts_the_error_of_an_independent_render() {
+    let plan = ReferencePlan {
+        spp: 64,
+        max_depth: 6,
+        brute_up_to: 0,
+        ..Default::default()
+    };
+    let dir = cache("floor");
+    let (mut rmse, mut rel, mut flip) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in 0..6u64 {
+        let mut s = small_default(96);
+        s.render.seed = seed;
+        let reference = load_or_render(&s, &plan, &dir, None).unwrap();
+        let floor = reference.noise.exact;
+        let [a, b] = &reference.halves;
+        // Scaled to the whole: exactly half the RMSE between the halves.
+        let between = compare(a, b, 0.0, false).rmse;
+        assert!(
+            (floor.rmse - between / 2.0).abs() <= 1e-4 * floor.rmse,
+            "{floor:?}, {between}"
+        );
+        // Antialiasing noise at the edges: a floor above zero, below the error of 4 spp.
+        assert!(floor.rmse > 0.0 && floor.flip > 0.0, "{floor:?}");
+        assert!(reference.noise.as_noisy.flip > floor.flip);
+        let few = compare(&render_film(&s), &reference.film, 0.0, true);
+        assert!(few.flip > reference.noise.as_noisy.flip, "{few:?}");
+
+        let mut t = s.clone();
+        t.render = plan.half_settings(&s, 0);
+        t.render.seed = seed ^ 0x1234_5678_0000_0000;
+        let e = compare(&render_film(&t), &reference.film, 0.0, true);
+        let want = compare(
+            &reference.with_noise(3f32.sqrt()),
+            &reference.film,
+            0.0,
+            true,
+        );
+        // RMSE as squares, so that the seeds pool into one mean square error.
+        rmse.push((e.rmse.powi(2), 3.0 * floor.rmse.powi(2)));
+        rel.push(e.mean_relative / want.mean_relative);
+        flip.push(e.flip / want.flip);
+        eprintln!(
+            "seed {seed}: independent half RMSE {:.5} (predicted {:.5}), FLIP {:.5} (predicted {:.5}); floor RMSE {:.5}, FLIP {:.5}",
+            e.rmse,
+            3f64.sqrt() * floor.rmse,
+            e.flip,
+            want.flip,
+            floor.rmse,
+            floor.flip
+        );
+    }
+    let pooled =
+        (rmse.iter().map(|r| r.0).sum::<f64>() / rmse.iter().map(|r| r.1).sum::<f64>()).sqrt();
+    eprintln!(
+        "measured / predicted: FLIP {flip:.3?}, mean rel. {rel:.3?}, pooled RMSE {pooled:.3}"
+    );
+    assert!(flip.iter().all(|r| (r - 1.0).abs() < 0.15), "{flip:?}");
+    assert!(rel.iter().all(|r| (r - 1.0).abs() < 0.15), "{rel:?}");
+    assert!((pooled - 1.0).abs() < 0.25, "{pooled}");
+
+    // A view of nothing has nothing to sample: a floor of exactly zero.
+    let mut empty = small_default(16);
+    empty.camera.look_at = empty.camera.position * 2.0 - empty.camera.look_at;
+    let blank = load_or_render(&empty, &plan, &dir, None).unwrap();
+    assert_eq!(blank.halves[0], blank.halves[1]);
+    assert_eq!(blank.noise.exact.rmse, 0.0);
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -1,4 +1,4 @@
-//! What accuracy costs in time: a reference render per scene ([`reference`]), error metrics
+//! What accuracy costs in time: a reference render per scene ([`mod@reference`]), error metrics
 //! ([`metrics`]), a sweep over the settings that trade accuracy for time ([`sweep`]) and the
 //! report it writes ([`report`]). `whitted tradeoff` drives it.
 

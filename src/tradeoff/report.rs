@@ -29,26 +29,60 @@ pub fn slug(s: &str) -> String {
         .collect()
 }
 
-/// The CSV of every point.
+/// The CSV of every point, then two rows for the reference itself (knob `reference`): its
+/// noise floor (`noise-floor`: what an exact image would measure) and the error of an image
+/// as noisy as it (`as-noisy-as-reference`), with the reference's render time and rays.
 pub fn csv(r: &SweepResult) -> String {
     let mut s = String::from(
-        "knob,value,median_seconds,build_seconds,rays,rmse,mean_relative_error,flip,runs\n",
+        "knob,value,median_seconds,build_seconds,rays,rmse,mean_relative_error,flip,runs,at_noise_floor\n",
     );
-    for p in &r.points {
+    let mut row = |knob: &str,
+                   value: &str,
+                   t: f64,
+                   b: f64,
+                   rays: u64,
+                   e: &ImageError,
+                   runs: usize,
+                   floor: &str| {
         let _ = writeln!(
             s,
-            "{},{},{:.6},{:.6},{},{:.6e},{:.6e},{:.6},{}",
+            "{knob},{value},{t:.6},{b:.6},{rays},{:.6e},{:.6e},{:.6},{runs},{floor}",
+            e.rmse, e.mean_relative, e.flip
+        );
+    };
+    for p in &r.points {
+        row(
             p.knob,
-            p.value,
+            &p.value,
             p.time(),
             p.build_time,
             p.rays,
-            p.error.rmse,
-            p.error.mean_relative,
-            p.error.flip,
-            p.times.len()
+            &p.error,
+            p.times.len(),
+            if r.at_floor(p) { "true" } else { "false" },
         );
     }
+    let (t, rays) = (r.reference.render_time.as_secs_f64(), r.reference.rays);
+    row(
+        "reference",
+        "noise-floor",
+        t,
+        0.0,
+        rays,
+        &r.reference.noise.exact,
+        1,
+        "",
+    );
+    row(
+        "reference",
+        "as-noisy-as-reference",
+        t,
+        0.0,
+        rays,
+        &r.reference.noise.as_noisy,
+        1,
+        "",
+    );
     s
 }
 
@@ -104,12 +138,20 @@ pub fn pareto_plot(
         .iter()
         .map(|p| (p.time().max(1e-4), metric(&p.error).max(1e-7), p))
         .collect();
+    let floors = [
+        metric(&r.reference.noise.exact).max(1e-7),
+        metric(&r.reference.noise.as_noisy).max(1e-7),
+    ];
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (x, y, _) in &pts {
         x0 = x0.min(*x);
         x1 = x1.max(*x);
         y0 = y0.min(*y);
         y1 = y1.max(*y);
+    }
+    for y in floors {
+        y0 = y0.min(y);
+        y1 = y1.max(y);
     }
     let root = SVGBackend::new(path, (960, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| io(path, e))?;
@@ -135,6 +177,22 @@ pub fn pareto_plot(
         .light_line_style(WHITE)
         .draw()
         .map_err(|e| io(path, e))?;
+    // The reference's noise floor: below the upper line a setting is as close as this
+    // reference can tell; the lower one is what an exact image would measure.
+    let (fx0, fx1) = (x0 / 1.5, x1 * 1.5);
+    for (y, shade) in floors
+        .iter()
+        .zip([RGBColor(120, 120, 120), RGBColor(170, 170, 170)])
+    {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(fx0, *y), (fx1, *y)],
+                6,
+                4,
+                shade.stroke_width(1),
+            ))
+            .map_err(|e| io(path, e))?;
+    }
     let front = r.pareto_front(|e| metric(e));
     chart
         .draw_series(LineSeries::new(
@@ -177,13 +235,24 @@ pub fn pareto_plot(
             ))
             .map_err(|e| io(path, e))?;
     }
-    legend
-        .draw(&Text::new(
-            "black line: Pareto front",
-            (8, 40 + FAMILIES.len() as i32 * 22),
-            ("sans-serif", 13).into_font(),
-        ))
-        .map_err(|e| io(path, e))?;
+    for (k, text) in [
+        "black line: Pareto front",
+        "dashed, light: as noisy as",
+        "  the reference (at the floor below)",
+        "dashed, dark: noise floor",
+        "  (what an exact image measures)",
+    ]
+    .iter()
+    .enumerate()
+    {
+        legend
+            .draw(&Text::new(
+                text.to_string(),
+                (8, 40 + (FAMILIES.len() + k) as i32 * 22),
+                ("sans-serif", 13).into_font(),
+            ))
+            .map_err(|e| io(path, e))?;
+    }
     root.present().map_err(|e| io(path, e))?;
     Ok(())
 }
@@ -217,8 +286,13 @@ pub fn error_image(
         .map_err(|e| io(path, format!("{label}: {e}")))
 }
 
+/// FLIP changes smaller than this fraction are not counted as a change: at the sweep's image
+/// sizes, timing and sampling noise move FLIP by about that much between equal settings.
+const MEASURABLE: f64 = 0.05;
+
 /// Per knob: how the error changes with each step and what the step costs; where returns
-/// vanish (a step that buys less than a 5% error reduction).
+/// vanish (no later step from above the noise floor cuts FLIP by 5%), and where the knob
+/// reaches the noise floor.
 fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
     let pts: Vec<&Point> = r.points.iter().filter(|p| p.knob == knob).collect();
     if pts.len() < 2 {
@@ -226,7 +300,8 @@ fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
     }
     let mut s = String::new();
     let mut best_rate = (0.0f64, String::new());
-    // The last step that still cut FLIP by at least 5%: after its value, returns vanish.
+    // The last step that still cut FLIP by 5% from a point above the noise floor (a step
+    // between two points at the floor is the reference's noise, not a return).
     let mut last_paying: Option<usize> = None;
     for (k, w) in pts.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
@@ -235,7 +310,7 @@ fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
         if dt > 0.0 && de / dt > best_rate.0 {
             best_rate = (de / dt, format!("{} → {}", a.value, b.value));
         }
-        if b.error.flip <= a.error.flip * 0.95 {
+        if b.error.flip <= a.error.flip * (1.0 - MEASURABLE) && !r.at_floor(a) {
             last_paying = Some(k + 1);
         }
     }
@@ -274,43 +349,232 @@ fn knob_reading(r: &SweepResult, knob: &str) -> Option<String> {
             let _ = write!(s, " Every step still pays.");
         }
     }
+    // From which value on every point is at the floor.
+    let from = (0..pts.len())
+        .find(|&i| pts[i..].iter().all(|p| r.at_floor(p)))
+        .map(|i| pts[i]);
+    match from {
+        Some(p) => {
+            let _ = write!(
+                s,
+                " At the noise floor from {knob} = {} on: this reference cannot rank them.",
+                p.value
+            );
+        }
+        // Only sampling knobs approach the floor; for the others the distance says nothing.
+        None if matches!(knob, "spp" | "area") => {
+            let best = pts
+                .iter()
+                .min_by(|a, b| a.error.flip.total_cmp(&b.error.flip))?;
+            let _ = write!(
+                s,
+                " Its best, {knob} = {}, is still {:.1}× the noise floor.",
+                best.value,
+                best.error.flip / r.reference.noise.as_noisy.flip.max(1e-12)
+            );
+        }
+        None => {}
+    }
     Some(s)
 }
 
-/// The recommended settings for accuracy: the cheapest Pareto point within 25% of the best
-/// FLIP.
-pub fn recommendation(r: &SweepResult) -> Option<&Point> {
-    let best = r
-        .points
-        .iter()
-        .map(|p| p.error.flip)
-        .fold(f64::MAX, f64::min);
-    r.pareto_front(|e| e.flip)
-        .into_iter()
-        .find(|p| p.error.flip <= best * 1.25 + 1e-6)
+/// The time budgets of the recommendations, as multiples of the base setting's time.
+pub const BUDGETS: &[f64] = &[1.0, 2.0, 10.0];
+
+/// The recommended setting at each of [`BUDGETS`]: among the points no slower than the
+/// budget, the lowest FLIP, with ties (FLIP within 5% of it, or both at the noise floor)
+/// going to the fastest. A pick that does not cut FLIP by 5% below the previous one (the
+/// base for the first budget) gives way to it, and nothing replaces a pick at the noise
+/// floor: time that buys no measurable accuracy is not spent.
+pub fn budget_recommendations(r: &SweepResult) -> Vec<(f64, &Point)> {
+    let Some(base) = r.points.first() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut prev = base;
+    for &factor in BUDGETS {
+        let limit = base.time() * factor;
+        let within: Vec<&Point> = r.points.iter().filter(|p| p.time() <= limit).collect();
+        let best = within.iter().map(|p| p.error.flip).fold(f64::MAX, f64::min);
+        let tie = if best <= r.reference.noise.as_noisy.flip {
+            r.reference.noise.as_noisy.flip
+        } else {
+            best * (1.0 + MEASURABLE)
+        };
+        let pick = within
+            .iter()
+            .copied()
+            .filter(|p| p.error.flip <= tie)
+            .min_by(|a, b| a.time().total_cmp(&b.time()))
+            .unwrap_or(prev);
+        if !r.at_floor(prev) && pick.error.flip <= prev.error.flip * (1.0 - MEASURABLE) {
+            prev = pick;
+        }
+        out.push((factor, prev));
+    }
+    out
 }
 
-/// The recommended settings for the scene's own time budget: the lowest FLIP among the
-/// points no slower than the base setting (same time, the most accuracy it can buy), or the
-/// base itself when nothing that fast cuts its FLIP by 5%.
-pub fn same_time_recommendation(r: &SweepResult) -> Option<&Point> {
-    let base = r.points.first()?;
-    let best = r
+/// `a`, `a and b`, `a, b and c`.
+fn and_list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
+/// `1×`, `2×`, `10×`.
+fn times(f: f64) -> String {
+    format!("{}×", nice(f))
+}
+
+/// One generated paragraph for the scene's class: what to spend time on first, which knobs
+/// do not matter, what each time budget buys (when `with_budgets`: the scene's section lists
+/// them just above) and where the noise floor is.
+pub fn class_reading(r: &SweepResult, with_budgets: bool) -> String {
+    let Some(base) = r.points.first() else {
+        return String::new();
+    };
+    let mut parts: Vec<String> = Vec::new();
+    // The marginal rate at the base: each sampling knob's step up from the base's own value.
+    let b = &r.base;
+    let step_up = |knob: &str, at: &dyn Fn(&Point) -> bool| -> Option<(&Point, &Point)> {
+        let pts: Vec<&Point> = r.points.iter().filter(|p| p.knob == knob).collect();
+        let i = pts.iter().position(|p| at(p))?;
+        Some((pts[i], *pts.get(i + 1)?))
+    };
+    let mut steps = vec![("spp", step_up("spp", &|p| p.settings.spp == b.spp))];
+    if r.has_area_lights {
+        steps.push((
+            "area samples",
+            step_up("area", &|p| {
+                p.settings.area_lights == b.area_lights
+                    && p.settings.area_light_samples == b.area_light_samples
+            }),
+        ));
+    }
+    steps.push((
+        "depth",
+        step_up("depth", &|p| p.settings.max_depth == b.max_depth),
+    ));
+    let rate =
+        |(a, c): (&Point, &Point)| (a.error.flip - c.error.flip) / (c.time() - a.time()).max(1e-9);
+    let best = steps
+        .iter()
+        .filter_map(|(name, st)| Some((*name, (*st)?)))
+        .filter(|(_, (a, c))| c.error.flip <= a.error.flip * (1.0 - MEASURABLE))
+        .max_by(|x, y| rate(x.1).total_cmp(&rate(y.1)));
+    parts.push(match best {
+        Some((name, (a, c))) => format!(
+            "from the scene's settings, more {name} buys the most accuracy per second ({} → {}: FLIP {:.4} → {:.4} for {:+.3}s)",
+            a.value,
+            c.value,
+            a.error.flip,
+            c.error.flip,
+            c.time() - a.time()
+        ),
+        None => "from the scene's settings, no single step up in spp, area samples or depth cuts FLIP by 5%".into(),
+    });
+    // Knobs whose whole range stays within 5% of the base's FLIP.
+    let spread = |knob: &str| -> Option<f64> {
+        let pts: Vec<&Point> = r.points.iter().filter(|p| p.knob == knob).collect();
+        (pts.len() > 1).then(|| {
+            pts.iter()
+                .map(|p| (p.error.flip / base.error.flip.max(1e-12) - 1.0).abs())
+                .fold(0.0, f64::max)
+        })
+    };
+    let (mut free, mut matter) = (Vec::new(), Vec::new());
+    // Depth is a knob with a threshold: the smallest depth within 5% of the deepest swept.
+    let depths: Vec<&Point> = r.points.iter().filter(|p| p.knob == "depth").collect();
+    if let (Some(first), Some(deepest)) = (depths.first(), depths.last()) {
+        let close =
+            |p: &Point| (p.error.flip / deepest.error.flip.max(1e-12) - 1.0).abs() < MEASURABLE;
+        match (0..depths.len()).find(|&i| depths[i..].iter().all(|p| close(p))) {
+            Some(0) => free.push("depth".to_string()),
+            Some(i) => parts.push(format!(
+                "depth {} is enough (FLIP {:.4} at depth {}, within 5% of the deepest from {} on)",
+                depths[i].value, first.error.flip, first.value, depths[i].value
+            )),
+            None => matter.push("depth".to_string()),
+        }
+    }
+    for knob in ["precision", "robust", "quality", "backend"] {
+        match spread(knob) {
+            Some(d) if d < MEASURABLE => free.push(knob.to_string()),
+            Some(d) => matter.push(format!("{knob} (up to {:.0}%)", 100.0 * d)),
+            None => {}
+        }
+    }
+    if !free.is_empty() {
+        parts.push(format!(
+            "{} {} FLIP by under 5% over {} range, so choose {} for speed",
+            and_list(&free),
+            if free.len() == 1 { "changes" } else { "change" },
+            if free.len() == 1 { "its" } else { "their" },
+            if free.len() == 1 { "it" } else { "them" },
+        ));
+    }
+    if !matter.is_empty() {
+        parts.push(format!("FLIP does depend on {}", and_list(&matter)));
+    }
+    if let Some(p) = r
         .points
         .iter()
-        .filter(|p| p.time() <= base.time())
-        .min_by(|a, b| {
-            a.error
-                .flip
-                .total_cmp(&b.error.flip)
-                .then(a.time().total_cmp(&b.time()))
-        })?;
-    // Only a setting that cuts FLIP by 5% counts; otherwise the scene's own settings stand.
-    Some(if best.error.flip <= base.error.flip * 0.95 {
-        best
-    } else {
-        base
-    })
+        .find(|p| p.knob == "area" && p.value == "point")
+    {
+        parts.push(format!(
+            "the point approximation of the emitters has {:.1}× the base's FLIP, a bias no sample count removes",
+            p.error.flip / base.error.flip.max(1e-12)
+        ));
+    }
+    let recs = budget_recommendations(r);
+    if with_budgets && !recs.is_empty() {
+        let list: Vec<String> = recs
+            .iter()
+            .map(|(f, p)| {
+                format!(
+                    "within {} the base time `{}` (FLIP {:.4})",
+                    times(*f),
+                    p.label(),
+                    p.error.flip
+                )
+            })
+            .collect();
+        parts.push(list.join(", "));
+    }
+    let floor = r.reference.noise.as_noisy.flip;
+    let fastest_at_floor = r
+        .points
+        .iter()
+        .filter(|p| r.at_floor(p))
+        .min_by(|a, b| a.time().total_cmp(&b.time()));
+    parts.push(match fastest_at_floor {
+        Some(p) => format!(
+            "the fastest setting at the noise floor (FLIP ≤ {floor:.4}) is `{}`, {:.3}s ({:.1}× the base time)",
+            p.label(),
+            p.time(),
+            p.time() / base.time().max(1e-9)
+        ),
+        None => {
+            let best = r
+                .points
+                .iter()
+                .min_by(|a, b| a.error.flip.total_cmp(&b.error.flip))
+                .unwrap_or(base);
+            format!(
+                "no swept setting reaches the noise floor (FLIP {floor:.4}); the most accurate, `{}`, is {:.1}× it, so the reference still ranks every setting",
+                best.label(),
+                best.error.flip / floor.max(1e-12)
+            )
+        }
+    });
+    let mut text = parts.join("; ");
+    if let Some(c) = text.get(..1) {
+        text = c.to_uppercase() + &text[1..];
+    }
+    text + "."
 }
 
 /// Writes CSV, plots and images into `dir` and returns the markdown section for the scene
@@ -352,18 +616,40 @@ pub fn write(
     let mut md = String::new();
     let rs = &r.reference.settings;
     let _ = writeln!(md, "## {scene_name}\n");
+    let mut ratios = format!(
+        "{:.1}× the most samples per pixel swept ({})",
+        rs.spp as f64 / r.max_spp().max(1) as f64,
+        r.max_spp()
+    );
+    if let Some(n) = r.max_light_samples() {
+        let ours = super::sweep::light_samples(rs);
+        let _ = write!(
+            ratios,
+            "; {ours} shadow samples per pixel and emitter, {:.1}× the most swept ({n})",
+            ours as f64 / n.max(1) as f64
+        );
+    }
+    let (fe, fa) = (&r.reference.noise.exact, &r.reference.noise.as_noisy);
     let _ = writeln!(
         md,
-        "Sweep at {}×{}. Reference: {} spp, depth {}, f64 shading, backend {}{}{}, rendered in {:.1} s{}.\n",
+        "Sweep at {}×{}. Reference: {} spp as two independent halves of {} (own seeds), depth {}, f64 shading, backend {}{}{}, rendered in {:.1} s{}; {ratios}.\n",
         r.reference.film.width,
         r.reference.film.height,
         rs.spp,
+        rs.spp / 2,
         rs.max_depth,
         rs.backend,
         if rs.backend_options.embree_robust && rs.backend == crate::accel::BackendKind::Embree { " (robust)" } else { "" },
         if r.has_area_lights { format!(", area lights by Monte Carlo with {} samples per emitter", rs.area_light_samples) } else { String::new() },
         r.reference.render_time.as_secs_f64(),
         if r.reference.cached { " (cached)" } else { "" }
+    );
+    let at_floor = r.points.iter().filter(|p| r.at_floor(p)).count();
+    let _ = writeln!(
+        md,
+        "Noise floor of the reference (from its halves): an exact image would measure FLIP {:.4}, RMSE {:.3e}, mean rel. error {:.3e} against it; an image as noisy as the reference measures FLIP {:.4}, RMSE {:.3e}, mean rel. error {:.3e}. Settings with FLIP up to the latter are *at the noise floor* (✓ in the table): their own error is no larger than the reference's, so this reference cannot rank them; {at_floor} of {} are. The floor covers sampling noise only, not the bias the reference shares with every setting (its depth, its model).\n",
+        fe.flip, fe.rmse, fe.mean_relative, fa.flip, fa.rmse, fa.mean_relative,
+        r.points.len()
     );
     let _ = writeln!(md, "![Pareto: FLIP]({link_prefix}/pareto-flip.svg)\n");
     let _ = writeln!(md, "Reading (generated from the numbers below):\n");
@@ -435,25 +721,35 @@ pub fn write(
             p.time()
         );
     }
-    if let Some(p) = same_time_recommendation(r) {
-        let _ = writeln!(
-            md,
-            "- **Recommended at the scene's own time** (lowest FLIP no slower than `base`): `{}` — {:.3}s, FLIP {:.4} (base: {:.4}).",
-            p.label(),
-            p.time(),
-            p.error.flip,
-            r.points[0].error.flip
-        );
-    }
-    if let Some(p) = recommendation(r) {
-        let _ = writeln!(
-            md,
-            "- **Recommended for accuracy** (cheapest setting within 25% of the best FLIP): `{}` — {:.3}s, FLIP {:.4}.",
-            p.label(),
-            p.time(),
-            p.error.flip
-        );
-    }
+    let recs: Vec<String> = budget_recommendations(r)
+        .iter()
+        .map(|(f, p)| {
+            format!(
+                "within {} ({:.3}s): `{}` — {:.3}s, FLIP {:.4}{}",
+                times(*f),
+                r.points[0].time() * f,
+                p.label(),
+                p.time(),
+                p.error.flip,
+                if r.at_floor(p) {
+                    ", at the noise floor"
+                } else {
+                    ""
+                }
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "- **Recommended at a time budget** (a multiple of the base time; the lowest FLIP no slower, ties within 5% or at the noise floor going to the fastest, and the smaller budget's pick kept unless FLIP falls by 5%): {}.",
+        recs.join("; ")
+    );
+    let _ = writeln!(
+        md,
+        "- **For the scene class** ({}): {}",
+        r.class(),
+        class_reading(r, false)
+    );
     let front: Vec<String> = r
         .pareto_front(|e| e.flip)
         .iter()
@@ -467,19 +763,34 @@ pub fn write(
 
     let _ = writeln!(
         md,
-        "| setting | median time (s) | rays | RMSE | mean rel. error | FLIP |"
+        "| setting | median time (s) | rays | RMSE | mean rel. error | FLIP | at floor |"
     );
-    let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|:---:|");
     for p in &r.points {
         let _ = writeln!(
             md,
-            "| `{}` | {:.3} | {} | {:.3e} | {:.3e} | {:.4} |",
+            "| `{}` | {:.3} | {} | {:.3e} | {:.3e} | {:.4} | {} |",
             p.label(),
             p.time(),
             p.rays,
             p.error.rmse,
             p.error.mean_relative,
-            p.error.flip
+            p.error.flip,
+            if r.at_floor(p) { "✓" } else { "" }
+        );
+    }
+    for (name, e) in [
+        ("reference: noise floor", fe),
+        ("reference: as noisy as it", fa),
+    ] {
+        let _ = writeln!(
+            md,
+            "| *{name}* | {:.3} | {} | {:.3e} | {:.3e} | {:.4} | |",
+            r.reference.render_time.as_secs_f64(),
+            r.reference.rays,
+            e.rmse,
+            e.mean_relative,
+            e.flip
         );
     }
     let _ = writeln!(

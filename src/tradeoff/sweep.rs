@@ -91,9 +91,45 @@ pub struct SweepResult {
     pub films: Vec<(String, Film)>,
     /// Whether the scene's emitters light it (so the area-light knob applies).
     pub has_area_lights: bool,
+    /// Whether a material reflects or refracts (so recursion depth can matter).
+    pub has_mirrors: bool,
 }
 
 impl SweepResult {
+    /// Whether `p` is at the reference's noise floor (see [`Reference::at_floor`]).
+    pub fn at_floor(&self, p: &Point) -> bool {
+        self.reference.at_floor(&p.error)
+    }
+
+    /// The most samples per pixel of any measured point.
+    pub fn max_spp(&self) -> u32 {
+        self.points
+            .iter()
+            .map(|p| p.settings.spp)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The most shadow samples per pixel toward the emitters (spp × area samples) of any
+    /// measured point that samples them, or `None` when none does.
+    pub fn max_light_samples(&self) -> Option<u64> {
+        self.points
+            .iter()
+            .filter(|p| self.has_area_lights && p.settings.area_lights == AreaLightMode::Sampled)
+            .map(|p| light_samples(&p.settings))
+            .max()
+    }
+
+    /// The scene class the recommendations speak for.
+    pub fn class(&self) -> &'static str {
+        match (self.has_area_lights, self.has_mirrors) {
+            (true, true) => "area-lit, mirrors or glass",
+            (true, false) => "area-lit, matte",
+            (false, true) => "point-lit, mirrors or glass",
+            (false, false) => "point-lit, matte or glossy",
+        }
+    }
+
     /// The points no other point beats on both time and `metric` (lower is better), fastest
     /// first.
     pub fn pareto_front(&self, metric: impl Fn(&ImageError) -> f64) -> Vec<&Point> {
@@ -114,6 +150,11 @@ impl SweepResult {
         }
         front
     }
+}
+
+/// Shadow samples per pixel toward each emitter: samples per pixel × area samples.
+pub fn light_samples(s: &RenderSettings) -> u64 {
+    s.spp as u64 * s.area_light_samples.max(1) as u64
 }
 
 /// A built acceleration structure with its configuration and build time (seconds).
@@ -247,13 +288,18 @@ pub fn run(
             .iter()
             .any(|m| scene.materials[m.material as usize].emission.max_element() > 0.0);
 
+    let has_mirrors = scene.materials.iter().any(|m| m.kr > 0.0 || m.kt > 0.0);
+
     progress("reference");
     let reference = load_or_render(&scene, &opts.reference, &opts.cache_dir, opts.threads)?;
     progress(&format!(
-        "reference {} ({:.1}s{})",
+        "reference {} ({} spp, {:.1}s{}); noise floor FLIP {:.4}, as noisy as the reference {:.4}",
         reference.path.display(),
+        reference.settings.spp,
         reference.render_time.as_secs_f64(),
-        if reference.cached { ", cached" } else { "" }
+        if reference.cached { ", cached" } else { "" },
+        reference.noise.exact.flip,
+        reference.noise.as_noisy.flip,
     ));
 
     let planned = plan(&scene.render, has_area_lights, opts.quick);
@@ -318,5 +364,6 @@ pub fn run(
         points,
         films,
         has_area_lights,
+        has_mirrors,
     })
 }
