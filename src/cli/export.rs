@@ -6,8 +6,10 @@
 //! with a shadow ray. whitted computes the same with `k_d O_d = ρ/π`, attenuation `(0, 0, 1)`
 //! unclamped, no ambient, no specular and maximum depth 0. So the export keeps the scene's
 //! meshes (after their transforms), camera, image size and samples per pixel, keeps one light
-//! (the first point light that casts shadows, or else the first emitter as a point light of
-//! intensity `L_e · A` at its centroid), and turns every material into a matte one with
+//! (the first point light that casts shadows, or else the first emitter as an isotropic point
+//! light of intensity `L_e · A` at its centroid; not the cosine lobe of `area_lights =
+//! "point"`: Mitsuba's point light is isotropic, and both renderers get the same light), and
+//! turns every material into a matte one with
 //! `ρ = min(π k_d O_d, 1)`. It writes one OBJ per mesh, `whitted.toml` and `mitsuba.json`.
 
 use super::load_scene;
@@ -36,8 +38,9 @@ fn v3(v: Vec3) -> String {
 
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     let (scene, _, name) = load_scene(Some(&args.scene), &super::Overrides::default())?;
-    // The first point light that casts shadows; else the first emissive mesh as the point
-    // light that `area_lights = "point"` makes of it (intensity L_e·A at its centroid).
+    // The first point light that casts shadows; else the first emissive mesh as an isotropic
+    // point light of intensity L_e·A at its centroid (Mitsuba's point light is isotropic, so
+    // not the cosine lobe of `area_lights = "point"`; both renderers get this same light).
     let light = match scene
         .lights
         .iter()

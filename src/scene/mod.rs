@@ -239,9 +239,10 @@ pub enum AreaLightMode {
     /// Whitted's model, where only point lights illuminate.
     #[default]
     Off,
-    /// Each emissive mesh is replaced, for lighting, by one isotropic point light at its
-    /// area-weighted centroid with intensity `L_e · A` and inverse-square falloff: the
-    /// cheapest approximation of the area light.
+    /// Each emissive mesh is replaced, for lighting, by one point light at its area-weighted
+    /// centroid whose intensity is the emitter's far field, `L_e · Σ_k A_k |n_k · ω|`
+    /// (`L_e · A · |cos θ|` about a flat emitter's normal; two-sided, like the emitters), with
+    /// inverse-square falloff: the cheapest approximation of the area light.
     Point,
     /// The reflection equation over each emissive mesh, by Monte Carlo: `area_light_samples`
     /// stratified points per mesh, each with its own shadow ray.
