@@ -11,19 +11,36 @@ use whitted::mesh::MeshError;
 use whitted::procedural::{icosphere, SplitMix64};
 use whitted::{Hit, Ray};
 
+/// A right triangle 4 × 23 in the z = 0 plane, wound counter-clockwise seen from +z.
+///
+/// Sized so that every Embree ISA returns exact answers. Embree divides by the determinant
+/// (here |Ng·dir| = 92 for a unit direction along z) with a reciprocal estimate (`rcpps` up to
+/// AVX2, `vrcp14ps` on AVX-512) refined by one Newton step. With a power-of-two determinant the
+/// result is exact on AVX-512 only: `rcpps(1.0)` is 1 − 2⁻¹² on this CPU, the Newton step gives
+/// 1 − 2⁻²⁴ exactly, and t, u, v come out one ulp low. For 92, 92 · fl(1/92) = 1 + 0.31 · 2⁻²⁴,
+/// near the middle of the interval that rounds a power-of-two quotient to itself, so t = 1,
+/// u = 1/4, v = 1/2 come out exact whether the estimate is refined or exact (checked below on
+/// every ISA the CPU and the library have, which also covers valgrind, where Embree runs AVX2).
 const TRI: [Vec3; 3] = [
-    Vec3::new(-1.0, -1.0, 0.0),
-    Vec3::new(1.0, -1.0, 0.0),
-    Vec3::new(0.0, 1.0, 0.0),
+    Vec3::new(0.0, 0.0, 0.0),
+    Vec3::new(4.0, 0.0, 0.0),
+    Vec3::new(0.0, 23.0, 0.0),
 ];
 
-fn triangle_scene() -> CommittedScene {
-    let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device).unwrap();
+/// The point of [`TRI`] with u = 1/4, v = 1/2: (1 − u − v)·v0 + u·v1 + v·v2.
+const AT: Vec3 = Vec3::new(1.0, 11.5, 0.0);
+
+/// Embree's `max_isa` settings, narrowest first; under valgrind (no AVX-512) the last one runs
+/// AVX2 again.
+const ISAS: [&str; 5] = ["sse2", "sse4.2", "avx", "avx2", "avx512"];
+
+fn triangle_scene_on(device: &Device, flags: SceneFlags) -> CommittedScene {
+    let mut b = SceneBuilder::new(device).unwrap();
     assert_eq!(
         b.attach_triangle_mesh("tri", &TRI, &[[0, 1, 2]]).unwrap(),
         0
     );
+    b.set_flags(flags);
     b.commit().unwrap()
 }
 
@@ -53,11 +70,28 @@ fn bad_config_is_a_typed_error_with_embrees_message() {
 
 #[test]
 fn one_triangle_exact_answers() {
-    let s = triangle_scene();
-    // Through (0, 0, 0): p = (1-u-v)v0 + u v1 + v v2 gives u = 1/4, v = 1/2 exactly.
-    let hit = s
-        .intersect(&Ray::new(Vec3::new(0.0, 0.0, -1.0), Vec3::Z))
-        .expect("hit");
+    let mut seen = Vec::new();
+    for isa in ISAS {
+        let device = Device::with_config(Some(&format!("max_isa={isa}"))).unwrap();
+        let widths = device.native_packet_widths();
+        seen.push(format!("{isa}: packets {widths:?}"));
+        for robust in [false, true] {
+            let flags = SceneFlags {
+                robust,
+                compact: false,
+            };
+            let s = triangle_scene_on(&device, flags);
+            let at = format!("max_isa={isa} (packets {widths:?}), {flags:?}");
+            one_triangle_checks(&s, &at);
+        }
+    }
+    // SSE and AVX kernels must both have run, or the test proved less than it says.
+    assert!(seen.iter().any(|s| s.ends_with("[4]")), "{seen:?}");
+    assert!(seen.iter().any(|s| s.ends_with("[4, 8]")), "{seen:?}");
+}
+
+fn one_triangle_checks(s: &CommittedScene, at: &str) {
+    let hit = s.intersect(&Ray::new(AT - Vec3::Z, Vec3::Z)).expect("hit");
     assert_eq!(
         hit,
         Hit {
@@ -67,45 +101,51 @@ fn one_triangle_exact_answers() {
             u: 0.25,
             v: 0.5,
             normal: Vec3::Z
-        }
+        },
+        "{at}"
     );
     // From behind, with a non-unit direction: t is in units of dir.
     let hit = s
-        .intersect(&Ray::new(
-            Vec3::new(0.0, 0.0, 4.0),
-            Vec3::new(0.0, 0.0, -2.0),
-        ))
+        .intersect(&Ray::new(AT + 4.0 * Vec3::Z, Vec3::new(0.0, 0.0, -2.0)))
         .unwrap();
-    assert_eq!((hit.t, hit.u, hit.v), (2.0, 0.25, 0.5));
+    assert_eq!((hit.t, hit.u, hit.v), (2.0, 0.25, 0.5), "{at}");
     assert_eq!(
         hit.normal,
         Vec3::Z,
-        "the normal follows the winding, not the ray"
+        "the normal follows the winding, not the ray ({at})"
     );
     // A miss beside the triangle, and one behind the origin.
     assert_eq!(
-        s.intersect(&Ray::new(Vec3::new(2.0, 0.0, -1.0), Vec3::Z)),
-        None
+        s.intersect(&Ray::new(Vec3::new(5.0, 1.0, -1.0), Vec3::Z)),
+        None,
+        "{at}"
     );
-    assert_eq!(
-        s.intersect(&Ray::new(Vec3::new(0.0, 0.0, 1.0), Vec3::Z)),
-        None
-    );
+    assert_eq!(s.intersect(&Ray::new(AT + Vec3::Z, Vec3::Z)), None, "{at}");
 
-    let o = Vec3::new(0.0, 0.0, -1.0);
+    let o = AT - Vec3::Z;
     // t = 1 exactly; 1e-6 relative is 8 ulps either side.
-    assert!(!s.occluded(&Ray::segment(o, Vec3::Z, 0.0, 1.0 - 1e-6)));
-    assert!(s.occluded(&Ray::segment(o, Vec3::Z, 0.0, 1.0 + 1e-6)));
+    assert!(
+        !s.occluded(&Ray::segment(o, Vec3::Z, 0.0, 1.0 - 1e-6)),
+        "{at}"
+    );
+    assert!(
+        s.occluded(&Ray::segment(o, Vec3::Z, 0.0, 1.0 + 1e-6)),
+        "{at}"
+    );
     assert!(
         !s.occluded(&Ray::segment(o, Vec3::Z, 1.0 + 1e-6, 10.0)),
-        "tmin beyond the hit"
+        "tmin beyond the hit ({at})"
     );
-    assert!(s
-        .intersect(&Ray::segment(o, Vec3::Z, 0.0, 1.0 - 1e-6))
-        .is_none());
-    assert!(s
-        .intersect(&Ray::segment(o, Vec3::Z, 0.0, 1.0 + 1e-6))
-        .is_some());
+    assert!(
+        s.intersect(&Ray::segment(o, Vec3::Z, 0.0, 1.0 - 1e-6))
+            .is_none(),
+        "{at}"
+    );
+    assert!(
+        s.intersect(&Ray::segment(o, Vec3::Z, 0.0, 1.0 + 1e-6))
+            .is_some(),
+        "{at}"
+    );
 }
 
 fn sphere_scene(flags: SceneFlags, quality: BuildQuality) -> CommittedScene {
@@ -195,8 +235,19 @@ fn batched_queries_equal_single_ray_answers() {
     assert_eq!(out, single);
 }
 
+/// Each query path gives from many threads exactly what it gives from one. Packets are
+/// compared with packets of the same rays computed serially, not with single rays: on a
+/// robust, compact scene Embree's AVX2 packet and single-ray kernels round differently
+/// (measured here: 12,548 of these 20,000 answers differ in the last bit with `max_isa=avx2`,
+/// none on AVX-512), and valgrind runs AVX2. `batched_queries_equal_single_ray_answers`
+/// covers packets against single rays where every ISA agrees.
 #[test]
 fn many_threads_get_the_single_threaded_answers() {
+    let batched = |s: &CommittedScene, rays: &[Ray]| -> Vec<Option<Hit>> {
+        let mut out = vec![None; rays.len()];
+        s.intersect_batch(rays, &mut out, Coherence::Incoherent);
+        out
+    };
     for flags in [
         SceneFlags::default(),
         SceneFlags {
@@ -207,23 +258,27 @@ fn many_threads_get_the_single_threaded_answers() {
         let s = sphere_scene(flags, BuildQuality::High);
         let rays = random_rays(20_000, 2);
         let serial: Vec<Option<Hit>> = rays.iter().map(|r| s.intersect(r)).collect();
+        let serial_batched: Vec<Option<Hit>> =
+            rays.chunks(37).flat_map(|c| batched(&s, c)).collect();
+        let hits = serial.iter().filter(|h| h.is_some()).count();
+        assert!(hits > 5_000 && hits < 15_000, "{hits} hits");
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(8)
             .build()
             .unwrap();
         let parallel: Vec<Option<Hit>> =
             pool.install(|| rays.par_iter().map(|r| s.intersect(r)).collect());
-        assert_eq!(parallel, serial);
-        let batched: Vec<Option<Hit>> = pool.install(|| {
+        assert_eq!(parallel, serial, "{flags:?}: single rays");
+        let parallel_batched: Vec<Option<Hit>> = pool.install(|| {
             rays.par_chunks(37)
-                .flat_map_iter(|c| {
-                    let mut out = vec![None; c.len()];
-                    s.intersect_batch(c, &mut out, Coherence::Incoherent);
-                    out
-                })
+                .flat_map_iter(|c| batched(&s, c))
                 .collect()
         });
-        assert_eq!(batched, serial);
+        assert_eq!(parallel_batched, serial_batched, "{flags:?}: packets");
+        let parallel_occluded: Vec<bool> =
+            pool.install(|| rays.par_iter().map(|r| s.occluded(r)).collect());
+        let serial_occluded: Vec<bool> = serial.iter().map(Option::is_some).collect();
+        assert_eq!(parallel_occluded, serial_occluded, "{flags:?}: occlusion");
     }
 }
 
