@@ -122,44 +122,146 @@ fn an_unwritable_output_is_detected_before_rendering() {
     assert!(t.elapsed() < Duration::from_secs(20), "it rendered first");
 }
 
-/// SIGINT during a long render: exit non-zero, nothing at the requested path, and the
-/// finished tiles in a file marked partial that is a complete, valid image (or nothing).
+/// `'text'` for `sh`, whatever the text holds.
+fn shell_quote(text: &str) -> String {
+    format!("'{}'", text.replace('\'', r"'\''"))
+}
+
+/// The largest `N` of the progress bar's `N/TOTAL tiles` in a terminal transcript.
+fn tiles_shown(transcript: &str, total: usize) -> usize {
+    let marker = format!("/{total} tiles");
+    transcript
+        .match_indices(&marker)
+        .filter_map(|(i, _)| {
+            let digits = transcript[..i]
+                .bytes()
+                .rev()
+                .take_while(u8::is_ascii_digit)
+                .count();
+            transcript[i - digits..i].parse::<usize>().ok()
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// SIGINT in the middle of a long render, sent once the progress bar shows finished tiles:
+/// exit status 130, nothing at the requested path, and the finished tiles (and only those) in
+/// `long.partial.png`, a valid PNG of the full size.
+///
+/// The progress bar is drawn only on a terminal, so the render runs under `script`
+/// (util-linux), which gives it a pseudo-terminal and copies the terminal's output, stderr
+/// included, to its own stdout; `script -e` exits with the render's status.
 #[test]
-fn ctrl_c_writes_a_partial_image_or_nothing_and_fails() {
+fn ctrl_c_mid_render_writes_the_finished_tiles_to_a_partial_image() {
+    const TILES: usize = 2048 * 2048 / (16 * 16);
     let d = tmp("sigint");
     let out = d.join("long.png");
-    let child = whitted()
-        .args([
-            "render", "--width", "2048", "--height", "2048", "--spp", "64", "-q", "-o",
-        ])
-        .arg(&out)
-        .stdout(Stdio::null())
+    // 2048² pixels at 256 spp: about 70 s on two idle cores (4,693 of the 16,384 tiles took
+    // 10 s at 128 spp), so SIGINT lands mid-render even on a much faster machine; the wait
+    // for the first tile keeps a loaded one from sending it too early. The test itself takes
+    // well under a second here.
+    let command = format!(
+        "echo PID=$$; exec {} render --width 2048 --height 2048 --spp 256 -o {}",
+        shell_quote(env!("CARGO_BIN_EXE_whitted")),
+        shell_quote(&out.display().to_string())
+    );
+    let mut child = Command::new("script")
+        .args(["-q", "-e", "-c", &command, "/dev/null"])
+        .env("SHELL", "/bin/sh")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
+        .expect("`script` (util-linux) runs the render on a pseudo-terminal");
+    let transcript = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let reader = {
+        let transcript = transcript.clone();
+        let mut stdout = child.stdout.take().unwrap();
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            loop {
+                match std::io::Read::read(&mut stdout, &mut buf) {
+                    Ok(0) | Err(_) => break,
+                    Ok(n) => transcript.lock().unwrap().extend_from_slice(&buf[..n]),
+                }
+            }
+        })
+    };
+    let text = || String::from_utf8_lossy(&transcript.lock().unwrap()).into_owned();
+
+    // Wait until the bar shows a finished tile, so that the partial image must exist.
+    let start = Instant::now();
+    let pid = loop {
+        let now = text();
+        let pid = now.split("PID=").nth(1).map(|rest| {
+            rest.chars()
+                .take_while(char::is_ascii_digit)
+                .collect::<String>()
+        });
+        if let Some(pid) = pid.filter(|_| tiles_shown(&now, TILES) > 0) {
+            break pid;
+        }
+        if start.elapsed() > Duration::from_secs(60) || child.try_wait().unwrap().is_some() {
+            let _ = child.kill();
+            panic!("no tile finished within 60 s, or the render ended early:\n{now}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let kill = Command::new("kill").args(["-INT", &pid]).status().unwrap();
     assert!(kill.success());
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("the render did not stop after SIGINT:\n{}", text());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    reader.join().unwrap();
+    let transcript = text();
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "SIGINT must stop the render at once, not at its end ({:?})",
+        start.elapsed()
     );
+    assert_eq!(status.code(), Some(130), "{transcript}");
     assert!(
         !out.exists(),
         "an interrupted render must not write the requested file"
     );
+
     let partial = d.join("long.partial.png");
-    if partial.exists() {
-        let img = image::open(&partial).expect("the partial image is a valid PNG");
-        assert_eq!((img.width(), img.height()), (2048, 2048));
-        assert!(String::from_utf8_lossy(&o.stderr).contains("finished tiles"));
-    }
+    let said = format!("of {TILES} finished tiles to {}", partial.display());
+    let line = transcript
+        .split(['\r', '\n'])
+        .find(|l| l.contains(&said))
+        .unwrap_or_else(|| panic!("stderr must name the partial image:\n{transcript}"));
+    let written: usize = line
+        .split("interrupted: wrote the ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{line:?}"));
+    assert!(written > 0 && written < TILES, "{line:?}");
+
+    let img = image::open(&partial)
+        .expect("the partial image is a valid PNG")
+        .into_rgb8();
+    assert_eq!((img.width(), img.height()), (2048, 2048));
+    // The finished tiles are there and the others are black: no more tiles hold a lit pixel
+    // than were reported finished.
+    let lit_tiles = (0..2048 / 16)
+        .flat_map(|ty| (0..2048 / 16).map(move |tx| (tx * 16, ty * 16)))
+        .filter(|&(x0, y0)| {
+            (y0..y0 + 16).any(|y| (x0..x0 + 16).any(|x| img.get_pixel(x, y).0 != [0, 0, 0]))
+        })
+        .count();
+    assert!(
+        lit_tiles > 0 && lit_tiles <= written,
+        "{lit_tiles} lit tiles, {written} reported finished"
+    );
     // No temporary files are left behind.
     let leftovers: Vec<_> = std::fs::read_dir(&d)
         .unwrap()
@@ -167,6 +269,7 @@ fn ctrl_c_writes_a_partial_image_or_nothing_and_fails() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 fn render_bytes(dir: &Path, name: &str, threads: &str, extra: &[&str]) -> Vec<u8> {
