@@ -121,7 +121,7 @@ fn binary_garbage_never_panics() {
 }
 
 /// A 1 GiB file that is one line (a sparse file: no disk space used): refused before it is
-/// read, with a message saying how to raise the limit. A long line under the cap is parsed.
+/// read, with a message saying how to raise the limit. A long line under the caps is parsed.
 #[test]
 fn a_one_gib_line_is_refused_by_the_file_size_cap() {
     let d = dir("huge");
@@ -148,20 +148,93 @@ fn a_one_gib_line_is_refused_by_the_file_size_cap() {
         .to_string();
     assert!(e.contains("--max-file-size"), "{e}");
 
-    // A 32 MiB single line under the cap: a face line with millions of indices, out of range.
-    let mut w = std::io::BufWriter::new(std::fs::File::create(d.join("long.obj")).unwrap());
-    w.write_all(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf").unwrap();
-    let chunk = " 1 2 3 4".repeat(1 << 14);
-    while w.get_ref().metadata().unwrap().len() < 32 << 20 {
-        w.write_all(chunk.as_bytes()).unwrap();
-        w.flush().unwrap();
+    // A long line under the line-length limit is parsed: a 1 MiB face line with hundreds of
+    // thousands of indices, one out of range at its end.
+    let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nf");
+    while text.len() < (1 << 20) - 8 {
+        text.push_str(" 1 2 3");
     }
-    w.write_all(b"\n").unwrap();
-    drop(w);
+    text.push_str(" 4\n");
+    std::fs::write(d.join("long.obj"), &text).unwrap();
     let e = load(&scene_for(&d, "long.obj"))
         .expect_err("vertex 4 does not exist")
         .to_string();
-    assert!(e.contains("long.obj:4"), "{e}");
+    assert!(
+        e.contains("long.obj:4") && e.contains("refers to vertex 4, which does not exist"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A 1 GiB file (sparse: no disk space used) whose third line is all the rest, with the file
+/// size cap raised above it: refused for its line length, with the file, the line and the
+/// limit, and quickly, because the line check stops one byte past the limit.
+#[test]
+fn a_one_gib_line_under_a_raised_size_cap_is_refused_by_its_length() {
+    let d = dir("huge-line");
+    let path = d.join("huge.obj");
+    let mut f = std::fs::File::create(&path).unwrap();
+    f.write_all(b"v 0 0 0\nv 1 0 0\n").unwrap();
+    f.set_len(1 << 30).unwrap();
+    drop(f);
+    let raised = Limits {
+        max_file_bytes: 2 << 30,
+        ..Limits::default()
+    };
+    let t = std::time::Instant::now();
+    let e = load_with_limits(&scene_for(&d, "huge.obj"), &raised)
+        .expect_err("a 1 GiB line is over the line-length limit")
+        .to_string();
+    let took = t.elapsed();
+    assert!(
+        e.contains("huge.obj") && e.contains("line 3 is longer than 1048576 bytes"),
+        "{e}"
+    );
+    assert!(took.as_secs_f64() < 10.0, "{took:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The line-length limit is inclusive, and holds for MTL files too.
+#[test]
+fn line_length_limit_is_exact_and_covers_mtl_files() {
+    const LIMIT: usize = 1 << 20;
+    let d = dir("line-limit");
+    let comment = |len: usize| format!("#{}\n", "x".repeat(len - 1));
+    let obj = format!(
+        "mtllib m.mtl\n{}v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+        comment(LIMIT)
+    );
+    std::fs::write(d.join("m.obj"), &obj).unwrap();
+    std::fs::write(d.join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let loaded = load(&scene_for(&d, "m.obj")).expect("a line of exactly 1 MiB is accepted");
+    assert_eq!(loaded.scene.triangle_count(), 1);
+
+    std::fs::write(d.join("m.obj"), obj.replacen('#', "##", 1)).unwrap();
+    let e = load(&scene_for(&d, "m.obj"))
+        .expect_err("one byte over")
+        .to_string();
+    assert!(
+        e.contains("m.obj") && e.contains("line 2 is longer than 1048576 bytes"),
+        "{e}"
+    );
+
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("m.mtl"),
+        format!("newmtl red\nKd 1 0 0\n{}", comment(LIMIT + 1)),
+    )
+    .unwrap();
+    // As with any broken MTL file, its materials give way to the default one, with a warning.
+    let loaded = load(&scene_for(&d, "m.obj")).expect("an MTL problem is a warning");
+    let w = loaded.warnings.join("\n");
+    assert!(
+        w.contains("m.mtl") && w.contains("line 3 is longer than 1048576 bytes"),
+        "{w}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

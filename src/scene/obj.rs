@@ -6,12 +6,17 @@
 //! overflow or panic. So a fast pre-pass over the text checks every face index against the
 //! elements defined so far, with the line; after tobj has parsed the file, its (rare) errors
 //! are located by re-reading the text, which costs nothing on the path that succeeds.
+//!
+//! The pre-pass first refuses any OBJ or MTL line longer than [`MAX_LINE_BYTES`]: tobj copies
+//! each line into a buffer of its own, so a file that is one enormous line would be held
+//! twice, and no real export writes such a line.
 
 use super::error::{Location, SceneError};
 use super::mtl;
 use super::Material;
 use glam::{DVec3, Vec3};
 use std::cell::RefCell;
+use std::io::BufRead;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -43,6 +48,76 @@ pub(crate) struct ObjData {
 /// Reads an MTL file named by `mtllib`: given the path as written, returns a label for
 /// messages (the resolved path) and the text or the reason it could not be read.
 pub(crate) type MtlReader<'a> = dyn Fn(&Path) -> (String, Result<String, String>) + 'a;
+
+/// The longest OBJ or MTL line accepted, in bytes, without its line break. Real exports stay
+/// far below it (a face with ten thousand corners fits); a longer line is a broken or hostile
+/// file.
+pub(crate) const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// The 1-based number of the first line longer than [`MAX_LINE_BYTES`], if any. Reads as a
+/// stream and stops one byte past the limit, so a gigantic line is never read whole (nor, with
+/// a `BufReader`, held in memory beyond one buffer).
+pub(crate) fn first_long_line(mut reader: impl BufRead) -> std::io::Result<Option<usize>> {
+    let (mut line, mut len) = (1usize, 0usize);
+    loop {
+        let buf = match reader.fill_buf() {
+            Ok(buf) => buf,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if buf.is_empty() {
+            return Ok(None);
+        }
+        // Look no further than one byte past what this line may still take.
+        let room = MAX_LINE_BYTES - len + 1;
+        let look = &buf[..buf.len().min(room)];
+        match look.iter().position(|&b| b == b'\n') {
+            Some(i) => {
+                reader.consume(i + 1);
+                line += 1;
+                len = 0;
+            }
+            None => {
+                len += look.len();
+                if len > MAX_LINE_BYTES {
+                    return Ok(Some(line));
+                }
+                let n = look.len();
+                reader.consume(n);
+            }
+        }
+    }
+}
+
+/// What is wrong with line `line` when [`first_long_line`] found it.
+pub(crate) fn long_line_message(line: usize) -> String {
+    format!("line {line} is longer than {MAX_LINE_BYTES} bytes, the limit for an OBJ or MTL line")
+}
+
+/// The error for line `line` of `label` being longer than [`MAX_LINE_BYTES`].
+fn long_line_error(label: &str, line: usize) -> SceneError {
+    SceneError::Obj {
+        at: Location::line(label, line),
+        problem: long_line_message(line),
+        expected: format!(
+            "lines of at most {MAX_LINE_BYTES} bytes; a longer line means a broken file"
+        ),
+    }
+}
+
+/// Refuses a text with a line longer than [`MAX_LINE_BYTES`].
+fn check_line_lengths(label: &str, text: &str) -> Result<(), SceneError> {
+    match first_long_line(text.as_bytes()) {
+        Ok(None) => Ok(()),
+        Ok(Some(line)) => Err(long_line_error(label, line)),
+        // Reading a byte slice cannot fail; report it as what it would mean.
+        Err(e) => Err(SceneError::Obj {
+            at: Location::file(label),
+            problem: format!("cannot scan the text: {e}"),
+            expected: "a readable text file".into(),
+        }),
+    }
+}
 
 /// What the pre-pass learned.
 #[derive(Default)]
@@ -137,6 +212,7 @@ fn after_first_space(line: &str) -> String {
 }
 
 fn prescan(label: &str, text: &str) -> Result<Prescan, SceneError> {
+    check_line_lengths(label, text)?;
     let mut scan = Prescan::default();
     let mut counts = [0usize; 3];
     for (i, line) in text.lines().enumerate() {
@@ -339,6 +415,12 @@ pub(crate) fn parse(
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
+        // Like every MTL problem (and an MTL over the file-size cap), a line over the limit
+        // costs the file's materials, not the load.
+        if let Err(e) = check_line_lengths(&mtl_label, &text) {
+            fail(format!("broken MTL: {e}"));
+            return Err(tobj::LoadError::MaterialParseError);
+        }
         let checked = match mtl::check(&mtl_label, &text) {
             Ok(c) => c,
             Err(why) => {
@@ -512,6 +594,7 @@ pub(crate) fn drop_degenerate(positions: &[Vec3], triangles: &mut Vec<[u32; 3]>)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::io::Read;
 
     #[test]
     fn degenerate_triangles_are_counted() {
@@ -525,6 +608,56 @@ mod tests {
         let mut t = vec![[0, 1, 2], [0, 0, 1], [0, 1, 3], [0, 4, 1], [0, 1, 9]];
         assert_eq!(drop_degenerate(&p, &mut t), 4);
         assert_eq!(t, vec![[0, 1, 2]]);
+    }
+
+    /// A reader that counts what is read from it, to show where the scan stops.
+    struct Counted<R> {
+        inner: R,
+        read: usize,
+    }
+
+    impl<R: Read> Read for Counted<R> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = self.inner.read(buf)?;
+            self.read += n;
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn line_lengths_are_checked_up_to_the_limit_and_no_further() {
+        let ok = format!("v 0 0 0\n#{}\r\nf 1 1 1\n", "x".repeat(MAX_LINE_BYTES - 2));
+        assert_eq!(
+            first_long_line(ok.as_bytes()).unwrap(),
+            None,
+            "a line of exactly the limit"
+        );
+        let long = format!("v 0 0 0\n\n#{}\nv 1 0 0\n", "x".repeat(MAX_LINE_BYTES));
+        assert_eq!(first_long_line(long.as_bytes()).unwrap(), Some(3));
+        let e = prescan("a.obj", &long).err().unwrap().to_string();
+        assert!(
+            e.starts_with("a.obj:3:") && e.contains("1048576 bytes"),
+            "{e}"
+        );
+        assert_eq!(first_long_line(&b""[..]).unwrap(), None);
+        assert_eq!(first_long_line(&b"no line break"[..]).unwrap(), None);
+
+        // 1 GiB of one line behind a small buffer: the scan gives up one byte past the limit.
+        const BUFFER: usize = 64 << 10;
+        let endless = b"v 0 0 0\n".chain(std::io::repeat(b'x').take(1 << 30));
+        let mut r = std::io::BufReader::with_capacity(
+            BUFFER,
+            Counted {
+                inner: endless,
+                read: 0,
+            },
+        );
+        assert_eq!(first_long_line(&mut r).unwrap(), Some(2));
+        let read = r.get_ref().read;
+        assert!(
+            read > 8 + MAX_LINE_BYTES && read <= 8 + MAX_LINE_BYTES + 1 + BUFFER,
+            "read {read} bytes"
+        );
     }
 
     #[test]
