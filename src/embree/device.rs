@@ -4,7 +4,7 @@ use super::sys;
 use super::{Error, ErrorCode, Result};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::atomic::{AtomicI64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::ThreadId;
 
 /// What the callbacks write to. Boxed so that its address, handed to Embree as `userPtr`,
@@ -18,6 +18,17 @@ struct CallbackState {
     /// Allocations that would take `bytes` past this are refused (Embree then reports
     /// `RTC_ERROR_OUT_OF_MEMORY` from the call that needed them).
     limit: AtomicI64,
+    /// Makes the error callback panic while it records (tests of the unwind guard).
+    #[cfg(test)]
+    panic_while_recording: std::sync::atomic::AtomicBool,
+}
+
+impl CallbackState {
+    /// The recorded errors, also after a panic poisoned the lock: a poisoned list is still a
+    /// valid list, and ignoring it would lose the errors of every later call.
+    fn lock_errors(&self) -> std::sync::MutexGuard<'_, Vec<(ThreadId, ErrorCode, String)>> {
+        self.errors.lock().unwrap_or_else(PoisonError::into_inner)
+    }
 }
 
 impl Default for CallbackState {
@@ -26,6 +37,8 @@ impl Default for CallbackState {
             errors: Mutex::default(),
             bytes: AtomicI64::new(0),
             limit: AtomicI64::new(i64::MAX),
+            #[cfg(test)]
+            panic_while_recording: Default::default(),
         }
     }
 }
@@ -86,31 +99,68 @@ pub struct DeviceInfo {
     pub tasking_system: &'static str,
 }
 
-/// The error callback. Never unwinds: a panic in here would cross the FFI boundary.
+/// The error callback. Never unwinds: a panic in here would cross the FFI boundary (which
+/// aborts the process), so the recording runs inside `catch_unwind`.
 unsafe extern "C" fn error_callback(
     user: *mut c_void,
     code: sys::RTCError,
     message: *const c_char,
 ) {
-    let result = std::panic::catch_unwind(|| {
-        // SAFETY: `user` is the `CallbackState` pointer registered with this callback; it lives
-        // as long as the device (see `DeviceInner::drop`).
-        let state = unsafe { &*(user as *const CallbackState) };
-        let text = if message.is_null() {
-            String::new()
-        } else {
-            // SAFETY: Embree passes a NUL-terminated string valid for the call.
-            unsafe { CStr::from_ptr(message) }
-                .to_string_lossy()
-                .into_owned()
-        };
-        let code = ErrorCode::from_raw(code).unwrap_or(ErrorCode::Unknown);
-        if let Ok(mut errors) = state.errors.lock() {
-            errors.push((std::thread::current().id(), code, text));
+    // SAFETY: `user` is the `CallbackState` pointer registered with this callback; it lives
+    // as long as the device (see `DeviceInner::drop`).
+    let state = unsafe { &*(user as *const CallbackState) };
+    let text = if message.is_null() {
+        None
+    } else {
+        // SAFETY: Embree passes a NUL-terminated string valid for the call; it is only
+        // borrowed for the duration of this call.
+        Some(unsafe { CStr::from_ptr(message) })
+    };
+    on_error(state, code, text);
+}
+
+/// The body of [`error_callback`]: records the error for the thread that made the failing
+/// call. If recording panics, the panic stops here and the error is still recorded, with a
+/// message saying that it was, so the caller still gets an `Err` for the call.
+fn on_error(state: &CallbackState, code: sys::RTCError, message: Option<&CStr>) {
+    let code = ErrorCode::from_raw(code).unwrap_or(ErrorCode::Unknown);
+    let recorded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        record_error(state, code, message)
+    }));
+    if let Err(payload) = recorded {
+        // The fallback must not unwind either, nor may dropping the payload (whose `Drop`
+        // could itself panic).
+        let fallback = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+            let why = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            drop(payload);
+            // The lock may be poisoned by the panic; the list is still consistent (a push
+            // either happened or did not).
+            state.lock_errors().push((
+                std::thread::current().id(),
+                code,
+                format!("(the wrapper panicked while recording Embree's message: {why})"),
+            ));
+        }));
+        if let Err(second) = fallback {
+            // Leaked rather than dropped: its `Drop` is what may have panicked.
+            std::mem::forget(second);
         }
-    });
-    // Nothing sensible can be done with a panic here; dropping it keeps it on this side.
-    drop(result);
+    }
+}
+
+fn record_error(state: &CallbackState, code: ErrorCode, message: Option<&CStr>) {
+    let text = message.map_or_else(String::new, |m| m.to_string_lossy().into_owned());
+    let mut errors = state.lock_errors();
+    #[cfg(test)]
+    if state.panic_while_recording.load(Ordering::Relaxed) {
+        // Panics with the lock held, the worst place: the lock is poisoned.
+        panic!("injected by a test");
+    }
+    errors.push((std::thread::current().id(), code, text));
 }
 
 /// The memory monitor: counts the bytes Embree holds, and refuses an allocation that would
@@ -229,11 +279,21 @@ impl Device {
 
     fn take_callback_error(&self) -> Option<(ErrorCode, String)> {
         let me = std::thread::current().id();
-        let mut errors = self.inner.state.errors.lock().ok()?;
+        let mut errors = self.inner.state.lock_errors();
         let first = errors.iter().position(|(t, _, _)| *t == me)?;
         let (_, code, message) = errors.remove(first);
         errors.retain(|(t, _, _)| *t != me);
         Some((code, message))
+    }
+
+    /// Makes the error callback panic while recording (with its lock held), to test that the
+    /// panic stays on this side of the FFI boundary.
+    #[cfg(test)]
+    pub(super) fn inject_callback_panic(&self, on: bool) {
+        self.inner
+            .state
+            .panic_while_recording
+            .store(on, Ordering::Relaxed);
     }
 
     /// Caps the bytes Embree may hold on this device (`None`: no cap). An Embree call that

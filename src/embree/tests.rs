@@ -209,3 +209,55 @@ fn canaries_catch_the_embree4_sys_layout() {
         "Embree 4.3 should write instPrimID past the 4.2 struct"
     );
 }
+
+/// A panic inside the error callback (here injected while it holds its lock, so the lock is
+/// also poisoned) stays on the Rust side: were it to unwind into Embree, the process would
+/// abort and this test binary with it. The failing call still returns Embree's error code,
+/// with a message saying the wrapper panicked, and the device keeps reporting errors.
+#[test]
+fn a_panic_in_the_error_callback_does_not_cross_ffi() {
+    let device = Device::new().expect("device");
+    let sphere = crate::procedural::icosphere(4);
+    let failing_commit = |device: &Device| {
+        let mut b = SceneBuilder::new(device).expect("scene");
+        b.attach_triangle_mesh("sphere", &sphere.positions, &sphere.triangles)
+            .expect("attach");
+        // Room for the buffers, none for the BVH: Embree reports out of memory from the
+        // commit, through the error callback.
+        device.set_memory_limit(Some(device.memory_bytes() as u64 + 4096));
+        let result = b.commit();
+        device.set_memory_limit(None);
+        match result {
+            Err(super::Error::Embree {
+                call,
+                code,
+                message,
+            }) => {
+                assert_eq!(call, "rtcCommitScene");
+                assert_eq!(code, super::ErrorCode::OutOfMemory);
+                message
+            }
+            Err(e) => panic!("expected out of memory from the commit, got {e}"),
+            Ok(_) => panic!("the commit should not fit in 4 KiB"),
+        }
+    };
+
+    device.inject_callback_panic(true);
+    let message = failing_commit(&device);
+    device.inject_callback_panic(false);
+    assert!(
+        message.contains("panicked while recording") && message.contains("injected by a test"),
+        "the callback's panic must be caught and reported in the error: {message:?}"
+    );
+
+    // The poisoned lock does not silence later errors: the next one has Embree's own message.
+    let message = failing_commit(&device);
+    assert!(
+        !message.is_empty() && !message.contains("panicked"),
+        "{message:?}"
+    );
+    let mut b = SceneBuilder::new(&device).expect("scene");
+    b.attach_triangle_mesh("sphere", &sphere.positions, &sphere.triangles)
+        .expect("attach");
+    assert!(b.commit().is_ok(), "the device stays usable");
+}
