@@ -440,6 +440,14 @@ impl Disk {
 impl Files for Disk {
     fn read(&self, path: &Path) -> std::io::Result<String> {
         self.check_size(path)?;
+        // Streamed first, so that a file of one enormous line is refused without reading it.
+        let file = std::io::BufReader::new(std::fs::File::open(path)?);
+        if let Some(line) = obj::first_long_line(file)? {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                obj::long_line_message(line),
+            ));
+        }
         let bytes = std::fs::read(path)?;
         Ok(String::from_utf8(bytes)
             .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
