@@ -385,6 +385,9 @@ pub fn make_rays(
         (lo + hi) * 0.5 + Vec3::Y * (hi - lo).length()
     });
     let mut rng = SplitMix64(seed);
+    let scene_scale = scene
+        .bounds()
+        .map_or(0.0, |(lo, hi)| lo.abs().max(hi.abs()).max_element());
     let (mut incoherent, mut shadow) = (Vec::new(), Vec::new());
     for (r, h) in camera.iter().zip(&hits) {
         let Some(h) = h else { continue };
@@ -393,7 +396,8 @@ pub fn make_rays(
         } else {
             h.normal
         };
-        let o = offset_ray_origin(r.at(h.t), n);
+        // The hit triangle's vertices are not at hand here: the scene's extent bounds them.
+        let o = offset_ray_origin(r.at(h.t), n, scene_scale);
         incoherent.push(Ray::new(o, cosine_direction(n, &mut rng)));
         shadow.push(Ray::segment(o, light - o, 0.0, SHADOW_END));
     }

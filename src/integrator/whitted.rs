@@ -19,7 +19,7 @@ use super::{Effects, RayCounts};
 use crate::accel::Intersector;
 use crate::ray::{Coherence, Hit, Ray};
 use crate::scene::{AreaLightMode, CameraFrame, Material, Precision, Scene, ShadingModel};
-use crate::shading::{offset_ray_origin, reflect, refract, Terms};
+use crate::shading::{offset_ray_origin, reflect, refract, triangle_scale, Terms};
 use glam::Vec3;
 use std::time::{Duration, Instant};
 
@@ -66,6 +66,8 @@ struct Surface {
     b: (f32, f32, f32),
     tri: [u32; 3],
     mesh: u32,
+    /// Largest coordinate magnitude of the hit triangle, for offsetting spawned rays.
+    scale: f32,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -433,9 +435,13 @@ impl<'a> TileIntegrator<'a> {
         let [i0, i1, i2] = mesh.triangles[hit.prim_id as usize];
         let (b0, b1, b2) = (1.0 - hit.u - hit.v, hit.u, hit.v);
         // Barycentric reconstruction: error of a few ulps of the vertices, not of t.
-        let p = mesh.positions[i0 as usize] * b0
-            + mesh.positions[i1 as usize] * b1
-            + mesh.positions[i2 as usize] * b2;
+        let (a, b, c) = (
+            mesh.positions[i0 as usize],
+            mesh.positions[i1 as usize],
+            mesh.positions[i2 as usize],
+        );
+        let p = a * b0 + b * b1 + c * b2;
+        let scale = triangle_scale(a, b, c);
         let dir = ray.dir.normalize();
         let front = hit.normal.dot(dir) < 0.0;
         // Geometric normal on the side the ray came from.
@@ -479,6 +485,7 @@ impl<'a> TileIntegrator<'a> {
                 b: (b0, b1, b2),
                 tri: [i0, i1, i2],
                 mesh: hit.geom_id,
+                scale,
             };
             match self.precision {
                 Precision::F32 => self.direct_single(&surface, m, path, depth, o),
@@ -492,7 +499,7 @@ impl<'a> TileIntegrator<'a> {
         if fx.reflection && (m.kr > 0.0 || self.is_ungated()) {
             let wr = w * m.kr;
             if wr >= self.min_weight || self.is_ungated() {
-                self.push_reflection(p, dir, ns, ng, Path { weight: wr, ..path }, o);
+                self.push_reflection(p, scale, dir, ns, ng, Path { weight: wr, ..path }, o);
             } else {
                 o.counts.cut_off += 1;
             }
@@ -508,7 +515,8 @@ impl<'a> TileIntegrator<'a> {
                     .or_else(|| refract(dir, ng, eta).filter(|t| t.dot(ng) < 0.0));
                 match t {
                     Some(t) => {
-                        o.next_rays.push(Ray::new(offset_ray_origin(p, -ng), t));
+                        o.next_rays
+                            .push(Ray::new(offset_ray_origin(p, -ng, scale), t));
                         o.next_paths.push(Path {
                             pixel: path.pixel,
                             weight: wt,
@@ -519,7 +527,7 @@ impl<'a> TileIntegrator<'a> {
                     None => {
                         // Total internal reflection: the transmitted energy is reflected.
                         o.counts.total_internal_reflections += 1;
-                        self.push_reflection(p, dir, ns, ng, Path { weight: wt, ..path }, o);
+                        self.push_reflection(p, scale, dir, ns, ng, Path { weight: wt, ..path }, o);
                     }
                 }
             } else {
@@ -530,9 +538,11 @@ impl<'a> TileIntegrator<'a> {
 
     /// Queues the mirror ray of `dir` at `p` for the next wave, carrying `path`'s weight.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn push_reflection(
         &self,
         p: Vec3,
+        scale: f32,
         dir: Vec3,
         ns: Vec3,
         ng: Vec3,
@@ -545,7 +555,7 @@ impl<'a> TileIntegrator<'a> {
             r = reflect(dir, ng);
         }
         o.next_rays
-            .push(Ray::new(offset_ray_origin(p, ng), r.normalize()));
+            .push(Ray::new(offset_ray_origin(p, ng, scale), r.normalize()));
         o.next_paths.push(Path {
             key: hash(path.key ^ 0x7265_666c),
             ..path
@@ -643,6 +653,7 @@ macro_rules! direct_lighting {
                         offset_ray_origin(
                             Vec3::new(p.x as f32, p.y as f32, p.z as f32),
                             Vec3::new(ng.x as f32, ng.y as f32, ng.z as f32),
+                            s.scale,
                         )
                     });
                     let target = Vec3::new(pos.x as f32, pos.y as f32, pos.z as f32);

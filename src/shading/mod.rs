@@ -10,40 +10,74 @@
 
 use glam::Vec3;
 
-/// Moves a point off a surface along `n` by an amount that scales with the point's magnitude
-/// (Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray
-/// Tracing Gems ch. 6): per coordinate, 256·n ulps away from the surface, or `n / 65536`
-/// absolute for coordinates within 1/32 of zero, where ulps are too small to help.
+/// Moves a point off a surface along `n` by an amount that scales with the magnitudes
+/// involved (Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection",
+/// Ray Tracing Gems ch. 6): per coordinate, 256·n ulps away from the surface, or `n / 65536`
+/// absolute for coordinates within 1/32 of zero, where ulps are too small to help; and in
+/// every coordinate at least `n` times 256 ulps of `scale`, the largest coordinate magnitude
+/// of the triangle the point lies on (see [`triangle_scale`]).
+///
+/// Why the floor: Wächter and Binder's per-coordinate offset assumes each coordinate's error
+/// is proportional to that coordinate. The error of the next intersection test is not: a
+/// watertight test translates the vertices to the ray origin and shears them, and its
+/// rounding is a few ulps of the *largest* coordinates involved. A wall in the plane x = 0
+/// with y and z up to 559 (the Cornell box's) got an origin 1.5e-5 off the wall, less than an
+/// ulp of 559, so its shadow rays hit the wall itself at t = 0 in the watertight backends
+/// (tests/stability/self_intersection.rs, "coordinate plane"). The barycentric hit point's own
+/// error is likewise a few ulps of the vertices, not of the point.
 ///
 /// `n` is the geometric normal on the side the new ray leaves towards. `p` should be the hit
-/// point reconstructed from barycentrics, whose error is a few ulps of the vertex magnitude
-/// (`origin + t·dir` has error proportional to `t` instead).
+/// point reconstructed from barycentrics (`origin + t·dir` has error proportional to `t`).
 #[inline]
-pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+pub fn offset_ray_origin(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;
+    // 256 ulps of the largest magnitude (within a factor 2: ulp(x) ∈ (x·2^-24, x·2^-23]).
+    let m = p.abs().max_element().max(scale);
+    let floor = if m.is_finite() {
+        m * (INT_SCALE * f32::EPSILON)
+    } else {
+        0.0
+    };
     let axis = |p: f32, n: f32| -> f32 {
-        if p.abs() < ORIGIN {
-            return p + FLOAT_SCALE * n;
-        }
-        let of = (INT_SCALE * n) as i32;
-        // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
-        // p and n agree in sign, towards it otherwise.
-        let bits = p.to_bits() as i32;
-        let moved = if p < 0.0 {
-            bits.wrapping_sub(of)
+        let per_coordinate = if p.abs() < ORIGIN {
+            p + FLOAT_SCALE * n
         } else {
-            bits.wrapping_add(of)
+            let of = (INT_SCALE * n) as i32;
+            // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
+            // p and n agree in sign, towards it otherwise.
+            let bits = p.to_bits() as i32;
+            let moved = if p < 0.0 {
+                bits.wrapping_sub(of)
+            } else {
+                bits.wrapping_add(of)
+            };
+            let q = f32::from_bits(moved as u32);
+            if q.is_finite() {
+                q
+            } else {
+                p
+            }
         };
-        let q = f32::from_bits(moved as u32);
-        if q.is_finite() {
-            q
+        let floored = p + n * floor;
+        if !floored.is_finite() {
+            return per_coordinate;
+        }
+        // Whichever moves farther along n.
+        if n > 0.0 {
+            per_coordinate.max(floored)
         } else {
-            p
+            per_coordinate.min(floored)
         }
     };
     Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+}
+
+/// The largest coordinate magnitude of a triangle: the `scale` of [`offset_ray_origin`].
+#[inline]
+pub fn triangle_scale(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    a.abs().max(b.abs()).max(c.abs()).max_element()
 }
 
 /// The mirror direction of `d` about the unit normal `n` (either side).
@@ -177,7 +211,7 @@ mod tests {
                 Vec3::new(0.0, 0.0, -1.0),
             ] {
                 let p = Vec3::new(0.7, -0.3, 0.2) * scale;
-                let q = offset_ray_origin(p, n);
+                let q = offset_ray_origin(p, n, 0.0);
                 assert!((q - p).dot(n) > 0.0, "scale {scale} n {n}: {p} -> {q}");
                 // ... and by a small amount relative to the magnitude (at most ~256 ulps).
                 assert!(

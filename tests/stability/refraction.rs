@@ -271,6 +271,12 @@ fn ior_one_does_not_bend_rays() {
     let mut through = bare.clone();
     through.materials.push(glass(1.0, 1.0, 0.0));
     through.meshes.extend([slab(1.5, true), slab(1.0, false)]);
+    // Each interface offsets the ray's origin by at most 256 ulps of the slab's largest
+    // coordinate (10: 3e-4, `offset_ray_origin`'s floor) and ior 1 bends nothing, so the
+    // floor point moves by at most 2 · 3e-4 · tan θ (tan θ ≤ 0.82 at the corners of this
+    // 60° view): 5e-4, where the radiance changes by at most 3/d ≈ 6 per unit length
+    // (d ≥ 0.5 from the light): 3e-3; measured about 1e-3.
+    const TOLERANCE: f32 = 3e-3;
     for b in backends() {
         let (a, c) = (render_on(&bare, &b), render_on(&through, &b));
         assert_eq!(
@@ -287,14 +293,11 @@ fn ior_one_does_not_bend_rays() {
             "slab of ior 1 over a lit floor",
             b.label,
             1.0,
-            usize::from(worst > 1e-3),
+            usize::from(worst > TOLERANCE),
             32 * 32,
             &format!("largest relative pixel change {worst:e}"),
         );
-        // Each interface offsets the ray's origin by at most 256 ulps (3e-5 here) and ior 1
-        // bends nothing; the floor point moves by about that much, where the radiance
-        // changes by at most 3/d ≈ 6 per unit length (d ≥ 0.5 from the light): 1e-3.
-        assert!(worst <= 1e-3, "{}: {worst}", b.label);
+        assert!(worst <= TOLERANCE, "{}: {worst}", b.label);
     }
 }
 
@@ -513,7 +516,10 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
                 let Some(t) = refract(d, ng, eta) else {
                     return f64::NAN;
                 };
-                ray = whitted::Ray::new(whitted::shading::offset_ray_origin(p, -ng), t);
+                ray = whitted::Ray::new(
+                    whitted::shading::offset_ray_origin(p, -ng, triangle_scale_of(m, &h)),
+                    t,
+                );
             }
             let out = ray.dir.as_dvec3().normalize();
             out.angle_between(dir.as_dvec3().normalize()).to_degrees()

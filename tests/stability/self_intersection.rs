@@ -22,7 +22,7 @@ use crate::support::*;
 use glam::Vec3;
 use whitted::procedural::{grid, icosphere, SplitMix64, TriMesh};
 use whitted::scene::{Attenuation, Scene};
-use whitted::shading::{offset_ray_origin, reflect, refract};
+use whitted::shading::{offset_ray_origin, reflect, refract, triangle_scale};
 use whitted::Ray;
 
 use crate::common::{camera, geometry, material, point_light, scene};
@@ -37,13 +37,28 @@ enum Offset {
     Whitted,
     /// `p + 1e-4·n`: the fixed epsilon of a naive tracer.
     Fixed,
+    /// Wächter and Binder's offset as published: per coordinate, scaled by that coordinate
+    /// alone (what `offset_ray_origin` did before it got its magnitude floor).
+    PerCoordinate,
 }
 
 impl Offset {
-    fn apply(self, p: Vec3, n: Vec3) -> Vec3 {
+    fn apply(self, p: Vec3, n: Vec3, scale: f32) -> Vec3 {
         match self {
-            Offset::Whitted => offset_ray_origin(p, n),
+            Offset::Whitted => offset_ray_origin(p, n, scale),
             Offset::Fixed => p + 1e-4 * n,
+            Offset::PerCoordinate => {
+                let axis = |p: f32, n: f32| -> f32 {
+                    if p.abs() < 1.0 / 32.0 {
+                        return p + n / 65536.0;
+                    }
+                    let of = (256.0 * n) as i32;
+                    let bits = p.to_bits() as i32;
+                    let moved = if p < 0.0 { bits - of } else { bits + of };
+                    f32::from_bits(moved as u32)
+                };
+                Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+            }
         }
     }
 }
@@ -62,12 +77,15 @@ impl SelfHits {
     }
 }
 
-/// The two test meshes at scale `s`: a sphere of radius `s` centred at magnitude `s`, and a
-/// tilted flat grid of half-size `s` whose centre is at magnitude `s`. Both are convex (the
-/// grid trivially), which makes "self-hit" checkable without a reference: from a point on a
-/// face, a ray into the open half-space of that face cannot meet the mesh again, and a ray
-/// into the sphere must leave through another triangle.
-fn meshes(s: f32) -> [(&'static str, TriMesh, bool); 2] {
+/// The three test meshes at scale `s`: a sphere of radius `s` centred at magnitude `s`, a
+/// tilted flat grid of half-size `s` whose centre is at magnitude `s`, and a grid lying
+/// exactly in the coordinate plane x = 0 with y and z in [0.1 s, s] (like the Cornell box's
+/// wall at x = 0: a coordinate that is exactly zero while the others are large, where an
+/// offset scaled per coordinate is far below the next intersection test's rounding). All
+/// are convex (the grids trivially), which makes "self-hit" checkable without a reference:
+/// from a point on a face, a ray into the open half-space of that face cannot meet the mesh
+/// again, and a ray into the sphere must leave through another triangle.
+fn meshes(s: f32) -> [(&'static str, TriMesh, bool); 3] {
     let sphere = placed(
         &icosphere(3),
         glam::Quat::IDENTITY,
@@ -75,9 +93,15 @@ fn meshes(s: f32) -> [(&'static str, TriMesh, bool); 2] {
         Vec3::new(0.6, -0.4, 0.3) * s,
     );
     let plane = placed(&grid(16), tilt(), s, Vec3::new(0.3, 0.5, -0.2) * s);
+    let mut wall = grid(16);
+    for p in &mut wall.positions {
+        // grid(16) spans [-1, 1]² in z = 0; x stays exactly 0.
+        *p = Vec3::new(0.0, (0.55 + 0.45 * p.x) * s, (0.55 + 0.45 * p.y) * s);
+    }
     [
         ("icosphere(3)", sphere, true),
         ("tilted grid(16)", plane, false),
+        ("grid in plane x = 0", wall, false),
     ]
 }
 
@@ -119,6 +143,8 @@ fn count_self_hits(
         };
         c.points += 1;
         let p = hit_point(&m.positions, &m.triangles, &hit);
+        let tri = m.triangles[hit.prim_id as usize].map(|i| m.positions[i as usize]);
+        let scale = triangle_scale(tri[0], tri[1], tri[2]);
         let ng = facing_normal(&ray, &hit);
         let dir = ray.dir.normalize();
 
@@ -132,20 +158,23 @@ fn count_self_hits(
             }
         };
         let light = p + l * s * (0.1 + 1.9 * rng.next_f32());
-        let o = offset.apply(p, ng);
+        let o = offset.apply(p, ng, scale);
         if accel.occluded(&Ray::segment(o, light - o, 0.0, SHADOW_END)) {
             c.shadow += 1;
         }
 
         // Mirror reflection about the geometric normal: leaves into the half-space above.
         let r = reflect(dir, ng).normalize();
-        if accel.intersect(&Ray::new(offset.apply(p, ng), r)).is_some() {
+        if accel
+            .intersect(&Ray::new(offset.apply(p, ng, scale), r))
+            .is_some()
+        {
             c.reflection += 1;
         }
 
         // Refraction into the surface (from air into η = 1.5 never reflects totally).
         let tdir = refract(dir, ng, 1.0 / 1.5).expect("no TIR entering glass");
-        let h = accel.intersect(&Ray::new(offset.apply(p, -ng), tdir));
+        let h = accel.intersect(&Ray::new(offset.apply(p, -ng, scale), tdir));
         let self_hit = if closed {
             h.is_none_or(|h| h.prim_id == hit.prim_id)
         } else {
@@ -164,6 +193,7 @@ fn count_self_hits(
 fn spawned_rays_never_hit_the_surface_they_leave() {
     const POINTS: usize = 2000;
     let mut fixed_fails_large = Vec::new();
+    let mut wall_per_coordinate = Vec::new();
     for s in SCALES {
         for (name, m, closed) in meshes(s) {
             let g = [geometry(name, &m)];
@@ -173,6 +203,15 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
                     count_self_hits(accel.as_ref(), &m, closed, s, Offset::Whitted, POINTS, 7);
                 let naive =
                     count_self_hits(accel.as_ref(), &m, closed, s, Offset::Fixed, POINTS, 7);
+                let published = count_self_hits(
+                    accel.as_ref(),
+                    &m,
+                    closed,
+                    s,
+                    Offset::PerCoordinate,
+                    POINTS,
+                    7,
+                );
                 report(
                     "1 self-intersection",
                     name,
@@ -181,14 +220,15 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
                     ours.total(),
                     3 * ours.points,
                     &format!(
-                        "whitted shadow/refl/refr {}/{}/{}; fixed 1e-4: {}/{}/{} = {}",
+                        "whitted shadow/refl/refr {}/{}/{}; fixed 1e-4: {}/{}/{} = {}; per-coordinate (published Wächter–Binder): {}",
                         ours.shadow,
                         ours.reflection,
                         ours.refraction,
                         naive.shadow,
                         naive.reflection,
                         naive.refraction,
-                        naive.total()
+                        naive.total(),
+                        published.total()
                     ),
                 );
                 // Nearly every aimed ray hits (a few graze the silhouette and miss).
@@ -203,8 +243,13 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
                     "{name} at {s:e} on {}: spawned rays hit the surface they leave: {ours:?}",
                     b.label
                 );
-                if s >= 1e4 {
+                // (On the x = 0 grid, x + 1e-4 is exact: the fixed epsilon fails there only
+                // at 1e6, where y and z's rounding exceeds it.)
+                if s >= 1e4 && !name.contains("x = 0") {
                     fixed_fails_large.push((name, b.label, s, naive.total()));
+                }
+                if name.contains("x = 0") {
+                    wall_per_coordinate.push((b.label, s, published.total()));
                 }
             }
         }
@@ -216,6 +261,18 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
             fails > 0,
             "expected p + 1e-4·n to self-intersect on {name} at {s:e} ({label})"
         );
+    }
+    // The published per-coordinate offset fails on the coordinate plane in the watertight
+    // backends (brute force and obvhs's leaf test) once y and z are large: x = 0 gets 1/65536
+    // while the test's rounding is an ulp of y and z (from about 300 on; the Cornell box's
+    // wall at x = 0 reaches 559). Embree's own test happens not to report these hits.
+    for (label, s, fails) in wall_per_coordinate {
+        if label == "brute" && s >= 1e4 {
+            assert!(
+                fails > 0,
+                "expected the per-coordinate offset to self-intersect on the x = 0 grid at {s:e} ({label})"
+            );
+        }
     }
 }
 
