@@ -253,9 +253,13 @@ fn mirror_shows_the_plane_times_kr() {
             }
             let want = 0.7 * wall_radiance(q);
             let got = out.film.get(x, y);
-            // Two ray segments of f32 geometry: 1e-4 relative.
+            // Two ray segments of f32 geometry: 1e-4 relative; plus the reflected ray's
+            // origin offset, up to 256 ulps of the mirror's largest coordinate (10) above it
+            // (`offset_ray_origin`), which moves the wall point up by as much.
+            let lift = 10.0 * 256.0 * f32::EPSILON;
+            let moved = (0.7 * wall_radiance(q + Vec3::Z * lift) - want).abs();
             assert!(
-                (got - want).abs().max_element() <= 1e-4 * want.max_element(),
+                (got - want).abs().max_element() <= 1e-4 * want.max_element() + moved.max_element(),
                 "({x},{y}) {got} vs {want}"
             );
             checked += 1;
@@ -318,12 +322,20 @@ fn glass_slab_shifts_the_ray_as_snell_says() {
         (p - unrefracted).length() > 0.05,
         "the test needs a visible shift"
     );
-    let d = (light - p).length();
-    let want = 0.9 * 0.9 * 0.5 * 1.0 * (light.z / d) / (d * d);
+    let floor_radiance = |p: Vec3| {
+        let d = (light - p).length();
+        0.9 * 0.9 * 0.5 * 1.0 * (light.z / d) / (d * d)
+    };
+    let want = floor_radiance(p);
+    // f32 rounding: 1e-4 relative; plus the two spawned refraction rays' origin offsets, each
+    // up to 256 ulps of the slab's largest coordinate (10) along the normal, which move the
+    // floor point along the path by that times tan θ_t and tan θ_i.
+    let offset = 10.0 * 256.0 * f32::EPSILON;
+    let moved = (floor_radiance(p + along * (offset * (tan_t + tan_i))) - want).abs();
     let out = render_with(&s, BackendKind::Embree);
     let got = out.film.get(0, 0);
     assert!(
-        (got.x - want).abs() <= 1e-4 * want,
+        (got.x - want).abs() <= 1e-4 * want + moved,
         "{got} vs {want} (unshifted would give {})",
         {
             let d = (light - unrefracted).length();
