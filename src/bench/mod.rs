@@ -64,14 +64,6 @@ pub enum Config {
     },
 }
 
-fn quality_name(q: EmbreeQuality) -> &'static str {
-    match q {
-        EmbreeQuality::Low => "low",
-        EmbreeQuality::Medium => "medium",
-        EmbreeQuality::High => "high",
-    }
-}
-
 impl Config {
     /// The label used in tables, CSV and on the command line, e.g. `embree-medium-robust`,
     /// `raw-embree-medium`, `obvhs-cwbvh-fast`.
@@ -79,12 +71,12 @@ impl Config {
         match *self {
             Self::Embree { quality, robust } => format!(
                 "embree-{}{}",
-                quality_name(quality),
+                quality.name(),
                 if robust { "-robust" } else { "" }
             ),
             Self::RawEmbree { quality, robust } => format!(
                 "raw-embree-{}{}",
-                quality_name(quality),
+                quality.name(),
                 if robust { "-robust" } else { "" }
             ),
             Self::Obvhs { wide, preset } => format!(
@@ -111,11 +103,7 @@ impl Config {
         let mut v = Vec::new();
         for raw in [false, true] {
             for robust in [false, true] {
-                for quality in [
-                    EmbreeQuality::Low,
-                    EmbreeQuality::Medium,
-                    EmbreeQuality::High,
-                ] {
+                for quality in EmbreeQuality::ALL {
                     v.push(if raw {
                         Self::RawEmbree { quality, robust }
                     } else {
@@ -138,11 +126,7 @@ impl Config {
     pub fn default_set() -> Vec<Config> {
         let mut v = Vec::new();
         for robust in [false, true] {
-            for quality in [
-                EmbreeQuality::Low,
-                EmbreeQuality::Medium,
-                EmbreeQuality::High,
-            ] {
+            for quality in EmbreeQuality::ALL {
                 v.push(Self::Embree { quality, robust });
             }
         }
@@ -337,15 +321,26 @@ fn scaled_size(width: u32, height: u32, max_pixels: usize) -> (u32, u32) {
     )
 }
 
-/// `scene` with its image scaled down to at most `max_pixels`.
-fn scaled(scene: &Scene, max_pixels: usize) -> Scene {
-    let mut s = scene.clone();
+/// The render size of `scene`: its image scaled down to at most `max_pixels`, or its own
+/// size for 0.
+fn render_size(scene: &Scene, max_pixels: usize) -> (u32, u32) {
+    let c = &scene.camera;
     if max_pixels == 0 {
-        // 0: the scene's own resolution.
-        return s;
+        (c.width, c.height)
+    } else {
+        scaled_size(c.width, c.height, max_pixels)
     }
-    (s.camera.width, s.camera.height) = scaled_size(s.camera.width, s.camera.height, max_pixels);
-    s
+}
+
+/// `scene` with its image scaled down to at most `max_pixels`; borrowed unchanged for 0 (the
+/// scene's own resolution, the default), so that no mesh is copied.
+fn scaled(scene: &Scene, max_pixels: usize) -> std::borrow::Cow<'_, Scene> {
+    if max_pixels == 0 {
+        return std::borrow::Cow::Borrowed(scene);
+    }
+    let mut s = scene.clone();
+    (s.camera.width, s.camera.height) = render_size(scene, max_pixels);
+    std::borrow::Cow::Owned(s)
 }
 
 /// Generates the three ray sets of `scene`: camera rays through the pixel centres of the
@@ -380,14 +375,13 @@ pub fn make_rays(
     }
     let mut hits = vec![None; camera.len()];
     reference.intersect_batch(&camera, &mut hits, Coherence::Coherent);
+    let bounds = scene.bounds();
     let light = scene.lights.first().map(|l| l.position).unwrap_or_else(|| {
-        let (lo, hi) = scene.bounds().unwrap_or((Vec3::ZERO, Vec3::ONE));
+        let (lo, hi) = bounds.unwrap_or((Vec3::ZERO, Vec3::ONE));
         (lo + hi) * 0.5 + Vec3::Y * (hi - lo).length()
     });
     let mut rng = SplitMix64(seed);
-    let scene_scale = scene
-        .bounds()
-        .map_or(0.0, |(lo, hi)| lo.abs().max(hi.abs()).max_element());
+    let scene_scale = bounds.map_or(0.0, |(lo, hi)| lo.abs().max(hi.abs()).max_element());
     let (mut incoherent, mut shadow) = (Vec::new(), Vec::new());
     for (r, h) in camera.iter().zip(&hits) {
         let Some(h) = h else { continue };
@@ -560,6 +554,15 @@ impl Default for BenchOptions {
             seed: 7,
         }
     }
+}
+
+/// The CPU's model name from `/proc/cpuinfo`, where there is one.
+pub fn cpu_model() -> Option<String> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    info.lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split(':').nth(1))
+        .map(|s| s.trim().to_string())
 }
 
 /// The number of hardware threads.
@@ -749,7 +752,7 @@ fn build_target(config: Config, scene: &Scene, name: &str) -> Result<Target, Ben
     }
 }
 
-fn median(v: &[f64]) -> f64 {
+pub(crate) fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     match s.len() {
@@ -1150,8 +1153,8 @@ pub fn run_scene(
         triangles: scene.triangle_count(),
         ray_image: (set.width, set.height),
         render_image: {
-            let c = scaled(scene, opts.render_max_pixels).camera;
-            (c.width, c.height, scene.render.spp.max(1))
+            let (w, h) = render_size(scene, opts.render_max_pixels);
+            (w, h, scene.render.spp.max(1))
         },
         builds,
         throughput,
@@ -1252,15 +1255,7 @@ impl Environment {
     /// What can be read from the system here; `whitted`, `command` and `date` are left for
     /// the caller.
     pub fn detect() -> Self {
-        let cpu = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|s| {
-                s.lines()
-                    .find(|l| l.starts_with("model name"))
-                    .and_then(|l| l.split(':').nth(1))
-                    .map(|s| s.trim().to_string())
-            })
-            .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        let cpu = cpu_model().unwrap_or_else(|| std::env::consts::ARCH.to_string());
         let embree = crate::embree::Device::new()
             .map(|d| {
                 let i = d.info();

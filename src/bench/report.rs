@@ -65,17 +65,6 @@ fn range(v: &[f64]) -> Option<(f64, f64)> {
     ))
 }
 
-fn median_of(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
-}
-
 fn fmt_range(r: Option<(f64, f64)>, digits: usize, suffix: &str) -> String {
     match r {
         Some((a, b)) => format!("{a:.digits$}{suffix} to {b:.digits$}{suffix}"),
@@ -145,9 +134,9 @@ pub fn findings(r: &BenchReport) -> String {
          same rays, throughput ratio from paired passes; median over every scene, workload and \
          thread count, with the range of the per-case medians): batched (16-wide packets) {} \
          ({}); single-ray calls {} ({}). 1.000 means no overhead; 0.970 is the 3% target.",
-        fmt_opt((!wrapper.is_empty()).then(|| median_of(&wrapper)), 3),
+        fmt_opt((!wrapper.is_empty()).then(|| super::median(&wrapper)), 3),
         fmt_range(range(&wrapper), 3, ""),
-        fmt_opt((!wrapper_single.is_empty()).then(|| median_of(&wrapper_single)), 3),
+        fmt_opt((!wrapper_single.is_empty()).then(|| super::median(&wrapper_single)), 3),
         fmt_range(range(&wrapper_single), 3, "")
     );
     for (i, w) in Workload::ALL.iter().enumerate() {

@@ -97,14 +97,10 @@ pub struct Overrides {
 }
 
 fn parse_quality(s: &str) -> Result<EmbreeQuality, String> {
-    match s {
-        "low" => Ok(EmbreeQuality::Low),
-        "medium" => Ok(EmbreeQuality::Medium),
-        "high" => Ok(EmbreeQuality::High),
-        _ => Err(format!(
-            "unknown Embree build quality '{s}'; expected low, medium or high"
-        )),
-    }
+    EmbreeQuality::ALL
+        .into_iter()
+        .find(|q| q.name() == s)
+        .ok_or_else(|| format!("unknown Embree build quality '{s}'; expected low, medium or high"))
 }
 
 fn parse_area(s: &str) -> Result<whitted::scene::AreaLightMode, String> {

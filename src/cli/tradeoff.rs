@@ -72,18 +72,8 @@ const REFERENCE_SPP: u32 = 1024;
 const REFERENCE_AREA_SAMPLES: u32 = 16;
 
 fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines().find_map(|l| {
-                l.strip_prefix("model name")
-                    .map(|v| v.trim_start_matches([' ', '\t', ':']).to_string())
-            })
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let cpu = whitted::bench::cpu_model().unwrap_or_else(|| "unknown CPU".into());
+    let threads = whitted::bench::default_threads();
     format!("{cpu}, {threads} hardware threads")
 }
 

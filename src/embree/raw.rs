@@ -104,13 +104,6 @@ impl RawTally {
     }
 }
 
-fn flags(c: Coherence) -> sys::RTCRayQueryFlags {
-    match c {
-        Coherence::Coherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT,
-        Coherence::Incoherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
-    }
-}
-
 /// An Embree device and one committed scene, made and released with raw calls.
 pub struct RawScene {
     device: sys::RTCDevice,
@@ -152,11 +145,7 @@ impl RawScene {
         for m in meshes {
             validate_triangles(m.name, m.positions, m.triangles)?;
         }
-        let q = match quality {
-            super::BuildQuality::Low => sys::RTCBuildQuality::LOW,
-            super::BuildQuality::Medium => sys::RTCBuildQuality::MEDIUM,
-            super::BuildQuality::High => sys::RTCBuildQuality::HIGH,
-        };
+        let q = quality.raw();
         // SAFETY: a null config asks for the defaults.
         let device = unsafe { sys::rtcNewDevice(std::ptr::null()) };
         // Owned from here on, so that every early return releases what exists.
@@ -228,11 +217,11 @@ impl RawScene {
                 sys::rtcReleaseGeometry(g);
             }
         }
-        let scene_flags = if robust {
-            sys::RTCSceneFlags::ROBUST
-        } else {
-            sys::RTCSceneFlags::NONE
-        };
+        let scene_flags = super::SceneFlags {
+            robust,
+            compact: false,
+        }
+        .raw();
         // SAFETY: live scene with committed geometries, modified only here.
         unsafe {
             sys::rtcSetSceneFlags(me.scene, scene_flags);
@@ -275,7 +264,7 @@ impl RawScene {
     /// `rtcIntersect16` per 16 rays (input order) with the coherence hint as query flags
     /// (what the wrapper's batched `intersect_batch` does).
     pub fn intersect16(&self, rays: &RawRays, coherence: Coherence) -> RawTally {
-        let mut args = sys::intersect_arguments(flags(coherence));
+        let mut args = sys::intersect_arguments(super::scene::coherence_flags(coherence));
         let mut tally = RawTally::default();
         let mut rh = sys::RTCRayHit16::default();
         for (p, v) in rays.packets.iter().zip(&rays.valid) {
@@ -311,7 +300,7 @@ impl RawScene {
 
     /// `rtcOccluded16` per 16 rays with the coherence hint (the wrapper's `occluded_batch`).
     pub fn occluded16(&self, rays: &RawRays, coherence: Coherence) -> RawTally {
-        let mut args = sys::occluded_arguments(flags(coherence));
+        let mut args = sys::occluded_arguments(super::scene::coherence_flags(coherence));
         let mut tally = RawTally::default();
         for (p, v) in rays.packets.iter().zip(&rays.valid) {
             let mut ray = p.ray;

@@ -26,7 +26,19 @@ pub enum BuildQuality {
 }
 
 impl BuildQuality {
-    fn raw(self) -> sys::RTCBuildQuality {
+    /// Every quality, lowest first.
+    pub const ALL: [BuildQuality; 3] = [Self::Low, Self::Medium, Self::High];
+
+    /// The name used in scene files, on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Low => "low",
+            Self::Medium => "medium",
+            Self::High => "high",
+        }
+    }
+
+    pub(super) fn raw(self) -> sys::RTCBuildQuality {
         match self {
             Self::Low => sys::RTCBuildQuality::LOW,
             Self::Medium => sys::RTCBuildQuality::MEDIUM,
@@ -46,7 +58,7 @@ pub struct SceneFlags {
 }
 
 impl SceneFlags {
-    fn raw(self) -> sys::RTCSceneFlags {
+    pub(super) fn raw(self) -> sys::RTCSceneFlags {
         let mut f = sys::RTCSceneFlags::NONE;
         if self.robust {
             f |= sys::RTCSceneFlags::ROBUST;
@@ -83,7 +95,7 @@ impl PacketWidth {
     }
 }
 
-fn coherence_flags(c: Coherence) -> sys::RTCRayQueryFlags {
+pub(super) fn coherence_flags(c: Coherence) -> sys::RTCRayQueryFlags {
     match c {
         Coherence::Coherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT,
         Coherence::Incoherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,

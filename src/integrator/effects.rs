@@ -95,6 +95,15 @@ pub struct Effects {
     pub decisions: Vec<Decision>,
 }
 
+/// An effect switch of `[render.effects]`: `Err` with the reason when it is off.
+fn effect_switch(on: bool) -> Result<(), String> {
+    if on {
+        Ok(())
+    } else {
+        Err("switched off in [render.effects]".into())
+    }
+}
+
 impl Effects {
     /// Analyses `scene`: an effect is on when its switch is on and something in the scene can
     /// produce it.
@@ -112,25 +121,27 @@ impl Effects {
         let sw = &scene.render.effects;
         let mats = &scene.materials;
         let mut decisions = Vec::new();
-        let mut decide = |effect: Effect, switch: bool, possible: bool, why_not: String| -> bool {
-            let on = switch && (possible || !gate);
-            let reason = if !switch {
-                "switched off in [render.effects]".to_string()
-            } else if possible {
-                "needed".to_string()
-            } else if !gate {
-                format!("forced on (gating disabled), although {why_not}")
-            } else {
-                why_not
+        // `switch`: `Err(why)` when the scene switches the effect off, with the reason.
+        let mut decide =
+            |effect: Effect, switch: Result<(), String>, possible: bool, why_not: String| -> bool {
+                let on = switch.is_ok() && (possible || !gate);
+                let reason = if let Err(off) = switch {
+                    off
+                } else if possible {
+                    "needed".to_string()
+                } else if !gate {
+                    format!("forced on (gating disabled), although {why_not}")
+                } else {
+                    why_not
+                };
+                decisions.push(Decision { effect, on, reason });
+                on
             };
-            decisions.push(Decision { effect, on, reason });
-            on
-        };
 
         let nonzero = |v: glam::Vec3| v.max_element() > 0.0;
         let ambient = decide(
             Effect::Ambient,
-            sw.ambient,
+            effect_switch(sw.ambient),
             nonzero(scene.ambient) && mats.iter().any(|m| m.ka > 0.0 && nonzero(m.diffuse_color)),
             if nonzero(scene.ambient) {
                 "no material has k_a·O_d > 0".into()
@@ -140,19 +151,21 @@ impl Effects {
         );
         let emission = decide(
             Effect::Emission,
-            sw.emission,
+            effect_switch(sw.emission),
             mats.iter().any(|m| nonzero(m.emission)),
             "no material emits".into(),
         );
-        let emitters = scene.render.area_lights != crate::scene::AreaLightMode::Off
-            && scene
-                .meshes
-                .iter()
-                .any(|m| nonzero(mats[m.material as usize].emission));
+        // Off by the scene's choice of lighting, not by an effect switch.
+        let area_switch = if scene.render.area_lights == crate::scene::AreaLightMode::Off {
+            Err("render.area_lights = \"off\": emitters are seen but light nothing".to_string())
+        } else {
+            Ok(())
+        };
+        let emitters = scene.emitters_light();
         let lit = scene.lights.iter().any(|l| nonzero(l.intensity)) || emitters;
         let diffuse = decide(
             Effect::Diffuse,
-            sw.diffuse,
+            effect_switch(sw.diffuse),
             lit && mats.iter().any(|m| m.kd > 0.0 && nonzero(m.diffuse_color)),
             if lit {
                 "no material has k_d·O_d > 0".into()
@@ -162,7 +175,7 @@ impl Effects {
         );
         let specular = decide(
             Effect::Specular,
-            sw.specular,
+            effect_switch(sw.specular),
             lit && mats.iter().any(|m| m.ks > 0.0 && nonzero(m.specular_color)),
             if lit {
                 "no material has k_s·O_s > 0".into()
@@ -178,7 +191,7 @@ impl Effects {
             light_active.push(active || !gate);
             attenuation.push(decide(
                 Effect::Attenuation(i),
-                sw.attenuation,
+                effect_switch(sw.attenuation),
                 !l.attenuation.is_none() && active,
                 if !active {
                     format!("light '{}' contributes nothing", l.name)
@@ -188,15 +201,18 @@ impl Effects {
             ));
             shadows.push(decide(
                 Effect::Shadows(i),
-                sw.shadows && l.shadows,
+                if !l.shadows && sw.shadows {
+                    Err(format!("light '{}' has shadows = false", l.name))
+                } else {
+                    effect_switch(sw.shadows)
+                },
                 active,
                 format!("light '{}' contributes nothing", l.name),
             ));
         }
-        let area_mode_off = scene.render.area_lights == crate::scene::AreaLightMode::Off;
         let area_lights = decide(
             Effect::AreaLights,
-            !area_mode_off,
+            area_switch.clone(),
             emitters && (diffuse || specular),
             if !emitters {
                 "no mesh has an emissive material".into()
@@ -206,7 +222,7 @@ impl Effects {
         );
         let area_shadows = decide(
             Effect::AreaShadows,
-            sw.shadows && !area_mode_off,
+            area_switch.and(effect_switch(sw.shadows)),
             area_lights,
             "no area lights".into(),
         );
@@ -214,7 +230,7 @@ impl Effects {
         let depth = scene.render.max_depth > 0;
         let reflection = decide(
             Effect::Reflection,
-            sw.reflection,
+            effect_switch(sw.reflection),
             depth && mats.iter().any(|m| m.kr > 0.0),
             if depth {
                 "every k_r is zero".into()
@@ -224,7 +240,7 @@ impl Effects {
         );
         let refraction = decide(
             Effect::Refraction,
-            sw.refraction,
+            effect_switch(sw.refraction),
             depth && mats.iter().any(|m| m.kt > 0.0),
             if depth {
                 "every k_t is zero".into()
@@ -246,27 +262,6 @@ impl Effects {
                 "one sample per pixel".into()
             },
         });
-        for (i, l) in scene.lights.iter().enumerate() {
-            if sw.shadows && !l.shadows {
-                // Off by the light's own `shadows = false`, not by `[render.effects]`.
-                if let Some(d) = decisions
-                    .iter_mut()
-                    .find(|d| d.effect == Effect::Shadows(i))
-                {
-                    d.reason = format!("light '{}' has shadows = false", l.name);
-                }
-            }
-        }
-        if area_mode_off {
-            // Off by the scene's choice of lighting, not by an effect switch.
-            for d in decisions
-                .iter_mut()
-                .filter(|d| matches!(d.effect, Effect::AreaLights | Effect::AreaShadows))
-            {
-                d.reason =
-                    "render.area_lights = \"off\": emitters are seen but light nothing".into();
-            }
-        }
         let spp = if antialiasing {
             scene.render.spp.max(1)
         } else {

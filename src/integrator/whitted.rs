@@ -56,7 +56,7 @@ struct Path {
     key: u64,
 }
 
-/// Where a ray hit, as the direct-lighting code needs it (single precision; the double
+/// Where a ray hit, as the direct-lighting and reflection code need it (single precision; the double
 /// precision path recomputes what it needs from the mesh).
 struct Surface {
     p: Vec3,
@@ -90,6 +90,18 @@ enum Falloff<'a> {
     Lecture(&'a crate::scene::Attenuation),
     /// `1 / d²`: physical point lights and area-light samples.
     InverseSquare,
+}
+
+/// A point light as the direct-lighting loop uses it, with the effects plan's decisions for
+/// it made once per render instead of once per shading point.
+#[derive(Clone, Copy)]
+struct ActiveLight<'a> {
+    position: Vec3,
+    intensity: Vec3,
+    falloff: Falloff<'a>,
+    shadows: bool,
+    /// Index in `Scene::lights`, for the per-light ray counts.
+    index: u32,
 }
 
 /// Reusable per-thread buffers for tracing tiles.
@@ -141,6 +153,8 @@ pub struct TileIntegrator<'a> {
     strata: (u32, u32),
     /// Shading precision.
     precision: Precision,
+    /// The point lights the plan keeps (`Effects::light_active`), in scene order.
+    point_lights: Vec<ActiveLight<'a>>,
     /// Emissive meshes, when they light the scene.
     area_lights: Vec<AreaLight>,
     /// How they light it.
@@ -204,11 +218,22 @@ impl<'a> TileIntegrator<'a> {
     /// Prepares to trace `scene` with `accel` and the plan `effects`. `None` if the camera is
     /// degenerate (a validated scene never is).
     pub fn new(scene: &'a Scene, accel: &'a dyn Intersector, effects: &'a Effects) -> Option<Self> {
+        let frame = scene.camera.frame()?;
+        let area_samples = match scene.render.area_lights {
+            AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
+            _ => 1,
+        };
         Some(Self {
             scene,
             accel,
             effects,
-            frame: scene.camera.frame()?,
+            // Culling is part of the gating: the ungated plan traces every camera ray.
+            coverage: if effects.gated {
+                Coverage::build(scene, &frame)
+            } else {
+                None
+            },
+            frame,
             model: scene.render.model,
             terms: Terms {
                 diffuse: effects.diffuse,
@@ -219,26 +244,31 @@ impl<'a> TileIntegrator<'a> {
             seed: scene.render.seed,
             strata: strata(effects.spp),
             precision: scene.render.precision,
+            point_lights: scene
+                .lights
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| effects.light_active[i])
+                .map(|(i, l)| ActiveLight {
+                    position: l.position,
+                    intensity: l.intensity,
+                    falloff: if effects.attenuation[i] {
+                        Falloff::Lecture(&l.attenuation)
+                    } else {
+                        Falloff::None
+                    },
+                    shadows: effects.shadows[i],
+                    index: i as u32,
+                })
+                .collect(),
             area_lights: if effects.area_lights {
                 AreaLight::collect(scene)
             } else {
                 Vec::new()
             },
             area_mode: scene.render.area_lights,
-            area_samples: match scene.render.area_lights {
-                AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
-                _ => 1,
-            },
-            area_strata: strata(match scene.render.area_lights {
-                AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
-                _ => 1,
-            }),
-            // Culling is part of the gating: the ungated plan traces every camera ray.
-            coverage: if effects.gated {
-                Coverage::build(scene, &scene.camera.frame()?)
-            } else {
-                None
-            },
+            area_samples,
+            area_strata: strata(area_samples),
             aovs: false,
         })
     }
@@ -387,11 +417,17 @@ impl<'a> TileIntegrator<'a> {
             }
 
             if !s.shadow_rays.is_empty() {
-                s.occluded.clear();
-                s.occluded.resize(s.shadow_rays.len(), false);
+                // Every entry is overwritten by the batch call: grow the buffer, never clear it.
+                let m = s.shadow_rays.len();
+                if s.occluded.len() < m {
+                    s.occluded.resize(m, false);
+                }
                 let t0 = Instant::now();
-                self.accel
-                    .occluded_batch(&s.shadow_rays, &mut s.occluded, Coherence::Incoherent);
+                self.accel.occluded_batch(
+                    &s.shadow_rays,
+                    &mut s.occluded[..m],
+                    Coherence::Incoherent,
+                );
                 out.trace_time += t0.elapsed();
                 for (p, &blocked) in s.shadow_pending.iter().zip(&s.occluded) {
                     if p.light == AREA {
@@ -476,17 +512,17 @@ impl<'a> TileIntegrator<'a> {
             o.radiance[pixel] += c;
         }
 
+        let surface = Surface {
+            p,
+            ng,
+            ns,
+            v,
+            b: (b0, b1, b2),
+            tri: [i0, i1, i2],
+            mesh: hit.geom_id,
+            scale,
+        };
         if fx.diffuse || fx.specular {
-            let surface = Surface {
-                p,
-                ng,
-                ns,
-                v,
-                b: (b0, b1, b2),
-                tri: [i0, i1, i2],
-                mesh: hit.geom_id,
-                scale,
-            };
             match self.precision {
                 Precision::F32 => self.direct_single(&surface, m, path, depth, o),
                 Precision::F64 => self.direct_double(&surface, m, path, depth, o),
@@ -499,7 +535,7 @@ impl<'a> TileIntegrator<'a> {
         if fx.reflection && (m.kr > 0.0 || self.is_ungated()) {
             let wr = w * m.kr;
             if wr >= self.min_weight || self.is_ungated() {
-                self.push_reflection(p, scale, dir, ns, ng, Path { weight: wr, ..path }, o);
+                self.push_reflection(&surface, dir, Path { weight: wr, ..path }, o);
             } else {
                 o.counts.cut_off += 1;
             }
@@ -527,7 +563,7 @@ impl<'a> TileIntegrator<'a> {
                     None => {
                         // Total internal reflection: the transmitted energy is reflected.
                         o.counts.total_internal_reflections += 1;
-                        self.push_reflection(p, scale, dir, ns, ng, Path { weight: wt, ..path }, o);
+                        self.push_reflection(&surface, dir, Path { weight: wt, ..path }, o);
                     }
                 }
             } else {
@@ -536,26 +572,19 @@ impl<'a> TileIntegrator<'a> {
         }
     }
 
-    /// Queues the mirror ray of `dir` at `p` for the next wave, carrying `path`'s weight.
+    /// Queues the mirror ray of `dir` at the surface point for the next wave, carrying `path`'s
+    /// weight.
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn push_reflection(
-        &self,
-        p: Vec3,
-        scale: f32,
-        dir: Vec3,
-        ns: Vec3,
-        ng: Vec3,
-        path: Path,
-        o: &mut ShadeOut<'_>,
-    ) {
-        let mut r = reflect(dir, ns);
-        if r.dot(ng) <= 0.0 {
+    fn push_reflection(&self, s: &Surface, dir: Vec3, path: Path, o: &mut ShadeOut<'_>) {
+        let mut r = reflect(dir, s.ns);
+        if r.dot(s.ng) <= 0.0 {
             // The shading normal would send the ray into the surface.
-            r = reflect(dir, ng);
+            r = reflect(dir, s.ng);
         }
-        o.next_rays
-            .push(Ray::new(offset_ray_origin(p, ng, scale), r.normalize()));
+        o.next_rays.push(Ray::new(
+            offset_ray_origin(s.p, s.ng, s.scale),
+            r.normalize(),
+        ));
         o.next_paths.push(Path {
             key: hash(path.key ^ 0x7265_666c),
             ..path
@@ -579,12 +608,12 @@ macro_rules! direct_lighting {
             use $terms as phong;
             let up = $up;
             let fx = self.effects;
-            let mesh = &self.scene.meshes[s.mesh as usize];
             // In double precision the hit point and normals are rebuilt from the mesh; in
             // single precision `up` is the identity and this is what the caller computed.
             let (p, ng, ns, v) = if std::mem::size_of::<$F>() == 4 {
                 (up(s.p), up(s.ng), up(s.ns), up(s.v))
             } else {
+                let mesh = &self.scene.meshes[s.mesh as usize];
                 let [a, b, c] = s.tri.map(|i| up(mesh.positions[i as usize]));
                 let (b0, b1, b2) = (s.b.0 as $F, s.b.1 as $F, s.b.2 as $F);
                 let p = a * b0 + b * b1 + c * b2;
@@ -669,21 +698,13 @@ macro_rules! direct_lighting {
                 }
             };
 
-            for (li, light) in self.scene.lights.iter().enumerate() {
-                if !fx.light_active[li] {
-                    continue;
-                }
-                let falloff = if fx.attenuation[li] {
-                    Falloff::Lecture(&light.attenuation)
-                } else {
-                    Falloff::None
-                };
+            for l in &self.point_lights {
                 light_at(
-                    up(light.position),
-                    up(light.intensity),
-                    falloff,
-                    fx.shadows[li],
-                    li as u32,
+                    up(l.position),
+                    up(l.intensity),
+                    l.falloff,
+                    l.shadows,
+                    l.index,
                     o,
                 );
             }

@@ -440,15 +440,16 @@ impl Disk {
 impl Files for Disk {
     fn read(&self, path: &Path) -> std::io::Result<String> {
         self.check_size(path)?;
-        // Streamed first, so that a file of one enormous line is refused without reading it.
+        // Read as a stream that checks line lengths as it goes, so that a file of one enormous
+        // line is refused without being read whole, and every other file is read once.
         let file = std::io::BufReader::new(std::fs::File::open(path)?);
-        if let Some(line) = obj::first_long_line(file)? {
+        let mut bytes = Vec::new();
+        if let Some(line) = obj::first_long_line_keeping(file, Some(&mut bytes))? {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
                 obj::long_line_message(line),
             ));
         }
-        let bytes = std::fs::read(path)?;
         Ok(String::from_utf8(bytes)
             .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
     }
@@ -910,12 +911,7 @@ pub(crate) fn load_with(
             "{label}: the scene has no meshes; add [[meshes]] entries with OBJ files"
         ));
     }
-    let emitters_light = scene.render.area_lights != AreaLightMode::Off
-        && scene
-            .meshes
-            .iter()
-            .any(|m| scene.materials[m.material as usize].emission.max_element() > 0.0);
-    if scene.lights.is_empty() && !emitters_light {
+    if scene.lights.is_empty() && !scene.emitters_light() {
         warnings.push(format!(
             "{label}: the scene has no [[lights]] (and no emissive mesh with render.area_lights on); only ambient light and emission will show"
         ));

@@ -382,6 +382,16 @@ impl Scene {
             .collect()
     }
 
+    /// Whether emissive meshes light the scene: `render.area_lights` is not `"off"` and some
+    /// mesh has a material with non-zero emission.
+    pub fn emitters_light(&self) -> bool {
+        self.render.area_lights != AreaLightMode::Off
+            && self
+                .meshes
+                .iter()
+                .any(|m| self.materials[m.material as usize].emission.max_element() > 0.0)
+    }
+
     /// Triangles over all meshes.
     pub fn triangle_count(&self) -> usize {
         self.meshes.iter().map(|m| m.triangles.len()).sum()

@@ -57,7 +57,17 @@ pub(crate) const MAX_LINE_BYTES: usize = 1 << 20;
 /// The 1-based number of the first line longer than [`MAX_LINE_BYTES`], if any. Reads as a
 /// stream and stops one byte past the limit, so a gigantic line is never read whole (nor, with
 /// a `BufReader`, held in memory beyond one buffer).
-pub(crate) fn first_long_line(mut reader: impl BufRead) -> std::io::Result<Option<usize>> {
+pub(crate) fn first_long_line(reader: impl BufRead) -> std::io::Result<Option<usize>> {
+    first_long_line_keeping(reader, None)
+}
+
+/// [`first_long_line`], also appending every byte it reads to `keep`: one pass over a file
+/// both checks its lines and reads it (`Disk::read`). On a long line `keep` holds what came
+/// before it plus at most one line's limit.
+pub(crate) fn first_long_line_keeping(
+    mut reader: impl BufRead,
+    mut keep: Option<&mut Vec<u8>>,
+) -> std::io::Result<Option<usize>> {
     let (mut line, mut len) = (1usize, 0usize);
     loop {
         let buf = match reader.fill_buf() {
@@ -73,6 +83,9 @@ pub(crate) fn first_long_line(mut reader: impl BufRead) -> std::io::Result<Optio
         let look = &buf[..buf.len().min(room)];
         match look.iter().position(|&b| b == b'\n') {
             Some(i) => {
+                if let Some(k) = keep.as_deref_mut() {
+                    k.extend_from_slice(&look[..=i]);
+                }
                 reader.consume(i + 1);
                 line += 1;
                 len = 0;
@@ -83,6 +96,9 @@ pub(crate) fn first_long_line(mut reader: impl BufRead) -> std::io::Result<Optio
                     return Ok(Some(line));
                 }
                 let n = look.len();
+                if let Some(k) = keep.as_deref_mut() {
+                    k.extend_from_slice(look);
+                }
                 reader.consume(n);
             }
         }

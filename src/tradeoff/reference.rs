@@ -273,8 +273,9 @@ pub fn load_or_render(
     // The halves differ only in their seeds: one acceleration structure serves both.
     let first = plan.half_settings(scene, 0);
     let accel = accel::build(first.backend, &first.backend_options, &scene.geometries())?;
+    // One copy of the scene, its settings swapped per half.
+    let mut s = scene.clone();
     for k in 0..2 {
-        let mut s = scene.clone();
         s.render = plan.half_settings(scene, k);
         let out = render(
             &s,

@@ -222,12 +222,8 @@ pub fn plan(
             s.backend_options.embree_robust = robust;
         });
     }
-    for (q, name) in [
-        (EmbreeQuality::Low, "low"),
-        (EmbreeQuality::Medium, "medium"),
-        (EmbreeQuality::High, "high"),
-    ] {
-        push("quality", name.into(), &|s| {
+    for q in EmbreeQuality::ALL {
+        push("quality", q.name().into(), &|s| {
             s.backend = BackendKind::Embree;
             s.backend_options.embree_quality = q;
         });
@@ -282,11 +278,7 @@ pub fn run(
     scene.camera.width = opts.width;
     scene.camera.height = opts.height;
     scene.validate()?;
-    let has_area_lights = scene.render.area_lights != AreaLightMode::Off
-        && scene
-            .meshes
-            .iter()
-            .any(|m| scene.materials[m.material as usize].emission.max_element() > 0.0);
+    let has_area_lights = scene.emitters_light();
 
     let has_mirrors = scene.materials.iter().any(|m| m.kr > 0.0 || m.kt > 0.0);
 
@@ -332,20 +324,21 @@ pub fn run(
         threads: opts.threads,
         ..Default::default()
     };
+    // Each setting swaps its render settings into the one scene (no copy of the meshes).
+    let base = scene.render.clone();
     for run in 0..opts.runs.max(1) {
         for p in points.iter_mut() {
-            let mut s = scene.clone();
-            s.render = p.settings.clone();
+            scene.render = p.settings.clone();
             let (_, accel, build_time) = builds
                 .iter()
-                .find(|(k, _, _)| *k == (s.render.backend, s.render.backend_options))
+                .find(|(k, _, _)| *k == (p.settings.backend, p.settings.backend_options))
                 .expect("built above");
-            let out = render(&s, accel.as_ref(), &render_opts)?;
+            let out = render(&scene, accel.as_ref(), &render_opts)?;
             p.times.push(out.render_time.as_secs_f64());
             if run == 0 {
                 p.build_time = *build_time;
                 p.rays = out.counts.total();
-                p.error = compare(&out.film, &reference.film, scene.render.exposure, true);
+                p.error = compare(&out.film, &reference.film, base.exposure, true);
                 if SHOWN.contains(&p.label().as_str()) {
                     films.push((p.label(), out.film));
                 }
@@ -360,7 +353,7 @@ pub fn run(
     }
     Ok(SweepResult {
         reference,
-        base: scene.render.clone(),
+        base,
         points,
         films,
         has_area_lights,

@@ -185,12 +185,7 @@ fn total_internal_reflection_at_and_beyond_the_critical_angle() {
                 vec![mesh("cube", &cube, 0)],
             );
             sc.render.max_depth = 1;
-            let out = whitted::render::render(
-                &sc,
-                b.build(&sc.geometries()).as_ref(),
-                &Default::default(),
-            )
-            .unwrap();
+            let out = render_on(&sc, &b);
             assert_energy(&out, b.label);
             let d = pixel_rays(&sc)[0].dir.normalize();
             let s = 1.5 * (d.x as f64).hypot(d.y as f64);
@@ -327,12 +322,7 @@ fn ior_below_one_reflects_totally_on_entry() {
                 vec![mesh("bubble", &cube, 0)],
             );
             sc.render.max_depth = 1;
-            let out = whitted::render::render(
-                &sc,
-                b.build(&sc.geometries()).as_ref(),
-                &Default::default(),
-            )
-            .unwrap();
+            let out = render_on(&sc, &b);
             assert_energy(&out, b.label);
             assert_eq!(
                 out.counts.total_internal_reflections,
