@@ -148,6 +148,16 @@ pub struct SceneBuilder {
     _not_sync: PhantomData<Cell<()>>,
 }
 
+/// The error for a constructor that returned null without reporting an error through the
+/// device's callback: never go on with a null handle.
+fn null_handle(call: &'static str) -> super::Error {
+    super::Error::Embree {
+        call,
+        code: super::ErrorCode::Unknown,
+        message: "returned a null handle without reporting an error".into(),
+    }
+}
+
 impl SceneBuilder {
     /// A new, empty scene on `device`.
     pub fn new(device: &Device) -> Result<Self> {
@@ -156,6 +166,7 @@ impl SceneBuilder {
         let raw = unsafe { sys::rtcNewScene(device.raw()) };
         if raw.is_null() {
             device.check("rtcNewScene")?;
+            return Err(null_handle("rtcNewScene"));
         }
         let scene = SceneHandle(raw);
         device.check("rtcNewScene")?;
@@ -197,6 +208,7 @@ impl SceneBuilder {
         let raw = unsafe { sys::rtcNewGeometry(dev.raw(), sys::RTCGeometryType::TRIANGLE) };
         if raw.is_null() {
             dev.check("rtcNewGeometry")?;
+            return Err(null_handle("rtcNewGeometry"));
         }
         let geometry = GeometryHandle(raw);
         dev.check("rtcNewGeometry")?;
