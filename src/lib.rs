@@ -5,16 +5,16 @@
 #![warn(missing_docs)]
 
 pub mod accel;
-pub mod bench;
 pub mod embree;
 pub mod film;
 pub mod integrator;
 pub mod mesh;
-pub mod procedural;
+mod names;
 pub mod ray;
 pub mod render;
+mod rng;
 pub mod scene;
 pub mod shading;
-pub mod tradeoff;
 
+pub use names::UnknownName;
 pub use ray::{Coherence, Hit, Ray};

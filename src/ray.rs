@@ -43,6 +43,19 @@ impl Ray {
         }
     }
 
+    /// Where every shadow ray of the crate stops, as a fraction of the way to its target:
+    /// 2^-20 short (about 8 ulps of 1), so that a light sitting on a surface, or a sample point
+    /// on an emitter, is not shadowed by that surface.
+    pub const SHADOW_END: f32 = 1.0 - 1.0 / (1 << 20) as f32;
+
+    /// The shadow ray from `origin` toward `target`: `dir = target − origin` (so `t = 1` is
+    /// the target) over `[0, SHADOW_END]`. Occlusion queries on it ask whether anything lies
+    /// between the two points.
+    #[inline]
+    pub fn shadow_to(origin: Vec3, target: Vec3) -> Self {
+        Self::segment(origin, target - origin, 0.0, Self::SHADOW_END)
+    }
+
     /// The point at distance `t`.
     #[inline]
     pub fn at(&self, t: f32) -> Vec3 {

@@ -9,8 +9,8 @@ mod common;
 use common::*;
 use glam::Vec3;
 use rayon::prelude::*;
-use whitted::accel::{self, BackendKind, BackendOptions, Geometry, Intersector};
-use whitted::procedural::{fan, grid, icosphere, scattered_spheres, TriMesh};
+use whitted::accel::{self, Backend, Geometry, Intersector};
+use whitted::mesh::procedural::{fan, grid, icosphere, scattered_spheres, TriMesh};
 use whitted::{Hit, Ray};
 
 #[derive(Default, Debug)]
@@ -123,7 +123,7 @@ fn check_mesh(label: &str, m: &TriMesh, n: usize) -> Vec<(String, &'static str, 
     let g = [geometry(label, m)];
     let (lo, hi) = bounds(m);
     let scale = lo.abs().max(hi.abs()).max_element();
-    let brute = accel::build(BackendKind::Brute, &BackendOptions::default(), &g).unwrap();
+    let brute = accel::build(Backend::BRUTE, &g).unwrap();
     let side = (n as f32).sqrt() as u32;
     let sets = [
         (
@@ -267,7 +267,7 @@ fn occlusion_agrees_with_closest_hit() {
     let g = [geometry("spheres", &m)];
     let (lo, hi) = bounds(&m);
     let mut all = fast_backends(&g);
-    all.push(accel::build(BackendKind::Brute, &BackendOptions::default(), &g).unwrap());
+    all.push(accel::build(Backend::BRUTE, &g).unwrap());
     let mut rays = random_rays(lo, hi, 1500, 21);
     rays.extend(vertex_edge_rays(&m, 1500, 22));
     for b in &all {

@@ -39,10 +39,10 @@ fn a_user_backend_renders_the_same_image_as_embree() {
 
 #[test]
 fn a_user_backend_agrees_with_brute_force() {
-    let m = whitted::procedural::scattered_spheres(30, 2, 8);
+    let m = whitted::mesh::procedural::scattered_spheres(30, 2, 8);
     let g = [geometry("spheres", &m)];
     let bvh = MedianBvh::build(&g);
-    let brute = whitted::accel::build(BackendKind::Brute, &Default::default(), &g).unwrap();
+    let brute = whitted::accel::build(whitted::accel::Backend::BRUTE, &g).unwrap();
     for r in random_rays(Vec3::splat(-1.2), Vec3::splat(1.2), 3000, 3) {
         assert_eq!(bvh.intersect(&r), brute.intersect(&r), "{r:?}");
         assert_eq!(bvh.occluded(&r), brute.occluded(&r));

@@ -7,8 +7,8 @@ use whitted::embree::{
     BuildQuality, Coherence, CommittedScene, Device, Error, ErrorCode, PacketWidth, SceneBuilder,
     SceneFlags,
 };
+use whitted::mesh::procedural::{icosphere, SplitMix64};
 use whitted::mesh::MeshError;
-use whitted::procedural::{icosphere, SplitMix64};
 use whitted::{Hit, Ray};
 
 /// A right triangle 4 × 23 in the z = 0 plane, wound counter-clockwise seen from +z.

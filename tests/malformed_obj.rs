@@ -105,7 +105,7 @@ fn nan_and_inf_coordinates_name_the_line() {
 
 #[test]
 fn binary_garbage_never_panics() {
-    let mut rng = whitted::procedural::SplitMix64(99);
+    let mut rng = whitted::mesh::procedural::SplitMix64(99);
     for n in [1usize, 7, 100, 4096, 65536] {
         for _ in 0..5 {
             let bytes: Vec<u8> = (0..n).map(|_| rng.next_u64() as u8).collect();

@@ -12,8 +12,8 @@ use obvhs::ray::{Ray as ORay, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use std::time::Duration;
-use whitted::accel::{self, BackendKind, BackendOptions, Intersector};
-use whitted::procedural::{scattered_spheres, TriMesh};
+use whitted::accel::{self, Backend, BackendKind, Intersector};
+use whitted::mesh::procedural::{scattered_spheres, TriMesh};
 use whitted::Ray;
 
 fn tri(a: Vec3, b: Vec3, c: Vec3) -> Triangle {
@@ -40,10 +40,9 @@ fn obvhs_triangles(m: &TriMesh) -> Vec<Triangle> {
 
 fn both(m: &TriMesh) -> [Box<dyn Intersector>; 2] {
     let g = [geometry("m", m)];
-    let o = BackendOptions::default();
     [
-        accel::build(BackendKind::ObvhsBvh2, &o, &g).unwrap(),
-        accel::build(BackendKind::ObvhsCwbvh, &o, &g).unwrap(),
+        accel::build(Backend::new(BackendKind::ObvhsBvh2), &g).unwrap(),
+        accel::build(Backend::new(BackendKind::ObvhsCwbvh), &g).unwrap(),
     ]
 }
 
@@ -96,12 +95,7 @@ fn cwbvh_keeps_hits_closer_than_1e_4() {
     );
     // Rays that start 5e-5 in front of a triangle's centroid, pointing at it.
     let [_, cw] = both(&m);
-    let brute = accel::build(
-        BackendKind::Brute,
-        &BackendOptions::default(),
-        &[geometry("m", &m)],
-    )
-    .unwrap();
+    let brute = accel::build(Backend::BRUTE, &[geometry("m", &m)]).unwrap();
     let (mut naive_lost, mut ours_lost) = (0, 0);
     for t in &tris {
         let centre = (t.v0 + t.v1 + t.v2) / 3.0;
@@ -181,7 +175,7 @@ fn slot_ids_are_mapped_to_triangles() {
         &mut Duration::default(),
     );
     let g = [geometry("m", &m)];
-    let brute = accel::build(BackendKind::Brute, &BackendOptions::default(), &g).unwrap();
+    let brute = accel::build(Backend::BRUTE, &g).unwrap();
     let rays = common::random_rays(Vec3::splat(-1.2), Vec3::splat(1.2), 2000, 5);
     let mut naive_wrong = 0;
     let ours = both(&m);

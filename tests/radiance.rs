@@ -353,7 +353,7 @@ fn total_internal_reflection_beyond_the_critical_angle() {
     let mut glass = material("glass");
     glass.kt = 1.0;
     glass.ior = 1.5;
-    let cube = whitted::procedural::cuboid(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let cube = whitted::mesh::procedural::cuboid(Vec3::splat(-1.0), Vec3::splat(1.0));
     for (angle, tir) in [(30.0f32, false), (41.0, false), (42.5, true), (60.0, true)] {
         // From inside towards the top face (z = 1) at `angle` from its normal.
         let dir = Vec3::new(angle.to_radians().sin(), 0.0, angle.to_radians().cos());

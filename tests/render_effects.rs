@@ -9,7 +9,7 @@ use whitted::render::{render, RenderOptions};
 use whitted::scene::{Attenuation, Mesh, Scene};
 
 fn sphere(name: &str, level: u32, r: f32, c: Vec3, material: u32, smooth: bool) -> Mesh {
-    let m = whitted::procedural::icosphere(level);
+    let m = whitted::mesh::procedural::icosphere(level);
     Mesh {
         name: name.into(),
         normals: smooth.then(|| m.positions.clone()),
@@ -64,12 +64,7 @@ fn diffuse_scene() -> Scene {
 }
 
 fn run(s: &Scene, opts: &RenderOptions<'_>) -> whitted::render::RenderOutput {
-    let a = accel::build(
-        BackendKind::Embree,
-        &s.render.backend_options,
-        &s.geometries(),
-    )
-    .unwrap();
+    let a = accel::build(s.render.backend, &s.geometries()).unwrap();
     render(s, a.as_ref(), opts).unwrap()
 }
 

@@ -5,7 +5,7 @@ mod scene_support;
 
 use scene_support::{fixture, HEAD};
 use std::path::Path;
-use whitted::procedural::SplitMix64;
+use whitted::mesh::procedural::SplitMix64;
 use whitted::scene;
 
 /// Loads and, on success, validates again (a loaded scene must always be valid).

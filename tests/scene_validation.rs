@@ -430,26 +430,27 @@ fn exposure_and_min_weight() {
 
 #[test]
 fn every_render_key_is_read() {
-    let s = load(&render(
+    let loaded = load(&render(
         "spp = 9\nmax_depth = 2\nshading = \"blinn\"\nbackend = \"obvhs-cwbvh\"\n\
          embree_quality = \"high\"\nembree_robust = true\nobvhs_preset = \"very-slow\"\n\
          seed = 7\nexposure = -1\nmin_weight = 0.01\n\
          [render.effects]\nshadows = false\nrefraction = false\n",
     ))
-    .unwrap()
-    .scene;
-    let r = &s.render;
+    .unwrap();
+    let r = &loaded.scene.render;
     assert_eq!((r.spp, r.max_depth, r.seed), (9, 2, 7));
     assert_eq!(r.model, whitted::scene::ShadingModel::Blinn);
-    assert_eq!(r.backend, whitted::accel::BackendKind::ObvhsCwbvh);
+    // Every backend option is kept, also those the chosen backend does not read.
     assert_eq!(
-        r.backend_options.embree_quality,
-        whitted::accel::EmbreeQuality::High
-    );
-    assert!(r.backend_options.embree_robust);
-    assert_eq!(
-        r.backend_options.obvhs_preset,
-        whitted::accel::ObvhsPreset::VerySlow
+        r.backend,
+        whitted::accel::Backend {
+            kind: whitted::accel::BackendKind::ObvhsCwbvh,
+            embree: whitted::accel::EmbreeOptions {
+                quality: whitted::accel::EmbreeQuality::High,
+                robust: true,
+            },
+            obvhs_preset: whitted::accel::ObvhsPreset::VerySlow,
+        }
     );
     assert_eq!((r.exposure, r.min_weight), (-1.0, 0.01));
     assert!(!r.effects.shadows && !r.effects.refraction && r.effects.reflection);

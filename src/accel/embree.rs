@@ -1,7 +1,7 @@
 //! The Embree backend: one Embree geometry per mesh in a committed scene, queried through the
 //! safe wrapper, with batches going through Embree's widest native packets.
 
-use super::{AccelError, BackendOptions, BuildStats, Coherence, Geometry, Hit, Intersector, Ray};
+use super::{AccelError, BuildStats, Coherence, EmbreeOptions, Geometry, Hit, Intersector, Ray};
 use crate::embree::{CommittedScene, Device, SceneBuilder, SceneFlags};
 
 /// An Embree scene behind the [`Intersector`] trait.
@@ -12,27 +12,26 @@ pub struct EmbreeBackend {
 
 impl EmbreeBackend {
     /// Builds a scene on a new device with the given quality and robust flag.
-    pub fn build(options: &BackendOptions, meshes: &[Geometry<'_>]) -> Result<Self, AccelError> {
+    pub fn build(options: EmbreeOptions, meshes: &[Geometry<'_>]) -> Result<Self, AccelError> {
         Self::build_on(&Device::new()?, options, meshes)
     }
 
     /// Builds a scene on an existing device.
     pub fn build_on(
         device: &Device,
-        options: &BackendOptions,
+        options: EmbreeOptions,
         meshes: &[Geometry<'_>],
     ) -> Result<Self, AccelError> {
         let mut b = SceneBuilder::new(device)?;
         for m in meshes {
             b.attach_triangle_mesh(m.name, m.positions, m.triangles)?;
         }
-        b.set_build_quality(options.embree_quality)
-            .set_flags(SceneFlags {
-                robust: options.embree_robust,
-                compact: false,
-            });
+        b.set_build_quality(options.quality).set_flags(SceneFlags {
+            robust: options.robust,
+            compact: false,
+        });
         let scene = b.commit()?;
-        let name = if options.embree_robust {
+        let name = if options.robust {
             "embree-robust".into()
         } else {
             "embree".into()

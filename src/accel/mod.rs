@@ -6,25 +6,17 @@
 //! test against every triangle: slow, and the ground truth for tests). [`build`] makes any of
 //! them from a list of meshes; library users can implement [`Intersector`] for their own.
 
+mod backend;
 pub mod brute;
 pub mod embree;
 pub mod obvhs;
 pub mod watertight;
 
+pub use crate::mesh::Geometry;
 pub use crate::ray::{Coherence, Hit, Ray};
+pub use backend::{Backend, BackendKind, EmbreeOptions, EmbreeQuality, ObvhsPreset};
 use glam::Vec3;
 use std::time::Duration;
-
-/// One triangle mesh as a backend sees it: positions and triangles, nothing about materials.
-#[derive(Clone, Copy, Debug)]
-pub struct Geometry<'a> {
-    /// Shown in errors.
-    pub name: &'a str,
-    /// Vertex positions.
-    pub positions: &'a [Vec3],
-    /// Triangles as vertex indices. Hits report `prim_id` as an index into this slice.
-    pub triangles: &'a [[u32; 3]],
-}
 
 /// Every triangle of a list of meshes that has area, as vertex triples with their
 /// `(geometry id, primitive id)`: what a backend that keeps its own copy of the geometry
@@ -120,152 +112,52 @@ pub trait Intersector: Send + Sync {
     }
 }
 
-/// Which backend to build.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum BackendKind {
-    /// Intel Embree 4 through the safe wrapper.
-    #[default]
-    Embree,
-    /// obvhs's binary BVH.
-    ObvhsBvh2,
-    /// obvhs's compressed wide BVH (8-wide).
-    ObvhsCwbvh,
-    /// Every triangle against every ray: the reference.
-    Brute,
-}
-
-impl BackendKind {
-    /// All backends, in the order reports list them.
-    pub const ALL: [BackendKind; 4] =
-        [Self::Embree, Self::ObvhsBvh2, Self::ObvhsCwbvh, Self::Brute];
-
-    /// The name used on the command line and in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Embree => "embree",
-            Self::ObvhsBvh2 => "obvhs-bvh2",
-            Self::ObvhsCwbvh => "obvhs-cwbvh",
-            Self::Brute => "brute",
-        }
-    }
-}
-
-impl std::fmt::Display for BackendKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for BackendKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
-                format!(
-                    "unknown backend '{s}'; expected one of: {}",
-                    names.join(", ")
-                )
-            })
-    }
-}
-
-/// obvhs build presets (`BvhBuildParams::*_build`).
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum ObvhsPreset {
-    /// `fastest_build`
-    Fastest,
-    /// `very_fast_build`
-    VeryFast,
-    /// `fast_build`
-    Fast,
-    /// `medium_build`
-    #[default]
-    Medium,
-    /// `slow_build`
-    Slow,
-    /// `very_slow_build`
-    VerySlow,
-}
-
-impl ObvhsPreset {
-    /// All presets, fastest build first.
-    pub const ALL: [ObvhsPreset; 6] = [
-        Self::Fastest,
-        Self::VeryFast,
-        Self::Fast,
-        Self::Medium,
-        Self::Slow,
-        Self::VerySlow,
-    ];
-
-    /// The name used on the command line and in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Fastest => "fastest",
-            Self::VeryFast => "very-fast",
-            Self::Fast => "fast",
-            Self::Medium => "medium",
-            Self::Slow => "slow",
-            Self::VerySlow => "very-slow",
-        }
-    }
-}
-
-/// Embree's build quality, re-exported for scene files and the command line.
-pub use crate::embree::BuildQuality as EmbreeQuality;
-
-/// Options that tune a backend's build; each backend reads its own.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct BackendOptions {
-    /// Embree: BVH build quality.
-    pub embree_quality: EmbreeQuality,
-    /// Embree: `RTC_SCENE_FLAG_ROBUST`.
-    pub embree_robust: bool,
-    /// obvhs: build preset.
-    pub obvhs_preset: ObvhsPreset,
-}
-
 /// Errors from building an acceleration structure.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum AccelError {
-    /// A mesh failed validation.
+    /// A mesh failed validation (for every backend, Embree included); nothing was built.
     #[error(transparent)]
     Mesh(#[from] crate::mesh::MeshError),
-    /// Embree failed.
+    /// Embree failed (never with a mesh error: those arrive as [`AccelError::Mesh`]).
     #[error(transparent)]
-    Embree(#[from] crate::embree::Error),
+    Embree(crate::embree::Error),
     /// There is nothing to build.
     #[error("the scene has no triangles to build an acceleration structure over")]
     NoGeometry,
 }
 
+impl From<crate::embree::Error> for AccelError {
+    fn from(e: crate::embree::Error) -> Self {
+        match e {
+            crate::embree::Error::InvalidMesh(m) => Self::Mesh(m),
+            other => Self::Embree(other),
+        }
+    }
+}
+
 /// Builds the chosen backend over `meshes`. Hits report `geom_id` as the index into `meshes`
 /// and `prim_id` as the index into that mesh's triangles, for every backend.
+///
+/// Every mesh is validated first ([`crate::mesh::validate_triangles`]): by the Embree wrapper
+/// as it attaches each mesh (it must, to be safe on its own), here for the other backends.
 pub fn build(
-    kind: BackendKind,
-    options: &BackendOptions,
+    backend: Backend,
     meshes: &[Geometry<'_>],
 ) -> Result<Box<dyn Intersector>, AccelError> {
     if meshes.is_empty() {
         return Err(AccelError::NoGeometry);
     }
-    for m in meshes {
-        crate::mesh::validate_triangles(m.name, m.positions, m.triangles)?;
+    if backend.kind != BackendKind::Embree {
+        for m in meshes {
+            crate::mesh::validate_triangles(m.name, m.positions, m.triangles)?;
+        }
     }
-    Ok(match kind {
-        BackendKind::Embree => Box::new(embree::EmbreeBackend::build(options, meshes)?),
-        BackendKind::ObvhsBvh2 => Box::new(obvhs::ObvhsBackend::build_bvh2(options, meshes)),
-        BackendKind::ObvhsCwbvh => Box::new(obvhs::ObvhsBackend::build_cwbvh(options, meshes)),
+    let preset = backend.obvhs_preset;
+    Ok(match backend.kind {
+        BackendKind::Embree => Box::new(embree::EmbreeBackend::build(backend.embree, meshes)?),
+        BackendKind::ObvhsBvh2 => Box::new(obvhs::ObvhsBackend::build_bvh2(preset, meshes)),
+        BackendKind::ObvhsCwbvh => Box::new(obvhs::ObvhsBackend::build_cwbvh(preset, meshes)),
         BackendKind::Brute => Box::new(brute::BruteForce::build(meshes)),
     })
 }

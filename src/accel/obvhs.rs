@@ -23,9 +23,7 @@
 //! no ray can hit them, and the watertight test would report hits with a zero normal.
 
 use super::watertight::{ShearedRay, TriangleHit};
-use super::{
-    BackendOptions, BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup,
-};
+use super::{BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
@@ -106,14 +104,14 @@ fn to_obvhs(r: &Ray) -> (ORay, f32) {
 }
 
 impl ObvhsBackend {
-    /// Builds an obvhs BVH2 with the preset in `options`.
-    pub fn build_bvh2(options: &BackendOptions, meshes: &[Geometry<'_>]) -> Self {
-        Self::build(options.obvhs_preset, meshes, false)
+    /// Builds an obvhs BVH2 with `preset`.
+    pub fn build_bvh2(preset: ObvhsPreset, meshes: &[Geometry<'_>]) -> Self {
+        Self::build(preset, meshes, false)
     }
 
-    /// Builds an obvhs CWBVH with the preset in `options`.
-    pub fn build_cwbvh(options: &BackendOptions, meshes: &[Geometry<'_>]) -> Self {
-        Self::build(options.obvhs_preset, meshes, true)
+    /// Builds an obvhs CWBVH with `preset`.
+    pub fn build_cwbvh(preset: ObvhsPreset, meshes: &[Geometry<'_>]) -> Self {
+        Self::build(preset, meshes, true)
     }
 
     fn build(preset: ObvhsPreset, meshes: &[Geometry<'_>], wide: bool) -> Self {

@@ -13,6 +13,7 @@
 #![allow(unsafe_code)]
 
 mod device;
+#[cfg(feature = "raw-embree")]
 pub mod raw;
 mod scene;
 pub mod sys;

@@ -12,8 +12,7 @@
 //! Embree 4.3 writes past.
 
 use super::{sys, Error, ErrorCode, Result};
-use crate::accel::Geometry;
-use crate::mesh::validate_triangles;
+use crate::mesh::{validate_triangles, Geometry};
 use crate::ray::{Coherence, Ray};
 use std::os::raw::c_int;
 use std::time::{Duration, Instant};
@@ -336,8 +335,8 @@ fn raw_error(call: &'static str, device: sys::RTCDevice) -> Error {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::{self, BackendKind, BackendOptions};
-    use crate::procedural::{scattered_spheres, SplitMix64};
+    use crate::embree::{Device, SceneBuilder};
+    use crate::mesh::procedural::{scattered_spheres, SplitMix64};
     use glam::Vec3;
 
     /// The raw path finds what the wrapper finds, single and packet, hit and occluded.
@@ -350,8 +349,11 @@ mod tests {
             triangles: &mesh.triangles,
         }];
         let raw = RawScene::build(&geoms, super::super::BuildQuality::Medium, false).unwrap();
-        let wrapped =
-            accel::build(BackendKind::Embree, &BackendOptions::default(), &geoms).unwrap();
+        let mut builder = SceneBuilder::new(&Device::new().unwrap()).unwrap();
+        builder
+            .attach_triangle_mesh("spheres", &mesh.positions, &mesh.triangles)
+            .unwrap();
+        let wrapped = builder.commit().unwrap();
         let mut rng = SplitMix64(9);
         // 1003 rays: the last packet is partial.
         let rays: Vec<Ray> = (0..1003)

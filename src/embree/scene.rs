@@ -11,10 +11,7 @@ use std::os::raw::c_int;
 use std::time::{Duration, Instant};
 
 /// Embree's BVH build quality.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
-)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum BuildQuality {
     /// Fastest build (Morton code builder), slower traversal.
     Low,
@@ -25,19 +22,13 @@ pub enum BuildQuality {
     High,
 }
 
+crate::names::named_enum!(BuildQuality, "Embree build quality", [
+    Low => "low",
+    Medium => "medium",
+    High => "high",
+]);
+
 impl BuildQuality {
-    /// Every quality, lowest first.
-    pub const ALL: [BuildQuality; 3] = [Self::Low, Self::Medium, Self::High];
-
-    /// The name used in scene files, on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Low => "low",
-            Self::Medium => "medium",
-            Self::High => "high",
-        }
-    }
-
     pub(super) fn raw(self) -> sys::RTCBuildQuality {
         match self {
             Self::Low => sys::RTCBuildQuality::LOW,

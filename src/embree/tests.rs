@@ -217,7 +217,7 @@ fn canaries_catch_the_embree4_sys_layout() {
 #[test]
 fn a_panic_in_the_error_callback_does_not_cross_ffi() {
     let device = Device::new().expect("device");
-    let sphere = crate::procedural::icosphere(4);
+    let sphere = crate::mesh::procedural::icosphere(4);
     let failing_commit = |device: &Device| {
         let mut b = SceneBuilder::new(device).expect("scene");
         b.attach_triangle_mesh("sphere", &sphere.positions, &sphere.triangles)

@@ -80,8 +80,8 @@ impl Coverage {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::{self, BackendKind};
-    use crate::procedural::{scattered_spheres, SplitMix64};
+    use crate::accel::{self, Backend};
+    use crate::mesh::procedural::{scattered_spheres, SplitMix64};
     use crate::scene::{Camera, Material, Mesh, RenderSettings};
     use glam::Vec3;
 
@@ -117,8 +117,7 @@ mod tests {
             "{}",
             cov.fraction()
         );
-        let brute =
-            accel::build(BackendKind::Brute, &Default::default(), &scene.geometries()).unwrap();
+        let brute = accel::build(Backend::BRUTE, &scene.geometries()).unwrap();
         let mut rng = SplitMix64(4);
         let mut hits = 0;
         for y in 0..61 {

@@ -147,7 +147,7 @@ impl AreaLight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::procedural::SplitMix64;
+    use crate::mesh::procedural::SplitMix64;
 
     #[test]
     fn samples_are_uniform_by_area() {
@@ -198,7 +198,7 @@ mod tests {
         );
     }
 
-    fn pieces(m: &crate::procedural::TriMesh) -> Vec<(Vec3, f64)> {
+    fn pieces(m: &crate::mesh::procedural::TriMesh) -> Vec<(Vec3, f64)> {
         m.triangles
             .iter()
             .map(|t| {
@@ -231,7 +231,7 @@ mod tests {
         let flat = light_with(lobes([(n, 2.5), (-n, 3.5)].into_iter()));
         // A box of sides 1, 2, 3: opposite faces are one orientation, so three lobes, and
         // Σ A |n · ω| = 2 (6 |ω_x| + 3 |ω_y| + 2 |ω_z|).
-        let cuboid = crate::procedural::cuboid(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0));
+        let cuboid = crate::mesh::procedural::cuboid(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0));
         let boxed = light_with(lobes(pieces(&cuboid).into_iter()));
         assert_eq!(boxed.lobes.len(), 3, "{:?}", boxed.lobes);
         for _ in 0..100 {
@@ -248,7 +248,7 @@ mod tests {
         // An icosphere (5120 triangles), nearly a sphere: from any direction its silhouette
         // is a quarter of its area and is seen from both sides, so Σ A |n · ω| is half its
         // area. 64 lobes at most, each grouping ≤ 20° of normals: within 3% (measured 1.3%).
-        let sphere = crate::procedural::icosphere(4);
+        let sphere = crate::mesh::procedural::icosphere(4);
         let p = pieces(&sphere);
         let total: f64 = p.iter().map(|(_, a)| a).sum();
         let light = light_with(lobes(p.into_iter()));

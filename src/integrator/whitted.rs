@@ -27,10 +27,6 @@ use std::time::{Duration, Instant};
 /// pixel's sum to infinity (1e30 · 10^4 samples is still finite).
 const MAX_CONTRIBUTION: f32 = 1e30;
 
-/// Shadow rays end this fraction short of the light, so a light sitting on a surface is not
-/// shadowed by it (about 8 ulps of 1).
-const SHADOW_END: f32 = 1.0 - 1.0 / (1 << 20) as f32;
-
 /// A rectangle of pixels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tile {
@@ -170,15 +166,9 @@ pub struct TileIntegrator<'a> {
     pub aovs: bool,
 }
 
-/// One 64-bit hash of a sample's identity (SplitMix64 finaliser): the same sample gets the
-/// same jitter in every run and on every thread.
-#[inline]
-fn hash(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+// One 64-bit hash of a sample's identity: the same sample gets the same jitter in every run
+// and on every thread.
+use crate::rng::mix64 as hash;
 
 /// Strata for `n` samples: `√n × √n` when `n` is a perfect square, otherwise `n × 1`.
 fn strata(n: u32) -> (u32, u32) {
@@ -686,8 +676,7 @@ macro_rules! direct_lighting {
                         )
                     });
                     let target = Vec3::new(pos.x as f32, pos.y as f32, pos.z as f32);
-                    o.shadow_rays
-                        .push(Ray::segment(origin, target - origin, 0.0, SHADOW_END));
+                    o.shadow_rays.push(Ray::shadow_to(origin, target));
                     o.shadow_pending.push(PendingShadow {
                         pixel: path.pixel,
                         light,

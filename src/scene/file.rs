@@ -13,7 +13,7 @@ use super::{
     AreaLightMode, Attenuation, Camera, EffectSwitches, Material, MaterialId, Mesh, PointLight,
     Precision, RenderSettings, Scene, ShadingModel,
 };
-use crate::accel::{BackendKind, BackendOptions, EmbreeQuality, ObvhsPreset};
+use crate::accel::{Backend, BackendKind, EmbreeOptions, EmbreeQuality, ObvhsPreset};
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::de::{self, Deserializer, IgnoredAny, SeqAccess, Visitor};
@@ -795,12 +795,14 @@ pub(crate) fn load_with(
         render.area_lights = r.area_lights.unwrap_or(render.area_lights);
         render.precision = r.precision.unwrap_or(render.precision);
         render.model = r.shading.unwrap_or(render.model);
-        render.backend = r.backend.unwrap_or(render.backend);
-        let o = BackendOptions::default();
-        render.backend_options = BackendOptions {
-            embree_quality: r.embree_quality.unwrap_or(o.embree_quality),
-            embree_robust: r.embree_robust.unwrap_or(o.embree_robust),
-            obvhs_preset: r.obvhs_preset.unwrap_or(o.obvhs_preset),
+        let d = Backend::default();
+        render.backend = Backend {
+            kind: r.backend.unwrap_or(d.kind),
+            embree: EmbreeOptions {
+                quality: r.embree_quality.unwrap_or(d.embree.quality),
+                robust: r.embree_robust.unwrap_or(d.embree.robust),
+            },
+            obvhs_preset: r.obvhs_preset.unwrap_or(d.obvhs_preset),
         };
         render.seed = r.seed.unwrap_or(render.seed);
         if let Some(e) = &r.effects {

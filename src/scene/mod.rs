@@ -11,7 +11,6 @@ mod builtin;
 mod camera;
 mod error;
 mod file;
-pub mod fuzzing;
 mod mtl;
 mod obj;
 mod transform;
@@ -81,7 +80,8 @@ pub fn load_in_memory(
     )
 }
 
-use crate::accel::{BackendKind, BackendOptions, Geometry};
+use crate::accel::{Backend, Geometry};
+use crate::names::named_enum;
 use glam::Vec3;
 
 /// Index into [`Scene::materials`].
@@ -217,10 +217,7 @@ pub struct Mesh {
 }
 
 /// Which specular lobe the Phong model uses.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
-)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ShadingModel {
     /// `(R·V)^n` with `R = 2N(N·L) − L`.
     #[default]
@@ -229,11 +226,13 @@ pub enum ShadingModel {
     Blinn,
 }
 
+named_enum!(ShadingModel, "shading model", [
+    Phong => "phong",
+    Blinn => "blinn",
+]);
+
 /// How emissive meshes light the scene.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
-)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum AreaLightMode {
     /// Emitters are seen (their emission is added where rays hit them) but light nothing:
     /// Whitted's model, where only point lights illuminate.
@@ -249,11 +248,14 @@ pub enum AreaLightMode {
     Sampled,
 }
 
+named_enum!(AreaLightMode, "area-light mode", [
+    Off => "off",
+    Point => "point",
+    Sampled => "sampled",
+]);
+
 /// Arithmetic precision of shading (hit points, light vectors, the Phong terms).
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
-)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Precision {
     /// Single precision, like the intersectors.
     #[default]
@@ -261,6 +263,11 @@ pub enum Precision {
     /// Double precision for shading; rays are still traced in single precision.
     F64,
 }
+
+named_enum!(Precision, "precision", [
+    F32 => "f32",
+    F64 => "f64",
+]);
 
 /// Explicit effect switches from the scene file: an effect that is switched off is never
 /// simulated; one that is on is simulated only if the scene can produce it (see
@@ -312,10 +319,8 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Phong or Blinn-Phong.
     pub model: ShadingModel,
-    /// Which intersector.
-    pub backend: BackendKind,
-    /// Its build options.
-    pub backend_options: BackendOptions,
+    /// Which intersector, with its build options.
+    pub backend: Backend,
     /// Seed for the sample jitter.
     pub seed: u64,
     /// Explicit effect switches.
@@ -339,8 +344,7 @@ impl Default for RenderSettings {
             spp: 4,
             max_depth: 5,
             model: ShadingModel::Phong,
-            backend: BackendKind::Embree,
-            backend_options: BackendOptions::default(),
+            backend: Backend::default(),
             seed: 0,
             effects: EffectSwitches::default(),
             exposure: 0.0,

@@ -3,8 +3,8 @@
 
 use glam::Vec3;
 use std::path::PathBuf;
-use whitted::accel::{self, BackendKind, BackendOptions, Geometry, Intersector};
-use whitted::procedural::{SplitMix64, TriMesh};
+use whitted::accel::{self, Backend, BackendKind, EmbreeOptions, Geometry, Intersector};
+use whitted::mesh::procedural::{SplitMix64, TriMesh};
 use whitted::Ray;
 
 /// Whether `WHITTED_REQUIRE_SHARED=1` is set: then a missing `../shared/scenes/meshes` fails
@@ -86,16 +86,19 @@ pub fn bounds(m: &TriMesh) -> (Vec3, Vec3) {
 
 /// The fast backends under test, each with a label.
 pub fn fast_backends(meshes: &[Geometry<'_>]) -> Vec<Box<dyn Intersector>> {
-    let robust = BackendOptions {
-        embree_robust: true,
+    let robust = Backend::embree(EmbreeOptions {
+        robust: true,
         ..Default::default()
-    };
-    vec![
-        accel::build(BackendKind::Embree, &BackendOptions::default(), meshes).unwrap(),
-        accel::build(BackendKind::Embree, &robust, meshes).unwrap(),
-        accel::build(BackendKind::ObvhsBvh2, &BackendOptions::default(), meshes).unwrap(),
-        accel::build(BackendKind::ObvhsCwbvh, &BackendOptions::default(), meshes).unwrap(),
+    });
+    [
+        Backend::default(),
+        robust,
+        Backend::new(BackendKind::ObvhsBvh2),
+        Backend::new(BackendKind::ObvhsCwbvh),
     ]
+    .into_iter()
+    .map(|b| accel::build(b, meshes).unwrap())
+    .collect()
 }
 
 /// Pinhole camera rays from 1.5 bounding-box diagonals away, looking at the centre.
@@ -298,7 +301,11 @@ pub fn scene(
 
 /// Renders with the default options on the given backend.
 pub fn render_with(s: &Scene, kind: BackendKind) -> whitted::render::RenderOutput {
-    let accel = accel::build(kind, &s.render.backend_options, &s.geometries()).expect("build");
+    let backend = Backend {
+        kind,
+        ..s.render.backend
+    };
+    let accel = accel::build(backend, &s.geometries()).expect("build");
     whitted::render::render(
         s,
         accel.as_ref(),

@@ -24,7 +24,7 @@ use crate::common::geometry;
 use crate::support::*;
 use glam::{Vec3, Vec3A};
 use std::time::Duration;
-use whitted::procedural::{cuboid, SplitMix64, TriMesh};
+use whitted::mesh::procedural::{cuboid, SplitMix64, TriMesh};
 use whitted::{Hit, Ray};
 
 /// 40 boxes on the lattice of step `s/8` in `[-s, s]³`, sizes 1 to 3 steps per axis, and

@@ -23,7 +23,7 @@ use crate::common::{camera, geometry, material, point_light, quad, scene};
 use crate::support::*;
 use glam::Vec3;
 use whitted::accel::Intersector;
-use whitted::procedural::{SplitMix64, TriMesh};
+use whitted::mesh::procedural::{SplitMix64, TriMesh};
 use whitted::scene::{Attenuation, Scene};
 use whitted::{Hit, Ray};
 

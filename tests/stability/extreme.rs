@@ -24,7 +24,7 @@
 use crate::common::{camera, material, point_light, quad, scene};
 use crate::support::*;
 use glam::Vec3;
-use whitted::procedural::icosphere;
+use whitted::mesh::procedural::icosphere;
 use whitted::scene::{Attenuation, Precision, Scene, ShadingModel};
 use whitted::shading::specular_lobe;
 
@@ -339,7 +339,7 @@ fn light_at_the_shading_point_gives_a_finite_film() {
                 vec![m],
                 vec![scene_mesh(
                     "floor",
-                    &whitted::procedural::grid(2).transformed(s, Vec3::ZERO),
+                    &whitted::mesh::procedural::grid(2).transformed(s, Vec3::ZERO),
                     0,
                 )],
             );

@@ -30,7 +30,7 @@
 use crate::common::{camera, material, point_light, scene};
 use crate::support::*;
 use glam::{DVec3, Quat, Vec3};
-use whitted::procedural::grid;
+use whitted::mesh::procedural::grid;
 use whitted::scene::{Attenuation, Scene, ShadingModel};
 
 /// 32 ulps of magnitude `s`: the position uncertainty of a point computed from f32
@@ -102,7 +102,7 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
             let plane = Plane::new(s, tilted);
             // The light above the plane's centre at height s: Lambert radiance near k_d.
             let light = plane.centre + plane.normal * s;
-            let mut rng = whitted::procedural::SplitMix64(5);
+            let mut rng = whitted::mesh::procedural::SplitMix64(5);
             let mut shots = Vec::new();
             for k in 1..=7 {
                 let nd = 10f32.powi(-k);

@@ -27,12 +27,9 @@ use crate::common::{camera, geometry, interior_edges_and_vertices, material, poi
 use crate::support::*;
 use glam::Vec3;
 use whitted::accel::Intersector;
-use whitted::procedural::{cuboid, fan, grid, SplitMix64, TriMesh};
+use whitted::mesh::procedural::{cuboid, fan, grid, SplitMix64, TriMesh};
 use whitted::scene::Attenuation;
 use whitted::Ray;
-
-/// Shadow rays end this fraction short of the light, as in the integrator.
-const SHADOW_END: f32 = 1.0 - 1.0 / (1 << 20) as f32;
 
 /// Points the watertight test must never let a ray through: every interior vertex, and on
 /// every shared edge its midpoint and the points at 1/8, ..., 7/8 (all rounded to f32, so
@@ -80,7 +77,7 @@ fn aim(
             l.misses += 1;
         }
         // A light twice as far as the target, beyond the mesh: the segment must be blocked.
-        if !accel.occluded(&Ray::segment(o, (t - o) * 2.0, 0.0, SHADOW_END)) {
+        if !accel.occluded(&Ray::segment(o, (t - o) * 2.0, 0.0, Ray::SHADOW_END)) {
             l.unblocked += 1;
         }
         if i < vertices {
@@ -96,7 +93,7 @@ fn aim(
 /// (the fan with the centre as second corner), bound 25%. Robust: worst 0.1% (vertices of
 /// the tilted grid), bound 1%.
 fn embree_bound(b: &Backend, rays: usize) -> usize {
-    if b.options.embree_robust {
+    if b.backend.is_robust_embree() {
         rays / 100
     } else {
         rays / 4

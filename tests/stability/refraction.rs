@@ -33,7 +33,7 @@
 use crate::common::{camera, material, scene};
 use crate::support::*;
 use glam::Vec3;
-use whitted::procedural::{cuboid, icosphere};
+use whitted::mesh::procedural::{cuboid, icosphere};
 use whitted::scene::{Material, Mesh, Scene};
 use whitted::shading::refract;
 
@@ -101,7 +101,7 @@ fn glass(ior: f32, kt: f32, kr: f32) -> Material {
     m
 }
 
-fn mesh(name: &str, m: &whitted::procedural::TriMesh, material: u32) -> Mesh {
+fn mesh(name: &str, m: &whitted::mesh::procedural::TriMesh, material: u32) -> Mesh {
     scene_mesh(name, m, material)
 }
 

@@ -20,15 +20,12 @@
 
 use crate::support::*;
 use glam::Vec3;
-use whitted::procedural::{grid, icosphere, SplitMix64, TriMesh};
+use whitted::mesh::procedural::{grid, icosphere, SplitMix64, TriMesh};
 use whitted::scene::{Attenuation, Scene};
 use whitted::shading::{offset_ray_origin, reflect, refract, triangle_scale};
 use whitted::Ray;
 
 use crate::common::{camera, geometry, material, point_light, scene};
-
-/// Shadow rays end this fraction short of the light, as in the integrator.
-const SHADOW_END: f32 = 1.0 - 1.0 / (1 << 20) as f32;
 
 /// How spawned rays get their origin.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -159,7 +156,7 @@ fn count_self_hits(
         };
         let light = p + l * s * (0.1 + 1.9 * rng.next_f32());
         let o = offset.apply(p, ng, scale);
-        if accel.occluded(&Ray::segment(o, light - o, 0.0, SHADOW_END)) {
+        if accel.occluded(&Ray::shadow_to(o, light)) {
             c.shadow += 1;
         }
 
@@ -278,7 +275,7 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
 
 /// A scene with one lit, convex object: every pixel that sees a face turned towards the
 /// light (N·L > 0.01) is unoccluded and must get direct light.
-fn acne_scene(s: f32, sphere: bool) -> (Scene, whitted::procedural::TriMesh) {
+fn acne_scene(s: f32, sphere: bool) -> (Scene, whitted::mesh::procedural::TriMesh) {
     let (m, centre) = if sphere {
         let c = Vec3::new(0.6, -0.4, 0.3) * s;
         (placed(&icosphere(3), glam::Quat::IDENTITY, s, c), c)
@@ -340,7 +337,7 @@ fn no_shadow_acne_on_unoccluded_lit_surfaces() {
                         acne += 1;
                     }
                     let o = p + 1e-4 * ng;
-                    if accel.occluded(&Ray::segment(o, light - o, 0.0, SHADOW_END)) {
+                    if accel.occluded(&Ray::shadow_to(o, light)) {
                         naive_acne += 1;
                     }
                 }

@@ -23,7 +23,7 @@
 use crate::common::{camera, material, point_light, scene};
 use crate::support::*;
 use glam::{Quat, Vec3};
-use whitted::procedural::{grid, icosphere, SplitMix64};
+use whitted::mesh::procedural::{grid, icosphere, SplitMix64};
 use whitted::scene::{Attenuation, Mesh};
 use whitted::shading::reflect;
 
@@ -260,7 +260,7 @@ fn mirror_with_bent_normals_reflects_away_from_the_surface() {
         let centre = Vec3::new(0.3, -0.2, 0.1) * s;
         let mut room = scene_mesh(
             "emitter",
-            &whitted::procedural::cuboid(Vec3::splat(-10.0 * s), Vec3::splat(10.0 * s)),
+            &whitted::mesh::procedural::cuboid(Vec3::splat(-10.0 * s), Vec3::splat(10.0 * s)),
             1,
         );
         room.normals = None;

@@ -2,8 +2,8 @@
 //! integrator's own hit-point reconstruction, scene builders and the count report.
 
 use glam::{Quat, Vec3};
-use whitted::accel::{self, BackendKind, BackendOptions, Geometry, Intersector};
-use whitted::procedural::TriMesh;
+use whitted::accel::{self, BackendKind, EmbreeOptions, Geometry, Intersector};
+use whitted::mesh::procedural::TriMesh;
 use whitted::render::{render, RenderOptions, RenderOutput};
 use whitted::scene::{Mesh, Scene};
 use whitted::{Hit, Ray};
@@ -23,57 +23,49 @@ pub const PRECISIONS: [whitted::scene::Precision; 2] = [
 pub struct Backend {
     /// The label used in reports and in `docs/stability.md`.
     pub label: &'static str,
-    /// Which backend.
-    pub kind: BackendKind,
-    /// Its options (only `embree_robust` varies).
-    pub options: BackendOptions,
+    /// Which backend, with its options (only Embree's robust flag varies).
+    pub backend: accel::Backend,
 }
 
 impl Backend {
     /// Whether this backend's triangle test is watertight (ours, Woop et al.): the obvhs
     /// backends and brute force run `accel::watertight` in their leaves; Embree does not.
     pub fn watertight(&self) -> bool {
-        self.kind != BackendKind::Embree
+        self.backend.kind != BackendKind::Embree
     }
 
     /// Builds this backend over `meshes`.
     pub fn build(&self, meshes: &[Geometry<'_>]) -> Box<dyn Intersector> {
-        accel::build(self.kind, &self.options, meshes).expect("backend builds")
+        accel::build(self.backend, meshes).expect("backend builds")
     }
 }
 
 /// "All backends": Embree with and without its robust flag, obvhs BVH2 and CWBVH, brute force.
 pub fn backends() -> [Backend; 5] {
-    let plain = BackendOptions::default();
-    let robust = BackendOptions {
-        embree_robust: true,
-        ..plain
+    let robust = EmbreeOptions {
+        robust: true,
+        ..Default::default()
     };
     [
         Backend {
             label: "embree",
-            kind: BackendKind::Embree,
-            options: plain,
+            backend: accel::Backend::default(),
         },
         Backend {
             label: "embree-robust",
-            kind: BackendKind::Embree,
-            options: robust,
+            backend: accel::Backend::embree(robust),
         },
         Backend {
             label: "obvhs-bvh2",
-            kind: BackendKind::ObvhsBvh2,
-            options: plain,
+            backend: accel::Backend::new(BackendKind::ObvhsBvh2),
         },
         Backend {
             label: "obvhs-cwbvh",
-            kind: BackendKind::ObvhsCwbvh,
-            options: plain,
+            backend: accel::Backend::new(BackendKind::ObvhsCwbvh),
         },
         Backend {
             label: "brute",
-            kind: BackendKind::Brute,
-            options: plain,
+            backend: accel::Backend::new(BackendKind::Brute),
         },
     ]
 }

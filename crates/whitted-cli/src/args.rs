@@ -1,0 +1,214 @@
+//! The command line's arguments: subcommands, the scene overrides they share, and loading a
+//! scene with them.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use whitted::accel::{BackendKind, EmbreeQuality, ObvhsPreset};
+
+/// A Whitted-style ray tracer on Embree 4.
+#[derive(Parser, Debug)]
+#[command(name = "whitted", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render a scene file (or the built-in Cornell box) to PNG or EXR.
+    Render(RenderArgs),
+    /// Sweep the settings that trade accuracy for time against a cached reference; write
+    /// CSV, tables, Pareto plots and error images.
+    Tradeoff(crate::tradeoff::TradeoffArgs),
+    /// Print a scene's meshes, materials, lights and effects analysis without rendering.
+    Info {
+        /// The scene file; the built-in scene when omitted.
+        scene: Option<PathBuf>,
+        #[command(flatten)]
+        overrides: Overrides,
+    },
+    /// Compare the intersectors (Embree qualities, robust, raw Embree, obvhs presets): builds,
+    /// ray throughput, renders; markdown, CSV and SVG charts.
+    Bench(crate::bench::BenchArgs),
+    /// Write a direct-lighting version of a scene for whitted and Mitsuba 3 (peer benchmark).
+    ExportDirect(crate::export::ExportArgs),
+    /// Render a scene on request from standard input (for scripts/peer-bench).
+    #[command(hide = true)]
+    PeerWorker(crate::export::WorkerArgs),
+}
+
+/// Overrides of a scene's settings shared by several subcommands.
+#[derive(clap::Args, Debug, Default, Clone)]
+pub struct Overrides {
+    /// Intersector: embree, obvhs-bvh2, obvhs-cwbvh or brute.
+    #[arg(long)]
+    pub backend: Option<BackendKind>,
+    /// Embree build quality: low, medium or high.
+    #[arg(long)]
+    pub embree_quality: Option<EmbreeQuality>,
+    /// Embree's robust (watertight-leaning) mode.
+    #[arg(long)]
+    pub robust: bool,
+    /// obvhs build preset: fastest, very-fast, fast, medium, slow, very-slow.
+    #[arg(long)]
+    pub obvhs_preset: Option<ObvhsPreset>,
+    /// Samples per pixel.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Maximum recursion depth.
+    #[arg(long)]
+    pub depth: Option<u32>,
+    /// Seed for the sample jitter.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Image width (with --height).
+    #[arg(long, requires = "height")]
+    pub width: Option<u32>,
+    /// Image height (with --width).
+    #[arg(long, requires = "width")]
+    pub height: Option<u32>,
+    /// How emissive meshes light the scene: off, point or sampled.
+    #[arg(long)]
+    pub area_lights: Option<whitted::scene::AreaLightMode>,
+    /// Area-light samples per emitter and shading point (implies --area-lights sampled).
+    #[arg(long)]
+    pub area_samples: Option<u32>,
+    /// Shading precision: f32 or f64.
+    #[arg(long)]
+    pub precision: Option<whitted::scene::Precision>,
+    /// Shading model: phong or blinn.
+    #[arg(long)]
+    pub model: Option<whitted::scene::ShadingModel>,
+    /// Largest scene, OBJ or MTL file to read, in bytes (default 512 MiB).
+    #[arg(long)]
+    pub max_file_size: Option<u64>,
+    /// Most triangles over all meshes (default 50 million).
+    #[arg(long)]
+    pub max_triangles: Option<u64>,
+    /// Most camera samples, width × height × spp (default 2^33).
+    #[arg(long)]
+    pub max_samples: Option<u64>,
+}
+
+impl Overrides {
+    /// The resource caps, defaults raised (or lowered) by the flags.
+    pub fn limits(&self) -> whitted::scene::Limits {
+        let d = whitted::scene::Limits::default();
+        whitted::scene::Limits {
+            max_file_bytes: self.max_file_size.unwrap_or(d.max_file_bytes),
+            max_triangles: self.max_triangles.unwrap_or(d.max_triangles),
+            max_samples: self.max_samples.unwrap_or(d.max_samples),
+        }
+    }
+
+    /// Applies the overrides to a loaded scene.
+    pub fn apply(&self, scene: &mut whitted::scene::Scene) {
+        let b = &mut scene.render.backend;
+        if let Some(k) = self.backend {
+            b.kind = k;
+        }
+        if let Some(q) = self.embree_quality {
+            b.embree.quality = q;
+        }
+        if self.robust {
+            b.embree.robust = true;
+        }
+        if let Some(p) = self.obvhs_preset {
+            b.obvhs_preset = p;
+        }
+        let r = &mut scene.render;
+        if let Some(n) = self.spp {
+            r.spp = n;
+        }
+        if let Some(d) = self.depth {
+            r.max_depth = d;
+        }
+        if let Some(s) = self.seed {
+            r.seed = s;
+        }
+        if let Some(a) = self.area_lights {
+            r.area_lights = a;
+        }
+        if let Some(n) = self.area_samples {
+            r.area_light_samples = n;
+            r.area_lights = whitted::scene::AreaLightMode::Sampled;
+        }
+        if let Some(p) = self.precision {
+            r.precision = p;
+        }
+        if let Some(m) = self.model {
+            r.model = m;
+        }
+        if let (Some(w), Some(h)) = (self.width, self.height) {
+            scene.camera.width = w;
+            scene.camera.height = h;
+        }
+    }
+}
+
+/// Render arguments.
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// The scene file; the built-in Cornell box when omitted.
+    pub scene: Option<PathBuf>,
+    /// Output image (.png or .exr); defaults to the scene's name with .png.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Exposure in stops for PNG output (overrides the scene's).
+    #[arg(long, allow_negative_numbers = true)]
+    pub exposure: Option<f32>,
+    /// Write depth, normal and albedo layers (EXR output only).
+    #[arg(long)]
+    pub aovs: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// Loads a scene file (or the built-in scene), prints load warnings to stderr, applies the
+/// overrides and validates the result against the limits.
+pub fn load_scene(
+    path: Option<&std::path::Path>,
+    overrides: &Overrides,
+) -> anyhow::Result<(whitted::scene::Scene, std::time::Duration, String)> {
+    use anyhow::Context;
+    let t0 = std::time::Instant::now();
+    let limits = overrides.limits();
+    let (mut scene, name) = match path {
+        None => (whitted::scene::default_scene(), "default".to_string()),
+        Some(p) => {
+            let loaded = whitted::scene::load_with_limits(p, &limits)?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {w}");
+            }
+            let name = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scene".into());
+            (loaded.scene, name)
+        }
+    };
+    overrides.apply(&mut scene);
+    scene
+        .validate_with(&limits)
+        .context("the scene with the command-line settings is not valid")?;
+    Ok((scene, t0.elapsed(), name))
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Render(args) => crate::render::run(args),
+        Command::Info { scene, overrides } => crate::info::run(scene.as_deref(), &overrides),
+        Command::Tradeoff(args) => crate::tradeoff::run(args),
+        Command::Bench(args) => crate::bench::run(args),
+        Command::ExportDirect(args) => crate::export::run(args),
+        Command::PeerWorker(args) => crate::export::worker(args),
+    }
+}

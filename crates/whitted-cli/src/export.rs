@@ -1,0 +1,222 @@
+//! `whitted export-direct`: a direct-lighting version of a scene that whitted and Mitsuba 3
+//! can both render, for the peer benchmark (`scripts/peer-bench`).
+//!
+//! Mitsuba's `direct` integrator with one emitter sample and no BSDF samples computes, for a
+//! diffuse surface of albedo ρ lit by one point light of intensity I, `ρ/π · I cos θ / d²`,
+//! with a shadow ray. whitted computes the same with `k_d O_d = ρ/π`, attenuation `(0, 0, 1)`
+//! unclamped, no ambient, no specular and maximum depth 0. So the export keeps the scene's
+//! meshes (after their transforms), camera, image size and samples per pixel, keeps one light
+//! (the first point light that casts shadows, or else the first emitter as an isotropic point
+//! light of intensity `L_e · A` at its centroid; not the cosine lobe of `area_lights =
+//! "point"`: Mitsuba's point light is isotropic, and both renderers get the same light), and
+//! turns every material into a matte one with
+//! `ρ = min(π k_d O_d, 1)`. It writes one OBJ per mesh, `whitted.toml` and `mitsuba.json`.
+
+use crate::args::load_scene;
+use anyhow::Context;
+use glam::Vec3;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Export arguments.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// The scene file to convert.
+    pub scene: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(short, long)]
+    pub out: PathBuf,
+    /// Samples per pixel (default: the scene's).
+    #[arg(long)]
+    pub spp: Option<u32>,
+}
+
+fn v3(v: Vec3) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
+    let (scene, _, name) = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
+    // The first point light that casts shadows; else the first emissive mesh as an isotropic
+    // point light of intensity L_e·A at its centroid (Mitsuba's point light is isotropic, so
+    // not the cosine lobe of `area_lights = "point"`; both renderers get this same light).
+    let light = match scene
+        .lights
+        .iter()
+        .find(|l| l.shadows)
+        .or(scene.lights.first())
+    {
+        Some(l) => l.clone(),
+        None => {
+            let a = whitted::integrator::lights::AreaLight::collect(&scene)
+                .into_iter()
+                .next()
+                .with_context(|| {
+                    format!(
+                        "{}: the scene has neither a point light nor an emitter",
+                        args.scene.display()
+                    )
+                })?;
+            whitted::scene::PointLight {
+                name: format!("{} as a point light", scene.meshes[a.mesh].name),
+                position: a.centroid,
+                intensity: a.emission * a.area,
+                attenuation: whitted::scene::Attenuation::INVERSE_SQUARE,
+                shadows: true,
+            }
+        }
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let spp = args.spp.unwrap_or(scene.render.spp).max(1);
+    let cam = &scene.camera;
+
+    let mut toml = format!(
+        "# Direct-lighting version of {src} for the Mitsuba peer benchmark, written by\n\
+         # `whitted export-direct`. Matte materials with k_d O_d = rho/pi, one light.\n\
+         ambient = 0\n\n[camera]\nposition = {}\nlook_at = {}\nup = {}\nfov = {}\nwidth = {}\nheight = {}\n\n\
+         [[lights]]\nname = \"{}\"\nposition = {}\nintensity = {}\n\
+         attenuation = {{ constant = 0, linear = 0, quadratic = 1, clamp = false }}\nshadows = true\n\n\
+         [render]\nspp = {spp}\nmax_depth = 0\n\n",
+        v3(cam.position),
+        v3(cam.look_at),
+        v3(cam.up),
+        cam.fov_y_degrees,
+        cam.width,
+        cam.height,
+        light.name.replace('"', "'"),
+        v3(light.position),
+        v3(light.intensity),
+        src = args.scene.display(),
+    );
+    let mut meshes_json = Vec::new();
+    for (i, m) in scene.meshes.iter().enumerate() {
+        let mat = &scene.materials[m.material as usize];
+        let rho = (mat.kd * mat.diffuse_color * std::f32::consts::PI).clamp(Vec3::ZERO, Vec3::ONE);
+        let file = format!("mesh_{i}.obj");
+        let mut obj = String::with_capacity(m.positions.len() * 40 + m.triangles.len() * 30);
+        let _ = writeln!(obj, "# {} (exported by whitted export-direct)", m.name);
+        for p in &m.positions {
+            let _ = writeln!(obj, "v {} {} {}", p.x, p.y, p.z);
+        }
+        if let Some(n) = &m.normals {
+            for v in n {
+                let _ = writeln!(obj, "vn {} {} {}", v.x, v.y, v.z);
+            }
+        }
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|k| k + 1);
+            if m.normals.is_some() {
+                let _ = writeln!(obj, "f {a}//{a} {b}//{b} {c}//{c}");
+            } else {
+                let _ = writeln!(obj, "f {a} {b} {c}");
+            }
+        }
+        let path = args.out.join(&file);
+        std::fs::write(&path, obj).with_context(|| format!("writing {}", path.display()))?;
+        let _ = writeln!(
+            toml,
+            "[materials.m{i}]\nka = 0\nkd = 1\nks = 0\ndiffuse_color = {}\n\n[[meshes]]\nfile = \"{file}\"\nmaterial = \"m{i}\"\n",
+            v3(rho / std::f32::consts::PI)
+        );
+        meshes_json.push(format!(
+            "    {{\"file\": \"{file}\", \"reflectance\": {}, \"face_normals\": {}}}",
+            v3(rho),
+            m.normals.is_none()
+        ));
+    }
+    let json = format!(
+        "{{\n  \"name\": \"{name}\",\n  \"width\": {},\n  \"height\": {},\n  \"spp\": {spp},\n  \
+         \"camera\": {{\"origin\": {}, \"target\": {}, \"up\": {}, \"fov_y\": {}}},\n  \
+         \"light\": {{\"position\": {}, \"intensity\": {}}},\n  \"meshes\": [\n{}\n  ]\n}}\n",
+        cam.width,
+        cam.height,
+        v3(cam.position),
+        v3(cam.look_at),
+        v3(cam.up),
+        cam.fov_y_degrees,
+        v3(light.position),
+        v3(light.intensity),
+        meshes_json.join(",\n")
+    );
+    let tp = args.out.join("whitted.toml");
+    std::fs::write(&tp, toml).with_context(|| format!("writing {}", tp.display()))?;
+    let jp = args.out.join("mitsuba.json");
+    std::fs::write(&jp, json).with_context(|| format!("writing {}", jp.display()))?;
+    println!(
+        "export-direct: {} -> {} ({} meshes, {} triangles, {}x{} at {spp} spp, light '{}')",
+        args.scene.display(),
+        args.out.display(),
+        scene.meshes.len(),
+        scene.triangle_count(),
+        cam.width,
+        cam.height,
+        light.name
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Peer-worker arguments.
+#[derive(clap::Args, Debug)]
+pub struct WorkerArgs {
+    /// The scene file (usually an `export-direct` one).
+    pub scene: PathBuf,
+    /// Where the first render's image goes (.exr or .png).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// `whitted peer-worker`: the counterpart of `scripts/peer-bench`'s Mitsuba workers. Loads the
+/// scene and builds the Embree backend once, renders once (the cold render: thread start-up,
+/// first touch of the buffers) and writes that image, then renders again for every `render`
+/// line on standard input (`render-all`: with every camera ray traced, no culling), answering
+/// each with one JSON line of timings. Both renderers are
+/// thus timed warm, in a process that has its scene loaded.
+pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
+    use std::io::{BufRead, Write};
+    use whitted::render::{render, RenderOptions};
+    let (scene, load_time, _) = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
+    let t = std::time::Instant::now();
+    let accel = whitted::accel::build(scene.render.backend, &scene.geometries())
+        .context("building the acceleration structure")?;
+    let build_time = t.elapsed();
+    let once = |cull: bool| -> anyhow::Result<String> {
+        let opts = RenderOptions {
+            cull,
+            ..RenderOptions::default()
+        };
+        let out = render(&scene, accel.as_ref(), &opts)?;
+        let share = out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-12);
+        Ok(format!(
+            "\"render\": {:.6}, \"camera\": {}, \"shadow\": {}, \"share\": {:.4}",
+            out.render_time.as_secs_f64(),
+            out.counts.camera,
+            out.counts.shadow_total(),
+            share
+        ))
+    };
+    let first = render(&scene, accel.as_ref(), &RenderOptions::default())?;
+    first.film.write(&args.output, scene.render.exposure)?;
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "{{\"load\": {:.6}, \"build\": {:.6}, \"first\": {:.6}}}",
+        load_time.as_secs_f64(),
+        build_time.as_secs_f64(),
+        first.render_time.as_secs_f64()
+    )?;
+    stdout.flush()?;
+    for line in std::io::stdin().lock().lines() {
+        // "render": as `whitted render` does; "render-all": every camera ray traced (no
+        // coverage culling), to show what the culling contributes.
+        let cull = match line?.trim() {
+            "render" => true,
+            "render-all" => false,
+            _ => break,
+        };
+        writeln!(stdout, "{{{}}}", once(cull)?)?;
+        stdout.flush()?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

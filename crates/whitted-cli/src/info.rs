@@ -1,0 +1,96 @@
+//! `whitted info`: what a scene holds and which effects rendering it would simulate.
+
+use crate::args::{load_scene, Overrides};
+use std::path::Path;
+use std::process::ExitCode;
+use whitted::integrator::Effects;
+
+pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCode> {
+    let (scene, load_time, _) = load_scene(path, overrides)?;
+    let c = &scene.camera;
+    println!(
+        "scene: {}",
+        path.map_or("built-in Cornell box".into(), |p| p.display().to_string())
+    );
+    println!(
+        "camera: at {:?} looking at {:?}, up {:?}, fov {}°, {}x{}",
+        c.position.to_array(),
+        c.look_at.to_array(),
+        c.up.to_array(),
+        c.fov_y_degrees,
+        c.width,
+        c.height
+    );
+    let verts: usize = scene.meshes.iter().map(|m| m.positions.len()).sum();
+    println!(
+        "meshes: {} ({} triangles, {} vertices), loaded in {:.3}s",
+        scene.meshes.len(),
+        scene.triangle_count(),
+        verts,
+        load_time.as_secs_f64()
+    );
+    for m in scene.meshes.iter().take(20) {
+        println!(
+            "  {:<40} {:>8} triangles  {:<7} material {}",
+            m.name,
+            m.triangles.len(),
+            if m.normals.is_some() {
+                "smooth"
+            } else {
+                "flat"
+            },
+            scene.materials[m.material as usize].name
+        );
+    }
+    if scene.meshes.len() > 20 {
+        println!("  ... and {} more", scene.meshes.len() - 20);
+    }
+    if let Some((lo, hi)) = scene.bounds() {
+        println!("bounds: {:?} to {:?}", lo.to_array(), hi.to_array());
+    }
+    println!("materials: {}", scene.materials.len());
+    for m in &scene.materials {
+        println!(
+            "  {:<24} ka {:.2} kd {:.2} ks {:.2} n {:<6} Od {:?} kr {:.2} kt {:.2} ior {:.2}{}",
+            m.name,
+            m.ka,
+            m.kd,
+            m.ks,
+            m.shininess,
+            m.diffuse_color.to_array(),
+            m.kr,
+            m.kt,
+            m.ior,
+            if m.emission.max_element() > 0.0 {
+                format!(" emits {:?}", m.emission.to_array())
+            } else {
+                String::new()
+            }
+        );
+    }
+    println!("ambient: {:?}", scene.ambient.to_array());
+    println!("lights: {}", scene.lights.len());
+    for l in &scene.lights {
+        let a = &l.attenuation;
+        println!(
+            "  {:<16} at {:?} I {:?} attenuation ({}, {}, {}){} shadows {}",
+            l.name,
+            l.position.to_array(),
+            l.intensity.to_array(),
+            a.constant,
+            a.linear,
+            a.quadratic,
+            if a.clamp { " clamped" } else { "" },
+            if l.shadows { "on" } else { "off" }
+        );
+    }
+    let r = &scene.render;
+    println!(
+        "render: {} spp, depth {}, {:?}, backend {}, seed {}",
+        r.spp, r.max_depth, r.model, r.backend, r.seed
+    );
+    let fx = Effects::analyse(&scene);
+    println!("effects (traced spp {}):", fx.spp);
+    print!("{}", fx.report());
+    Ok(ExitCode::SUCCESS)
+}

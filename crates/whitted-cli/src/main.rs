@@ -1,0 +1,41 @@
+//! The `whitted` command line: `render`, `info` (and the benchmark commands).
+//!
+//! Argument parsing, progress display and summaries live here; `anyhow` is used only here.
+
+mod args;
+mod bench;
+mod export;
+mod info;
+mod render;
+mod tradeoff;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args = args::Cli::parse();
+    match args::run(args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {}", message(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line, leaving out a cause whose text the message already
+/// contains (many library errors quote their source).
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}

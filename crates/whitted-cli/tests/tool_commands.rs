@@ -1,0 +1,152 @@
+//! The tools' subcommands end to end: `whitted bench` (tiny sizes; it measures nothing) and
+//! `whitted export-direct` (the peer benchmark's scene export).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The repository's root, where `scenes/` lives.
+fn repo() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whitted-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
+    let dir = scratch("bench-cli");
+    let doc = dir.join("doc.md");
+    std::fs::write(
+        &doc,
+        "# Title\n\n<!-- BEGIN RESULTS -->\nold\n<!-- END RESULTS -->\n\nkept\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(["bench", "--quick", "--series-only", "--series", "300,2000"])
+        .args([
+            "--series-configs",
+            "embree-low,raw-embree-low,obvhs-bvh2-fastest",
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .arg("--doc")
+        .arg(&doc)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("### Scaling"), "{stdout}");
+    for f in [
+        "results.md",
+        "throughput.csv",
+        "builds.csv",
+        "renders.csv",
+        "series_build_time.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let d = std::fs::read_to_string(&doc).unwrap();
+    assert!(d.starts_with("# Title\n"));
+    assert!(d.contains("kept") && !d.contains("\nold\n"));
+    assert!(d.contains("](series_build_time.svg)"), "{d}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn export_direct_writes_a_scene_whitted_loads() {
+    let dir = scratch("export-direct");
+    let scene = repo().join("scenes/builtin/cornell.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .arg("export-direct")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&dir)
+        .args(["--spp", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let loaded = whitted::scene::load(&dir.join("whitted.toml")).unwrap();
+    let original = whitted::scene::load(&scene).unwrap();
+    let s = loaded.scene;
+    assert_eq!(s.lights.len(), 1);
+    assert_eq!(s.render.max_depth, 0);
+    assert_eq!(s.render.spp, 2);
+    assert_eq!(s.triangle_count(), original.scene.triangle_count());
+    assert_eq!(s.camera, original.scene.camera);
+    for m in &s.materials {
+        assert_eq!((m.ka, m.ks, m.kr, m.kt), (0.0, 0.0, 0.0, 0.0), "{}", m.name);
+        assert!(m.diffuse_color.max_element() * m.kd <= 1.0 / std::f32::consts::PI + 1e-6);
+    }
+    let json = std::fs::read_to_string(dir.join("mitsuba.json")).unwrap();
+    assert!(
+        json.contains("\"spp\": 2") && json.contains("\"reflectance\""),
+        "{json}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn export_direct_turns_an_emitter_into_the_point_light() {
+    let dir = scratch("export-emitter");
+    // A 2×2 glowing panel at y = 2 facing down over a floor, no point light.
+    std::fs::write(
+        dir.join("panel.obj"),
+        "v -1 2 -1\nv 1 2 -1\nv 1 2 1\nv -1 2 1\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("floor.obj"),
+        "v -3 0 -3\nv 3 0 -3\nv 3 0 3\nv -3 0 3\nf 1 3 2\nf 1 4 3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "ambient = 0\n[camera]\nposition = [0, 1, 5]\nlook_at = [0, 1, 0]\n\
+         [materials.glow]\nkd = 0\nemission = 5\n\
+         [[meshes]]\nfile = \"panel.obj\"\nmaterial = \"glow\"\n\
+         [[meshes]]\nfile = \"floor.obj\"\n\
+         [render]\narea_lights = \"point\"\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .arg("export-direct")
+        .arg(dir.join("scene.toml"))
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = whitted::scene::load(&out_dir.join("whitted.toml"))
+        .unwrap()
+        .scene;
+    assert_eq!(s.lights.len(), 1);
+    let l = &s.lights[0];
+    // L_e · A = 5 · 4 at the panel's centroid.
+    assert!(
+        (l.position - glam::Vec3::new(0.0, 2.0, 0.0)).length() < 1e-5,
+        "{l:?}"
+    );
+    assert!(
+        (l.intensity - glam::Vec3::splat(20.0)).length() < 1e-4,
+        "{l:?}"
+    );
+    assert!(s.materials.iter().all(|m| m.emission == glam::Vec3::ZERO));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,16 @@
+//! whitted's measuring tools, outside the renderer library: the backend benchmark behind
+//! `whitted bench` ([`bench`]), the accuracy-against-time study behind `whitted tradeoff`
+//! ([`tradeoff`]) and the loader contracts the fuzz targets check ([`fuzzing`]).
+//!
+//! They sit above every layer of the renderer and use only its public API (plus the
+//! raw-Embree ceiling, which the library compiles only for them, behind its `raw-embree`
+//! feature).
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod fuzzing;
+pub mod machine;
+pub mod palette;
+pub mod stats;
+pub mod tradeoff;
