@@ -1,6 +1,6 @@
 //! The obvhs backends (BVH2 and CWBVH from the pure-Rust `obvhs` 0.4 crate), made correct.
 //!
-//! obvhs 0.4.0 has defects that a naive use inherits (`../shared/DESIGN.md`); each is
+//! obvhs 0.4.0 has defects that a naive use inherits; each is
 //! handled here and has a regression test in `tests/obvhs_defects.rs`:
 //!
 //! 1. `Triangle::compute_barycentric` scales u, v by the triangle's doubled area. We never

@@ -6,7 +6,8 @@
 //! `RTCRayQueryContext`, `RTCBounds`) comes instead from bindings that `build.rs` generated
 //! from the *installed* headers, and the query functions are re-declared here to take those
 //! structs. `embree4-sys`'s own versions of these structs are 4.2-sized; passing them to a
-//! 4.3 library lets Embree write past their end (see `../shared/DESIGN.md`).
+//! 4.3 library lets Embree write past their end (4 bytes past an `RTCRayHit`, 64 past an
+//! `RTCRayHit16`: Embree 4.3 appended `instPrimID` to the hit structs and writes it on every hit).
 //!
 //! This module is for the safe wrapper and for benchmarks that measure the raw API; it is
 //! exactly as unsafe as the C API.

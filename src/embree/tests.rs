@@ -49,8 +49,8 @@ fn struct_sizes_match_installed_headers() {
     assert_eq!(align_of::<sys::RTCRayHit16>(), 64);
 }
 
-/// The concrete numbers for Embree 4.3 with instance arrays (Debian's 4.3.3): the values
-/// DESIGN.md measured. On 4.3+ the 4.2-layout structs of embree4-sys are too small, which is
+/// The concrete numbers for Embree 4.3 with instance arrays (Debian's 4.3.3): `RTCRayHit` is
+/// 96 bytes with `instPrimID` at offset 80, `RTCRayHit16` 1344 bytes with it at 1280. On 4.3+ the 4.2-layout structs of embree4-sys are too small, which is
 /// the trap this crate avoids.
 #[test]
 fn embree_4_3_sizes_and_the_embree4_sys_trap() {

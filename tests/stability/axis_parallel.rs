@@ -4,7 +4,7 @@
 //! so a zero component gives ±∞ and `0 · ∞` = NaN when the origin lies on the slab's plane;
 //! implementations that replace 1/0 by a large finite number (obvhs BVH2's `safe_inverse`:
 //! 1/ε ≈ 8.4e6) let a ray running just inside a box face leave the slab after a finite
-//! distance and miss what lies beyond (DESIGN.md); rays exactly in a face plane, along a box
+//! distance and miss what lies beyond; rays exactly in a face plane, along a box
 //! edge, or with -0.0 components pick the wrong slab side. The symptom: missing geometry
 //! along lines, often only for axis-aligned cameras or scenes.
 //!

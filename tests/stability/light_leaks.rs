@@ -10,7 +10,7 @@
 //! identically for both triangles of an edge and settled in f64 when exactly zero: no ray
 //! can pass between two triangles that share an edge or a vertex. Embree's triangle test is
 //! not watertight at exact edges and vertices, not even with `RTC_SCENE_FLAG_ROBUST` (a known
-//! Embree limitation, see DESIGN.md): its leaks are measured, reported and bounded here so
+//! Embree limitation, reported for shared edges and exact vertex hits): its leaks are measured, reported and bounded here so
 //! that a regression still fails. The fan shows why for the default test: it evaluates a
 //! shared edge differently in the two triangles unless both list the same first corner. A
 //! fan whose triangles all start at the centre never leaks on its spokes; the same fan with

@@ -1,4 +1,4 @@
-//! Issue 6, "Hard cases stay numerically stable": one module per case, each run on every
+//! Hard cases stay numerically stable: one module per case, each run on every
 //! backend (Embree with and without `RTC_SCENE_FLAG_ROBUST`, obvhs BVH2 and CWBVH, brute
 //! force) and, where coordinates matter, at magnitudes 1e0, 1e2, 1e4 and 1e6.
 //!

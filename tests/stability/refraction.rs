@@ -25,7 +25,7 @@
 //! nested and touching dielectrics give finite images; in an emitter of radiance 1 no pixel
 //! ever exceeds 1 (energy never increases along a path) on any backend.
 //!
-//! The model has no medium stack (DESIGN.md, scene format: every interface is between its
+//! The model has no medium stack (docs/scene-format.md: every interface is between its
 //! material and air): entering a sphere nested in water uses 1/1.5, not 1.33/1.5; and where
 //! two dielectrics touch, the ray leaving the first is offset past the coincident face of
 //! the second, so that face is skipped. Both are measured and reported here, not "fixed".
