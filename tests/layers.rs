@@ -11,8 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// The library's layers, lowest first; modules in one layer do not use each other.
 const LIBRARY: &[&[&str]] = &[
-    &["names", "rng"],
-    &["ray"],
+    &["names", "rng", "ray"],
     &["mesh"],
     &["embree"],
     &["accel"],

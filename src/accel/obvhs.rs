@@ -103,6 +103,86 @@ fn to_obvhs(r: &Ray) -> (ORay, f32) {
     (ray, k)
 }
 
+/// obvhs's BVH2 over `tris` as its PLOC builder and reinsertion optimiser make it for
+/// `config`, with every box padded against defect 3.
+fn padded_bvh2(tris: &[[Vec3; 3]], config: &BvhBuildParams) -> Bvh2 {
+    let otris: Vec<obvhs::triangle::Triangle> = tris
+        .iter()
+        .map(|[a, b, c]| obvhs::triangle::Triangle {
+            v0: (*a).into(),
+            v1: (*b).into(),
+            v2: (*c).into(),
+        })
+        .collect();
+    let mut aabbs: Vec<Aabb> = otris.iter().map(|t| t.aabb()).collect();
+    let mut indices: Vec<u32> = (0..otris.len() as u32).collect();
+    if config.pre_split {
+        let (mut largest, mut avg) = (0.0f32, 0.0f32);
+        for a in &aabbs {
+            let h = a.half_area();
+            largest = largest.max(h);
+            avg += h;
+        }
+        avg /= aabbs.len() as f32;
+        obvhs::splits::split_aabbs_preset(&mut aabbs, &mut indices, &otris, avg, largest);
+    }
+    // Defect 3: pad boxes by 2^-20 of the coordinate magnitude (about 8 ulps).
+    let magnitude = aabbs.iter().fold(0.0f32, |m, a| {
+        m.max(a.min.abs().max_element())
+            .max(a.max.abs().max_element())
+    });
+    let pad = Vec3A::splat(magnitude * f32::powi(2.0, -20) + f32::MIN_POSITIVE);
+    for a in &mut aabbs {
+        a.min -= pad;
+        a.max += pad;
+    }
+    let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(aabbs.len()).build(
+        config.ploc_search_distance,
+        &aabbs,
+        indices,
+        config.sort_precision,
+        config.search_depth_threshold,
+    );
+    bvh2.uses_spatial_splits = config.pre_split;
+    obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(
+        &mut bvh2,
+        config.reinsertion_batch_ratio,
+        None,
+    );
+    bvh2
+}
+
+/// The tree to traverse, made from `bvh2` (the CWBVH when `wide`, else the BVH2 with its
+/// leaves collapsed and reinserted once more), with its primitive slots and node bytes.
+fn finish_tree(mut bvh2: Bvh2, config: &BvhBuildParams, wide: bool) -> (Tree, Vec<u32>, usize) {
+    if wide {
+        let cw = obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh(
+            &bvh2,
+            config.max_prims_per_leaf.clamp(1, 3),
+            true,
+            false,
+        );
+        let slots = cw.primitive_indices.clone();
+        let bytes = cw.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>();
+        (Tree::Cwbvh(cw), slots, bytes)
+    } else {
+        obvhs::bvh2::leaf_collapser::collapse(
+            &mut bvh2,
+            config.max_prims_per_leaf.clamp(1, 255),
+            config.collapse_traversal_cost,
+        );
+        obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(
+            &mut bvh2,
+            config.reinsertion_batch_ratio
+                * config.post_collapse_reinsertion_batch_ratio_multiplier,
+            None,
+        );
+        let slots = bvh2.primitive_indices.clone();
+        let bytes = bvh2.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>();
+        (Tree::Bvh2(bvh2), slots, bytes)
+    }
+}
+
 impl ObvhsBackend {
     /// Builds an obvhs BVH2 with `preset`.
     pub fn build_bvh2(preset: ObvhsPreset, meshes: &[Geometry<'_>]) -> Self {
@@ -136,72 +216,8 @@ impl ObvhsBackend {
                 name,
             };
         }
-        let otris: Vec<obvhs::triangle::Triangle> = tris
-            .iter()
-            .map(|[a, b, c]| obvhs::triangle::Triangle {
-                v0: (*a).into(),
-                v1: (*b).into(),
-                v2: (*c).into(),
-            })
-            .collect();
-        let mut aabbs: Vec<Aabb> = otris.iter().map(|t| t.aabb()).collect();
-        let mut indices: Vec<u32> = (0..otris.len() as u32).collect();
-        if config.pre_split {
-            let (mut largest, mut avg) = (0.0f32, 0.0f32);
-            for a in &aabbs {
-                let h = a.half_area();
-                largest = largest.max(h);
-                avg += h;
-            }
-            avg /= aabbs.len() as f32;
-            obvhs::splits::split_aabbs_preset(&mut aabbs, &mut indices, &otris, avg, largest);
-        }
-        // Defect 3: pad boxes by 2^-20 of the coordinate magnitude (about 8 ulps).
-        let magnitude = aabbs.iter().fold(0.0f32, |m, a| {
-            m.max(a.min.abs().max_element())
-                .max(a.max.abs().max_element())
-        });
-        let pad = Vec3A::splat(magnitude * f32::powi(2.0, -20) + f32::MIN_POSITIVE);
-        for a in &mut aabbs {
-            a.min -= pad;
-            a.max += pad;
-        }
-        let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(aabbs.len()).build(
-            config.ploc_search_distance,
-            &aabbs,
-            indices,
-            config.sort_precision,
-            config.search_depth_threshold,
-        );
-        bvh2.uses_spatial_splits = config.pre_split;
-        let mut reinsertion = obvhs::bvh2::reinsertion::ReinsertionOptimizer::default();
-        reinsertion.run(&mut bvh2, config.reinsertion_batch_ratio, None);
-        let (tree, slots, node_bytes) = if wide {
-            let cw = obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh(
-                &bvh2,
-                config.max_prims_per_leaf.clamp(1, 3),
-                true,
-                false,
-            );
-            let slots = cw.primitive_indices.clone();
-            let bytes = cw.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>();
-            (Tree::Cwbvh(cw), slots, bytes)
-        } else {
-            obvhs::bvh2::leaf_collapser::collapse(
-                &mut bvh2,
-                config.max_prims_per_leaf.clamp(1, 255),
-                config.collapse_traversal_cost,
-            );
-            reinsertion.run(
-                &mut bvh2,
-                config.reinsertion_batch_ratio
-                    * config.post_collapse_reinsertion_batch_ratio_multiplier,
-                None,
-            );
-            let slots = bvh2.primitive_indices.clone();
-            let bytes = bvh2.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>();
-            (Tree::Bvh2(bvh2), slots, bytes)
-        };
+        let bvh2 = padded_bvh2(&tris, &config);
+        let (tree, slots, node_bytes) = finish_tree(bvh2, &config, wide);
         let slot_tris: Vec<[Vec3; 3]> = slots.iter().map(|&i| tris[i as usize]).collect();
         let slot_ids: Vec<(u32, u32)> = slots.iter().map(|&i| ids[i as usize]).collect();
         let memory_bytes = node_bytes + slots.len() * (4 + 36 + 8);

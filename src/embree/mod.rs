@@ -12,17 +12,21 @@
 //! calls always do.
 #![allow(unsafe_code)]
 
+mod builder;
+mod committed;
 mod device;
 #[cfg(feature = "raw-embree")]
 pub mod raw;
-mod scene;
+mod settings;
 pub mod sys;
 #[cfg(test)]
 mod tests;
 
 pub use crate::ray::Coherence;
+pub use builder::SceneBuilder;
+pub use committed::CommittedScene;
 pub use device::{Device, DeviceInfo};
-pub use scene::{BuildQuality, CommittedScene, PacketWidth, SceneBuilder, SceneFlags};
+pub use settings::{BuildQuality, PacketWidth, SceneFlags};
 
 use crate::mesh::MeshError;
 

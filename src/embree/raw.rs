@@ -39,7 +39,7 @@ impl RawRays {
             .iter()
             .map(|r| sys::RTCRayHit {
                 // Conversion happens once, outside any timing: sharing it costs the ceiling nothing.
-                ray: super::scene::to_rtc_ray(r),
+                ray: super::committed::to_rtc_ray(r),
                 hit: sys::RTCHit {
                     geomID: sys::RTC_INVALID_GEOMETRY_ID,
                     ..Default::default()
@@ -144,7 +144,6 @@ impl RawScene {
         for m in meshes {
             validate_triangles(m.name, m.positions, m.triangles)?;
         }
-        let q = quality.raw();
         // SAFETY: a null config asks for the defaults.
         let device = unsafe { sys::rtcNewDevice(std::ptr::null()) };
         // Owned from here on, so that every early return releases what exists.
@@ -163,51 +162,30 @@ impl RawScene {
         }
         let mut geometries = Vec::with_capacity(meshes.len());
         for m in meshes {
-            // SAFETY: live device, valid geometry type.
-            let g = unsafe { sys::rtcNewGeometry(device, sys::RTCGeometryType::TRIANGLE) };
-            if g.is_null() {
-                release_all(&geometries);
-                return Err(raw_error("rtcNewGeometry", device));
-            }
-            // SAFETY: live geometry; Embree allocates the buffers (with the padding its
-            // 16-byte vertex loads need) and returns them or null. The validated mesh gives the
-            // counts; the copies fill exactly the allocated items. The scene takes its own
-            // reference on attach, so ours is released at once.
-            unsafe {
-                let vb = sys::rtcSetNewGeometryBuffer(
-                    g,
-                    sys::RTCBufferType::VERTEX,
-                    0,
-                    sys::RTCFormat::FLOAT3,
-                    12,
-                    m.positions.len(),
-                ) as *mut [f32; 3];
-                let ib = sys::rtcSetNewGeometryBuffer(
-                    g,
-                    sys::RTCBufferType::INDEX,
-                    0,
-                    sys::RTCFormat::UINT3,
-                    12,
-                    m.triangles.len(),
-                ) as *mut [u32; 3];
-                if vb.is_null() || ib.is_null() {
-                    sys::rtcReleaseGeometry(g);
+            match attach_filled_geometry(device, me.scene, m) {
+                Ok(g) => geometries.push(g),
+                Err(e) => {
                     release_all(&geometries);
-                    return Err(raw_error("rtcSetNewGeometryBuffer", device));
+                    return Err(e);
                 }
-                for (i, p) in m.positions.iter().enumerate() {
-                    vb.add(i).write([p.x, p.y, p.z]);
-                }
-                for (i, t) in m.triangles.iter().enumerate() {
-                    ib.add(i).write(*t);
-                }
-                sys::rtcAttachGeometry(me.scene, g);
             }
-            geometries.push(g);
         }
-        // Timed like the wrapper's `commit`: geometry commits and the scene build.
+        me.build_time = me.commit(&geometries, quality, robust)?;
+        Ok(me)
+    }
+
+    /// Commits the geometries and the scene with the build settings, timed like the
+    /// wrapper's `commit`; releases our references to the geometries (the scene holds its
+    /// own).
+    fn commit(
+        &mut self,
+        geometries: &[sys::RTCGeometry],
+        quality: super::BuildQuality,
+        robust: bool,
+    ) -> Result<Duration> {
+        let q = quality.raw();
         let start = Instant::now();
-        for &g in &geometries {
+        for &g in geometries {
             // SAFETY: live geometries with filled buffers; the scene holds its own references,
             // so ours are released here.
             unsafe {
@@ -223,17 +201,17 @@ impl RawScene {
         .raw();
         // SAFETY: live scene with committed geometries, modified only here.
         unsafe {
-            sys::rtcSetSceneFlags(me.scene, scene_flags);
-            sys::rtcSetSceneBuildQuality(me.scene, q);
-            sys::rtcCommitScene(me.scene);
+            sys::rtcSetSceneFlags(self.scene, scene_flags);
+            sys::rtcSetSceneBuildQuality(self.scene, q);
+            sys::rtcCommitScene(self.scene);
         }
-        me.build_time = start.elapsed();
+        let build_time = start.elapsed();
         // SAFETY: live device; reads and clears this thread's error code.
-        let code = unsafe { sys::rtcGetDeviceError(device) };
+        let code = unsafe { sys::rtcGetDeviceError(self.device) };
         if !matches!(code, sys::RTCError::NONE) {
-            return Err(raw_error("rtcCommitScene", device));
+            return Err(raw_error("rtcCommitScene", self.device));
         }
-        Ok(me)
+        Ok(build_time)
     }
 
     /// Time of the geometry commits and `rtcCommitScene` (what the wrapper's commit times).
@@ -263,7 +241,7 @@ impl RawScene {
     /// `rtcIntersect16` per 16 rays (input order) with the coherence hint as query flags
     /// (what the wrapper's batched `intersect_batch` does).
     pub fn intersect16(&self, rays: &RawRays, coherence: Coherence) -> RawTally {
-        let mut args = sys::intersect_arguments(super::scene::coherence_flags(coherence));
+        let mut args = sys::intersect_arguments(super::settings::coherence_flags(coherence));
         let mut tally = RawTally::default();
         let mut rh = sys::RTCRayHit16::default();
         for (p, v) in rays.packets.iter().zip(&rays.valid) {
@@ -299,7 +277,7 @@ impl RawScene {
 
     /// `rtcOccluded16` per 16 rays with the coherence hint (the wrapper's `occluded_batch`).
     pub fn occluded16(&self, rays: &RawRays, coherence: Coherence) -> RawTally {
-        let mut args = sys::occluded_arguments(super::scene::coherence_flags(coherence));
+        let mut args = sys::occluded_arguments(super::settings::coherence_flags(coherence));
         let mut tally = RawTally::default();
         for (p, v) in rays.packets.iter().zip(&rays.valid) {
             let mut ray = p.ray;
@@ -311,6 +289,53 @@ impl RawScene {
         }
         tally
     }
+}
+
+/// A new triangle geometry on `device` holding a copy of the validated mesh `m`, attached to
+/// `scene`. The caller owns the returned reference.
+fn attach_filled_geometry(
+    device: sys::RTCDevice,
+    scene: sys::RTCScene,
+    m: &Geometry<'_>,
+) -> Result<sys::RTCGeometry> {
+    // SAFETY: live device, valid geometry type.
+    let g = unsafe { sys::rtcNewGeometry(device, sys::RTCGeometryType::TRIANGLE) };
+    if g.is_null() {
+        return Err(raw_error("rtcNewGeometry", device));
+    }
+    // SAFETY: live geometry; Embree allocates the buffers (with the padding its 16-byte
+    // vertex loads need) and returns them or null. The validated mesh gives the counts; the
+    // copies fill exactly the allocated items. The scene takes its own reference on attach.
+    unsafe {
+        let vb = sys::rtcSetNewGeometryBuffer(
+            g,
+            sys::RTCBufferType::VERTEX,
+            0,
+            sys::RTCFormat::FLOAT3,
+            12,
+            m.positions.len(),
+        ) as *mut [f32; 3];
+        let ib = sys::rtcSetNewGeometryBuffer(
+            g,
+            sys::RTCBufferType::INDEX,
+            0,
+            sys::RTCFormat::UINT3,
+            12,
+            m.triangles.len(),
+        ) as *mut [u32; 3];
+        if vb.is_null() || ib.is_null() {
+            sys::rtcReleaseGeometry(g);
+            return Err(raw_error("rtcSetNewGeometryBuffer", device));
+        }
+        for (i, p) in m.positions.iter().enumerate() {
+            vb.add(i).write([p.x, p.y, p.z]);
+        }
+        for (i, t) in m.triangles.iter().enumerate() {
+            ib.add(i).write(*t);
+        }
+        sys::rtcAttachGeometry(scene, g);
+    }
+    Ok(g)
 }
 
 /// Releases our references to geometries on an early return.
