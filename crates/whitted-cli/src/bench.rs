@@ -1,11 +1,12 @@
-//! `whitted bench`: the whole backend comparison in one process (issue 7), printed as
+//! `whitted bench`: the whole backend comparison in one process, printed as
 //! markdown and written as CSV, SVG charts and (with `--doc`) a section of a markdown file.
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::str::FromStr;
 use std::time::Duration;
-use whitted_tools::bench::{self, report, BenchOptions, BenchReport, Config, Environment};
+use whitted_tools::bench::{self, report, BenchOptions, BenchReport, Environment, Subject};
 
 /// The scenes measured when none are named, relative to the current directory.
 const DEFAULT_SCENES: [&str; 5] = [
@@ -42,12 +43,12 @@ pub struct BenchArgs {
     pub render_reps: usize,
     /// Configurations that render each scene's Whitted frame (all threads), comma-separated
     /// (default: embree low, medium, high, medium-robust, obvhs BVH2 and CWBVH medium).
-    #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
-    pub render_configs: Option<Vec<Config>>,
+    #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
+    pub render_configs: Option<Vec<Subject>>,
     /// Configurations that also render on one thread (default: embree-medium,
     /// obvhs-cwbvh-medium).
-    #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
-    pub render_single_thread: Option<Vec<Config>>,
+    #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
+    pub render_single_thread: Option<Vec<Subject>>,
     /// Renders are scaled down to at most this many pixels (aspect kept; depth, spp and
     /// effects stay the scene's); 0 renders at the scene's own resolution.
     #[arg(long, default_value_t = 0)]
@@ -67,11 +68,11 @@ pub struct BenchArgs {
     pub series_rays: usize,
     /// Configurations for the scenes, comma-separated labels such as embree-medium,
     /// embree-high-robust, raw-embree-medium, obvhs-cwbvh-fast (default: the full set).
-    #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
-    pub configs: Option<Vec<Config>>,
+    #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
+    pub configs: Option<Vec<Subject>>,
     /// Configurations for the procedural series.
-    #[arg(long, value_delimiter = ',', value_parser = Config::parse)]
-    pub series_configs: Option<Vec<Config>>,
+    #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
+    pub series_configs: Option<Vec<Subject>>,
     /// Folder for CSV, SVG and the markdown report (created if missing).
     #[arg(long, default_value = "docs/benchmarks")]
     pub out: PathBuf,
@@ -81,6 +82,8 @@ pub struct BenchArgs {
     pub doc: Option<PathBuf>,
 }
 
+/// The series' triangle counts from `--series`: comma-separated numbers, `1e5` style allowed,
+/// or `none`.
 fn parse_series(s: &str) -> anyhow::Result<Vec<usize>> {
     if s.trim() == "none" || s.trim().is_empty() {
         return Ok(Vec::new());
@@ -100,6 +103,7 @@ fn parse_series(s: &str) -> anyhow::Result<Vec<usize>> {
         .collect()
 }
 
+/// `git describe` of the working directory, when it is a repository.
 fn git_commit() -> Option<String> {
     let out = std::process::Command::new("git")
         .args(["describe", "--always", "--dirty"])
@@ -110,6 +114,7 @@ fn git_commit() -> Option<String> {
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
+/// The date and time now, in UTC, to the minute.
 fn utc_now() -> String {
     // `date` is everywhere the benchmark runs; no time crate is needed for one line.
     std::process::Command::new("date")
@@ -121,11 +126,13 @@ fn utc_now() -> String {
         .unwrap_or_default()
 }
 
+/// Writes `text` to `path`, naming the file in the error.
 fn write(path: &Path, text: &str) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+/// The options `args` ask for, and the series' sizes.
+fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Vec<usize>)> {
     let mut opts = BenchOptions {
         reps: args.reps,
         build_reps: args.build_reps,
@@ -145,31 +152,19 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     }
     opts.threads.sort_unstable();
     opts.threads.dedup();
-    if let Some(c) = &args.configs {
-        opts.configs = c.clone();
-    }
-    if let Some(c) = &args.series_configs {
-        opts.series_configs = c.clone();
-    }
-    if let Some(c) = &args.render_configs {
-        opts.render_configs = c.clone();
-    }
-    if let Some(c) = &args.render_single_thread {
-        opts.render_single_thread = c.clone();
+    let given = [
+        (&args.configs, &mut opts.subjects),
+        (&args.series_configs, &mut opts.series_subjects),
+        (&args.render_configs, &mut opts.render_subjects),
+        (&args.render_single_thread, &mut opts.render_single_thread),
+    ];
+    for (arg, subjects) in given {
+        if let Some(c) = arg {
+            subjects.clone_from(c);
+        }
     }
     if args.quick {
-        opts.reps = 1;
-        opts.build_reps = 1;
-        opts.render_reps = opts.render_reps.min(1);
-        opts.max_camera_rays = opts.max_camera_rays.min(32 * 32);
-        // 0 means the scene's own size, which is not quick.
-        opts.render_max_pixels = match opts.render_max_pixels {
-            0 => 32 * 32,
-            n => n.min(32 * 32),
-        };
-        opts.series_camera_rays = opts.series_camera_rays.min(16 * 16);
-        opts.min_sample = Duration::ZERO;
-        opts.render_single_thread.clear();
+        make_quick(&mut opts);
         if args.series == DEFAULT_SERIES {
             series = vec![1000, 5000];
         }
@@ -178,16 +173,27 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         opts.reps > 0 && opts.build_reps > 0,
         "--reps and --build-reps must be at least 1"
     );
+    Ok((opts, series))
+}
 
-    let log = |s: &str| eprintln!("bench: {s}");
-    let scene_paths: Vec<PathBuf> = if args.series_only {
-        Vec::new()
-    } else if args.scenes.is_empty() {
-        DEFAULT_SCENES.iter().map(PathBuf::from).collect()
-    } else {
-        args.scenes.clone()
+/// `--quick`: one repetition, tiny sizes, no minimum sample time, no single-thread renders.
+fn make_quick(opts: &mut BenchOptions) {
+    opts.reps = 1;
+    opts.build_reps = 1;
+    opts.render_reps = opts.render_reps.min(1);
+    opts.max_camera_rays = opts.max_camera_rays.min(32 * 32);
+    // 0 means the scene's own size, which is not quick.
+    opts.render_max_pixels = match opts.render_max_pixels {
+        0 => 32 * 32,
+        n => n.min(32 * 32),
     };
+    opts.series_camera_rays = opts.series_camera_rays.min(16 * 16);
+    opts.min_sample = Duration::ZERO;
+    opts.render_single_thread.clear();
+}
 
+/// The machine, with whitted's version and commit, the command line and the date.
+fn environment() -> Environment {
     let mut env = Environment::detect();
     env.whitted = format!(
         "{}{}",
@@ -201,13 +207,30 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         .collect::<Vec<_>>()
         .join(" ");
     env.date = utc_now();
-    let mut rep = BenchReport {
-        env,
-        reps: (opts.reps, opts.build_reps, opts.render_reps),
-        ..Default::default()
-    };
+    env
+}
 
-    for path in &scene_paths {
+/// The scene files `args` name: none with `--series-only`, the shipped ones when none are
+/// given.
+fn scene_paths(args: &BenchArgs) -> Vec<PathBuf> {
+    if args.series_only {
+        Vec::new()
+    } else if args.scenes.is_empty() {
+        DEFAULT_SCENES.iter().map(PathBuf::from).collect()
+    } else {
+        args.scenes.clone()
+    }
+}
+
+/// Measures the scene files (skipping those that do not load) and the series into `rep`.
+fn measure(
+    rep: &mut BenchReport,
+    scene_paths: &[PathBuf],
+    series: &[usize],
+    opts: &BenchOptions,
+) -> anyhow::Result<()> {
+    let log = |s: &str| eprintln!("bench: {s}");
+    for path in scene_paths {
         let name = path
             .file_stem()
             .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
@@ -223,50 +246,69 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         let r = bench::run_scene(
             &name,
             &loaded.scene,
-            &opts.configs,
-            &opts,
+            &opts.subjects,
+            opts,
             opts.max_camera_rays,
             &log,
         )?;
         rep.scenes.push(r);
     }
     if !series.is_empty() {
-        rep.series = bench::run_series(&series, &opts, &log)?;
+        rep.series = bench::run_series(series, opts, &log)?;
     }
+    Ok(())
+}
 
-    let md = report::markdown(&rep);
-    print!("{md}");
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    write(&args.out.join("results.md"), &md)?;
-    write(
-        &args.out.join("throughput.csv"),
-        &report::throughput_csv(&rep),
-    )?;
-    write(&args.out.join("builds.csv"), &report::builds_csv(&rep))?;
-    write(&args.out.join("paired.csv"), &report::paired_csv(&rep))?;
-    write(&args.out.join("renders.csv"), &report::renders_csv(&rep))?;
-    let plots = bench::plot::write_all(&rep, &args.out)?;
+/// Writes the report, the CSV files and the charts into `out`; returns the charts written.
+fn write_files(out: &Path, rep: &BenchReport, md: &str) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write(&out.join("results.md"), md)?;
+    write(&out.join("throughput.csv"), &report::throughput_csv(rep))?;
+    write(&out.join("builds.csv"), &report::builds_csv(rep))?;
+    write(&out.join("paired.csv"), &report::paired_csv(rep))?;
+    write(&out.join("renders.csv"), &report::renders_csv(rep))?;
+    let plots = bench::plot::write_all(rep, out)?;
     for p in &plots {
         eprintln!("bench: wrote {}", p.display());
     }
-    if let Some(doc) = &args.doc {
-        let old = std::fs::read_to_string(doc).unwrap_or_default();
-        let mut section = md.clone();
-        if !plots.is_empty() {
-            section.push_str("### Charts\n\n");
-            let base = doc.parent().unwrap_or(Path::new("."));
-            for p in &plots {
-                let rel = pathdiff(p, base);
-                section.push_str(&format!(
-                    "![{}]({})\n\n",
-                    p.file_stem().unwrap_or_default().to_string_lossy(),
-                    rel
-                ));
-            }
+    Ok(plots)
+}
+
+/// Replaces the results section of `doc` by the report and links to the charts.
+fn update_doc(doc: &Path, md: &str, plots: &[PathBuf]) -> anyhow::Result<()> {
+    let old = std::fs::read_to_string(doc).unwrap_or_default();
+    let mut section = md.to_string();
+    if !plots.is_empty() {
+        section.push_str("### Charts\n\n");
+        let base = doc.parent().unwrap_or(Path::new("."));
+        for p in plots {
+            let rel = pathdiff(p, base);
+            section.push_str(&format!(
+                "![{}]({})\n\n",
+                p.file_stem().unwrap_or_default().to_string_lossy(),
+                rel
+            ));
         }
-        write(doc, &report::splice(&old, "RESULTS", &section))?;
-        eprintln!("bench: updated {}", doc.display());
+    }
+    write(doc, &report::splice(&old, "RESULTS", &section))?;
+    eprintln!("bench: updated {}", doc.display());
+    Ok(())
+}
+
+/// `whitted bench`: measures, prints the markdown report and writes the files.
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let (opts, series) = options(&args)?;
+    let mut rep = BenchReport {
+        env: environment(),
+        reps: (opts.reps, opts.build_reps, opts.render_reps),
+        ..Default::default()
+    };
+    measure(&mut rep, &scene_paths(&args), &series, &opts)?;
+    let md = report::markdown(&rep);
+    print!("{md}");
+    let plots = write_files(&args.out, &rep, &md)?;
+    if let Some(doc) = &args.doc {
+        update_doc(doc, &md, &plots)?;
     }
     eprintln!(
         "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv}}",

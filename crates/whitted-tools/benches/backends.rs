@@ -1,22 +1,32 @@
-//! Micro benchmarks of the intersectors (issue 7), single-threaded, with criterion: build time,
-//! and one 4096-ray batch (from the middle of the image) of camera, bounce and shadow rays through each backend, single-ray
-//! and batched, with raw Embree (`whitted::embree::raw`) as the ceiling. The scene is the
-//! Stanford bunny from `../shared/scenes/meshes/` when present, else 100k triangles of
-//! procedural spheres. The whole comparison (all scenes, threads, renders, plots) is
-//! `whitted bench`; this is for quick, statistically careful looks at one figure.
+//! Micro benchmarks of the intersectors, single-threaded, with criterion: build time, and one
+//! 4096-ray batch (from the middle of the image) of camera, bounce and shadow rays through
+//! each backend, single-ray and batched, with raw Embree (`whitted::embree::raw`) as the
+//! ceiling. The scene is the Stanford bunny from `../shared/scenes/meshes/` when present, else
+//! 100k triangles of procedural spheres. The whole comparison (all scenes, threads, renders,
+//! plots) is `whitted bench`; this is for quick, statistically careful looks at one figure.
 //!
 //! `cargo bench --bench backends` (filter with e.g. `-- incoherent`).
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
+};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
-use whitted::accel::{self, EmbreeQuality, Intersector, ObvhsPreset};
-use whitted::embree::raw::{RawRays, RawScene};
+use whitted::accel::{Backend, EmbreeOptions, EmbreeQuality};
+use whitted::embree::raw::RawRays;
+use whitted::ray::Ray;
 use whitted::scene::Scene;
-use whitted::{Coherence, Hit};
-use whitted_tools::bench::{make_rays, series_scene, Config, Workload};
+use whitted_tools::bench::{
+    make_rays, series_scene, trace_raw, trace_wrapped, Built, ChunkOutput, Mode, RaySet, Subject,
+    Workload,
+};
 
+/// Rays per measured batch.
+const BATCH: usize = 4096;
+
+/// The bunny, or procedural spheres when its meshes are absent.
 fn scene() -> (String, Scene) {
     let toml = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bunny.toml");
     match whitted::scene::load(&toml) {
@@ -28,120 +38,90 @@ fn scene() -> (String, Scene) {
     }
 }
 
-fn configs() -> Vec<Config> {
+/// Embree medium without and with robust, obvhs BVH2 and CWBVH medium, then raw Embree
+/// medium. Embree comes first: its build makes the rays.
+fn subjects() -> Vec<Subject> {
     vec![
-        Config::Embree {
-            quality: EmbreeQuality::Medium,
-            robust: false,
-        },
-        Config::Embree {
+        Subject::EMBREE_MEDIUM,
+        Backend::embree(EmbreeOptions {
             quality: EmbreeQuality::Medium,
             robust: true,
-        },
-        Config::Obvhs {
-            wide: false,
-            preset: ObvhsPreset::Medium,
-        },
-        Config::Obvhs {
-            wide: true,
-            preset: ObvhsPreset::Medium,
-        },
+        })
+        .into(),
+        Subject::BVH2_MEDIUM,
+        Subject::CWBVH_MEDIUM,
+        Subject::RAW_EMBREE_MEDIUM,
     ]
 }
 
-fn backends(c: &mut Criterion) {
-    let (name, scene) = scene();
+/// Build time of every subject.
+fn builds(c: &mut Criterion, name: &str, scene: &Scene) {
     let geoms = scene.geometries();
-
     let mut g = c.benchmark_group(format!("build/{name}"));
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_millis(500));
-    for cfg in configs() {
-        let backend = cfg.backend().expect("wrapped");
-        g.bench_function(cfg.label(), |b| {
-            b.iter(|| black_box(accel::build(backend, &geoms).unwrap()))
+    for s in subjects() {
+        g.bench_function(s.label(), |b| {
+            b.iter(|| black_box(Built::build(s, &geoms, name).unwrap()))
         });
     }
-    g.bench_function("raw-embree-medium", |b| {
-        b.iter(|| black_box(RawScene::build(&geoms, EmbreeQuality::Medium, false).unwrap()))
-    });
     g.finish();
+}
 
-    let built: Vec<(Config, Box<dyn Intersector>)> = configs()
+/// `BATCH` rays from the middle of workload `w`'s set (the image's middle rows for camera
+/// rays), so that the batch is not all sky.
+fn middle_batch(set: &RaySet, w: Workload) -> Vec<Ray> {
+    let all = set.rays(w);
+    let start = (all.len() / 2).saturating_sub(BATCH / 2);
+    all.into_iter().skip(start).take(BATCH).collect()
+}
+
+/// One batch of workload `w` through every built subject, in each of its modes.
+fn trace_group(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    built: &[(Subject, Built)],
+    w: Workload,
+    rays: &[Ray],
+) {
+    let raw_rays = RawRays::new(rays);
+    let mut out = ChunkOutput::new(rays.len());
+    for (s, b) in built {
+        for mode in [Mode::Batch, Mode::Single] {
+            if !mode.measured_for(*s) {
+                continue;
+            }
+            let id = BenchmarkId::new(s.label(), mode.name());
+            match b {
+                Built::Wrapped(a) => g.bench_function(id, |bench| {
+                    bench.iter(|| trace_wrapped(a.as_ref(), w, mode, rays, &mut out))
+                }),
+                Built::Raw(raw) => g.bench_function(id, |bench| {
+                    bench.iter(|| black_box(trace_raw(raw, w, mode, &raw_rays)))
+                }),
+            };
+        }
+    }
+}
+
+fn backends(c: &mut Criterion) {
+    let (name, scene) = scene();
+    builds(c, &name, &scene);
+    let geoms = scene.geometries();
+    let built: Vec<(Subject, Built)> = subjects()
         .into_iter()
-        .map(|c| {
-            let backend = c.backend().expect("wrapped");
-            (c, accel::build(backend, &geoms).unwrap())
-        })
+        .map(|s| (s, Built::build(s, &geoms, &name).unwrap()))
         .collect();
-    let raw = RawScene::build(&geoms, EmbreeQuality::Medium, false).unwrap();
-    let set = make_rays(&scene, 256 * 256, built[0].1.as_ref(), 7, false).expect("a camera");
-
+    let reference = built[0].1.intersector().expect("a wrapped build first");
+    let set = make_rays(&scene, 256 * 256, reference, 7, false).expect("a camera");
     for w in Workload::ALL {
-        // 4096 rays from the middle of the set (the image's middle rows for camera rays), so
-        // that the batch is not all sky.
-        let all = set.rays(w);
-        let start = (all.len() / 2).saturating_sub(2048);
-        let rays: Vec<_> = all.into_iter().skip(start).take(4096).collect();
-        let raw_rays = RawRays::new(&rays);
-        let coherence = if w == Workload::Camera {
-            Coherence::Coherent
-        } else {
-            Coherence::Incoherent
-        };
+        let rays = middle_batch(&set, w);
         let mut g = c.benchmark_group(format!("{}/{name}", w.name()));
         g.throughput(Throughput::Elements(rays.len() as u64))
             .sample_size(20)
             .measurement_time(Duration::from_secs(2))
             .warm_up_time(Duration::from_millis(500));
-        let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];
-        let mut occ = vec![false; rays.len()];
-        for (cfg, a) in &built {
-            let a = a.as_ref();
-            g.bench_function(BenchmarkId::new(cfg.label(), "batch"), |b| {
-                b.iter(|| {
-                    if w == Workload::Shadow {
-                        a.occluded_batch(&rays, &mut occ, coherence);
-                    } else {
-                        a.intersect_batch(&rays, &mut hits, coherence);
-                    }
-                })
-            });
-            if cfg.has_single_mode() {
-                g.bench_function(BenchmarkId::new(cfg.label(), "single"), |b| {
-                    b.iter(|| {
-                        if w == Workload::Shadow {
-                            for (r, o) in rays.iter().zip(occ.iter_mut()) {
-                                *o = a.occluded(r);
-                            }
-                        } else {
-                            for (r, o) in rays.iter().zip(hits.iter_mut()) {
-                                *o = a.intersect(r);
-                            }
-                        }
-                    })
-                });
-            }
-        }
-        g.bench_function(BenchmarkId::new("raw-embree-medium", "batch"), |b| {
-            b.iter(|| {
-                black_box(if w == Workload::Shadow {
-                    raw.occluded16(&raw_rays, coherence)
-                } else {
-                    raw.intersect16(&raw_rays, coherence)
-                })
-            })
-        });
-        g.bench_function(BenchmarkId::new("raw-embree-medium", "single"), |b| {
-            b.iter(|| {
-                black_box(if w == Workload::Shadow {
-                    raw.occluded1(&raw_rays)
-                } else {
-                    raw.intersect1(&raw_rays)
-                })
-            })
-        });
+        trace_group(&mut g, &built, w, &rays);
         g.finish();
     }
 }

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 use std::time::Duration;
-use whitted::accel::{EmbreeQuality, ObvhsPreset};
-use whitted_tools::bench::{self, report, BenchOptions, BenchReport, Config, Mode, Workload};
+use whitted::accel::{Backend, ObvhsPreset};
+use whitted_tools::bench::{self, report, BenchOptions, BenchReport, Mode, Subject, Workload};
 
 fn tiny() -> BenchOptions {
     BenchOptions {
@@ -31,26 +31,17 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
     let scene = whitted::scene::default_scene();
-    let medium = Config::Embree {
-        quality: EmbreeQuality::Medium,
-        robust: false,
-    };
-    let raw = Config::RawEmbree {
-        quality: EmbreeQuality::Medium,
-        robust: false,
-    };
-    let cw = Config::Obvhs {
-        wide: true,
-        preset: ObvhsPreset::Fast,
-    };
-    let configs = [medium, raw, cw];
+    let medium = Subject::EMBREE_MEDIUM;
+    let raw = Subject::RAW_EMBREE_MEDIUM;
+    let cw: Subject = Backend::obvhs(true, ObvhsPreset::Fast).into();
+    let subjects = [medium, raw, cw];
     let opts = BenchOptions {
-        render_configs: configs.to_vec(),
+        render_subjects: subjects.to_vec(),
         ..tiny()
     };
-    let r = bench::run_scene("builtin", &scene, &configs, &opts, 24 * 24, &|_| {}).unwrap();
+    let r = bench::run_scene("builtin", &scene, &subjects, &opts, 24 * 24, &|_| {}).unwrap();
     assert_eq!(r.builds.len(), 3);
-    // Embree configurations: 3 workloads × 2 modes; obvhs: 3 × 1; on each of 2 thread counts.
+    // Embree subjects: 3 workloads × 2 modes; obvhs: 3 × 1; on each of 2 thread counts.
     assert_eq!(r.throughput.len(), 2 * (6 + 6 + 3));
     for t in &r.throughput {
         assert!(t.seconds > 0.0 && t.rays > 0, "{t:?}");
@@ -76,7 +67,7 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
             assert!(a > 0.0 && c > 0.0, "{w:?}: embree {a}, obvhs {c}");
         }
     }
-    // Renders: every wrapped configuration on all threads, embree-medium also on one.
+    // Renders: every wrapped subject on all threads, embree-medium also on one.
     assert!(r
         .render(medium, whitted_tools::machine::default_threads())
         .is_some());

@@ -1,10 +1,11 @@
-//! SVG charts of a [`BenchReport`] with `plotters`: ray throughput per configuration per
+//! SVG charts of a [`BenchReport`] with `plotters`: ray throughput per subject per
 //! scene (one chart per workload), and build time and per-ray cost against triangle count
 //! (log-log) for the procedural series. SVG keeps text as text, so no font files are needed.
 
-use super::{BenchError, BenchReport, Config, Mode, SceneResult, Workload};
+use super::{BenchError, BenchReport, Mode, SceneResult, Subject, Workload};
 use crate::palette::colour;
 use plotters::coord::combinators::IntoLogRange;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -15,16 +16,12 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> BenchError {
     }
 }
 
-fn configs(s: &SceneResult) -> Vec<Config> {
-    s.builds.iter().map(|b| b.config).collect()
-}
-
-/// Grouped bars: one group per scene, one bar per configuration (batched calls, all threads).
+/// Grouped bars: one group per scene, one bar per subject (batched calls, all threads).
 fn throughput_chart(r: &BenchReport, w: Workload, path: &Path) -> Result<(), BenchError> {
     let threads = r.env.threads.max(1);
-    let cfgs = r.scenes.first().map(configs).unwrap_or_default();
+    let subjects = r.scene_subjects();
     let n = r.scenes.len();
-    let value = |s: &SceneResult, c: Config| {
+    let value = |s: &SceneResult, c: Subject| {
         s.find(c, w, Mode::Batch, threads)
             .map(|t| t.mrays())
             .unwrap_or(0.0)
@@ -32,7 +29,7 @@ fn throughput_chart(r: &BenchReport, w: Workload, path: &Path) -> Result<(), Ben
     let ymax = r
         .scenes
         .iter()
-        .flat_map(|s| cfgs.iter().map(move |&c| value(s, c)))
+        .flat_map(|s| subjects.iter().map(move |&c| value(s, c)))
         .fold(0.0, f64::max)
         .max(1e-3)
         * 1.1;
@@ -68,8 +65,8 @@ fn throughput_chart(r: &BenchReport, w: Workload, path: &Path) -> Result<(), Ben
         .y_desc("Mrays/s")
         .draw()
         .map_err(|e| plot_err(path, e))?;
-    let width = 0.8 / cfgs.len().max(1) as f64;
-    for (ci, &c) in cfgs.iter().enumerate() {
+    let width = 0.8 / subjects.len().max(1) as f64;
+    for (ci, &c) in subjects.iter().enumerate() {
         let bars = r.scenes.iter().enumerate().map(|(si, s)| {
             let x0 = si as f64 - 0.4 + ci as f64 * width;
             Rectangle::new(
@@ -79,49 +76,61 @@ fn throughput_chart(r: &BenchReport, w: Workload, path: &Path) -> Result<(), Ben
         });
         chart.draw_series(bars).map_err(|e| plot_err(path, e))?;
     }
-    // The legend, drawn by hand beside the chart so it never hides a bar.
-    for (ci, c) in cfgs.iter().enumerate() {
-        let y = 40 + ci as i32 * 22;
-        legend_area
-            .draw(&Rectangle::new(
-                [(10, y), (26, y + 14)],
-                colour(ci).filled(),
-            ))
-            .map_err(|e| plot_err(path, e))?;
-        legend_area
-            .draw(&Text::new(
-                c.label(),
-                (34, y + 1),
-                ("sans-serif", 14).into_font(),
-            ))
-            .map_err(|e| plot_err(path, e))?;
-    }
+    legend(&legend_area, &subjects, path)?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }
 
-/// Log-log lines over the series: `y(s, c)` for each configuration.
+/// The legend of the bar chart, drawn by hand beside it so that it never hides a bar.
+fn legend(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    subjects: &[Subject],
+    path: &Path,
+) -> Result<(), BenchError> {
+    for (ci, c) in subjects.iter().enumerate() {
+        let y = 40 + ci as i32 * 22;
+        area.draw(&Rectangle::new(
+            [(10, y), (26, y + 14)],
+            colour(ci).filled(),
+        ))
+        .map_err(|e| plot_err(path, e))?;
+        area.draw(&Text::new(
+            c.label(),
+            (34, y + 1),
+            ("sans-serif", 14).into_font(),
+        ))
+        .map_err(|e| plot_err(path, e))?;
+    }
+    Ok(())
+}
+
+/// The points of one subject's line over the series: (triangles, `y`) where `y` is positive
+/// and finite, as a log scale needs.
+fn points(
+    r: &BenchReport,
+    c: Subject,
+    y: &dyn Fn(&SceneResult, Subject) -> Option<f64>,
+) -> Vec<(f64, f64)> {
+    r.series
+        .iter()
+        .filter_map(|s| {
+            y(s, c)
+                .filter(|v| *v > 0.0 && v.is_finite())
+                .map(|v| (s.triangles as f64, v))
+        })
+        .collect()
+}
+
+/// Log-log lines over the series: `y(s, c)` for each subject.
 fn series_chart(
     r: &BenchReport,
     title: &str,
     y_desc: &str,
     path: &Path,
-    y: &dyn Fn(&SceneResult, Config) -> Option<f64>,
+    y: &dyn Fn(&SceneResult, Subject) -> Option<f64>,
 ) -> Result<(), BenchError> {
-    let cfgs = r.series.first().map(configs).unwrap_or_default();
-    let pts: Vec<Vec<(f64, f64)>> = cfgs
-        .iter()
-        .map(|&c| {
-            r.series
-                .iter()
-                .filter_map(|s| {
-                    y(s, c)
-                        .filter(|v| *v > 0.0 && v.is_finite())
-                        .map(|v| (s.triangles as f64, v))
-                })
-                .collect()
-        })
-        .collect();
+    let subjects = r.series_subjects();
+    let pts: Vec<Vec<(f64, f64)>> = subjects.iter().map(|&c| points(r, c, y)).collect();
     let all: Vec<(f64, f64)> = pts.iter().flatten().copied().collect();
     if all.is_empty() {
         return Ok(());
@@ -158,7 +167,7 @@ fn series_chart(
         })
         .draw()
         .map_err(|e| plot_err(path, e))?;
-    for (ci, (c, p)) in cfgs.iter().zip(&pts).enumerate() {
+    for (ci, (c, p)) in subjects.iter().zip(&pts).enumerate() {
         let col = colour(ci);
         chart
             .draw_series(LineSeries::new(p.clone(), col.stroke_width(2)))
@@ -197,14 +206,10 @@ pub fn write_all(r: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>, BenchError
             "build time against triangle count (all threads)",
             "build time, ms",
             &p,
-            &|s, c| s.build(c).map(|b| b.build_time.as_secs_f64() * 1e3),
+            &|s, c| s.build(c).map(|b| b.build_ms()),
         )?;
         out.push(p);
-        let t = r
-            .series
-            .first()
-            .and_then(|s| s.throughput.iter().map(|t| t.threads).min())
-            .unwrap_or(1);
+        let t = r.series_threads();
         for w in Workload::ALL {
             let p = dir.join(format!("series_ray_cost_{}.svg", w.name()));
             series_chart(

@@ -1,0 +1,216 @@
+//! One timed pass of a workload's rays through a built subject ([`Built`]): single-ray or
+//! batched calls ([`Mode`]), through the wrapper's [`Intersector`] or raw Embree, over the
+//! chunks of a [`RaySet`] on the current rayon pool; and a sample, passes repeated until a
+//! minimum time has elapsed.
+
+use super::{BenchError, RaySet, Subject, Workload};
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+use whitted::accel::{self, Intersector};
+use whitted::embree::raw::{RawRays, RawScene, RawTally};
+use whitted::mesh::Geometry;
+use whitted::ray::{Hit, Ray};
+
+/// Single-ray calls or batched calls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// One `intersect` / `occluded` call per ray (raw: `rtcIntersect1` / `rtcOccluded1`).
+    Single,
+    /// `intersect_batch` / `occluded_batch` per chunk (Embree: 16-wide packets; raw:
+    /// `rtcIntersect16` / `rtcOccluded16`).
+    Batch,
+}
+
+impl Mode {
+    /// Short name for tables and CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Single => "single",
+            Self::Batch => "batch",
+        }
+    }
+
+    /// Both, in the order throughput figures are measured and listed.
+    pub const ALL: [Mode; 2] = [Self::Single, Self::Batch];
+
+    /// Whether this mode is measured of `subject`: batches always, single rays where they
+    /// are a different code path ([`Subject::has_single_mode`]).
+    pub fn measured_for(self, subject: Subject) -> bool {
+        self == Self::Batch || subject.has_single_mode()
+    }
+}
+
+/// A subject, built: the structure its rays are traced through.
+pub enum Built {
+    /// A backend behind the wrapper's trait.
+    Wrapped(Box<dyn Intersector>),
+    /// Raw Embree.
+    Raw(RawScene),
+}
+
+impl Built {
+    /// Builds `subject` over `geoms`; `scene` names the scene in the error.
+    pub fn build(
+        subject: Subject,
+        geoms: &[Geometry<'_>],
+        scene: &str,
+    ) -> Result<Self, BenchError> {
+        match subject {
+            Subject::RawEmbree(o) => RawScene::build(geoms, o.quality, o.robust)
+                .map(Built::Raw)
+                .map_err(|source| BenchError::RawBuild {
+                    scene: scene.into(),
+                    source,
+                }),
+            Subject::Backend(backend) => {
+                accel::build(backend, geoms)
+                    .map(Built::Wrapped)
+                    .map_err(|source| BenchError::Build {
+                        subject: subject.label(),
+                        scene: scene.into(),
+                        source,
+                    })
+            }
+        }
+    }
+
+    /// The wrapped intersector (`None` for raw Embree).
+    pub fn intersector(&self) -> Option<&dyn Intersector> {
+        match self {
+            Built::Wrapped(a) => Some(a.as_ref()),
+            Built::Raw(_) => None,
+        }
+    }
+
+    /// Bytes of the structure as the backend reports them; 0 for raw Embree, which has no
+    /// memory monitor.
+    pub fn memory_bytes(&self) -> usize {
+        self.intersector().map_or(0, |a| a.stats().memory_bytes)
+    }
+}
+
+/// The output buffers of one chunk, reused across passes.
+pub struct ChunkOutput {
+    hits: Vec<Option<Hit>>,
+    occluded: Vec<bool>,
+}
+
+impl ChunkOutput {
+    /// Buffers for `n` rays.
+    pub fn new(n: usize) -> Self {
+        Self {
+            hits: vec![None; n],
+            occluded: vec![false; n],
+        }
+    }
+
+    /// The hits (or occluded rays) of the last trace of workload `w` into the buffers.
+    fn count(&self, w: Workload) -> u64 {
+        if w == Workload::Shadow {
+            self.occluded.iter().filter(|&&b| b).count() as u64
+        } else {
+            self.hits.iter().flatten().count() as u64
+        }
+    }
+}
+
+/// Traces one chunk of workload `w`'s rays through a wrapped intersector into `out`
+/// (occlusion for shadow rays, closest hit otherwise).
+pub fn trace_wrapped(
+    accel: &dyn Intersector,
+    w: Workload,
+    mode: Mode,
+    rays: &[Ray],
+    out: &mut ChunkOutput,
+) {
+    let c = w.coherence();
+    match (w, mode) {
+        (Workload::Shadow, Mode::Batch) => accel.occluded_batch(rays, &mut out.occluded, c),
+        (Workload::Shadow, Mode::Single) => {
+            for (r, o) in rays.iter().zip(out.occluded.iter_mut()) {
+                *o = accel.occluded(r);
+            }
+        }
+        (_, Mode::Batch) => accel.intersect_batch(rays, &mut out.hits, c),
+        (_, Mode::Single) => {
+            for (r, o) in rays.iter().zip(out.hits.iter_mut()) {
+                *o = accel.intersect(r);
+            }
+        }
+    }
+}
+
+/// Traces one chunk of workload `w`'s rays through raw Embree.
+pub fn trace_raw(raw: &RawScene, w: Workload, mode: Mode, rays: &RawRays) -> RawTally {
+    let c = w.coherence();
+    match (w, mode) {
+        (Workload::Shadow, Mode::Single) => raw.occluded1(rays),
+        (Workload::Shadow, Mode::Batch) => raw.occluded16(rays, c),
+        (_, Mode::Single) => raw.intersect1(rays),
+        (_, Mode::Batch) => raw.intersect16(rays, c),
+    }
+}
+
+/// Output buffers for every chunk of one workload.
+pub(super) fn outputs(set: &RaySet, w: Workload) -> Vec<ChunkOutput> {
+    set.chunks(w)
+        .iter()
+        .map(|c| ChunkOutput::new(c.len()))
+        .collect()
+}
+
+/// One pass of a workload through a built subject on the current rayon pool, the threads
+/// taking chunks in turn; returns the hit count.
+pub(super) fn pass(
+    built: &Built,
+    set: &RaySet,
+    w: Workload,
+    mode: Mode,
+    out: &mut [ChunkOutput],
+) -> u64 {
+    match built {
+        Built::Wrapped(accel) => {
+            let accel = accel.as_ref();
+            set.chunks(w)
+                .par_iter()
+                .zip(out.par_iter_mut())
+                .map(|(rays, out)| {
+                    trace_wrapped(accel, w, mode, rays, out);
+                    out.count(w)
+                })
+                .sum()
+        }
+        Built::Raw(raw) => {
+            set.raw_chunks(w)
+                .par_iter()
+                .map(|rays| trace_raw(raw, w, mode, rays))
+                .reduce(RawTally::default, |mut a, b| {
+                    a.add(b);
+                    a
+                })
+                .hits
+        }
+    }
+}
+
+/// A sample: passes repeated until `min` has elapsed; seconds per pass, and the hit count.
+pub(super) fn sample(
+    built: &Built,
+    set: &RaySet,
+    w: Workload,
+    mode: Mode,
+    out: &mut [ChunkOutput],
+    min: Duration,
+) -> (f64, u64) {
+    let start = Instant::now();
+    let mut passes = 0u32;
+    let mut hits;
+    loop {
+        hits = pass(built, set, w, mode, out);
+        passes += 1;
+        if start.elapsed() >= min {
+            break;
+        }
+    }
+    (start.elapsed().as_secs_f64() / passes as f64, hits)
+}

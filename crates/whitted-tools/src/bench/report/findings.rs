@@ -1,0 +1,150 @@
+//! The headline findings of a run, computed from its figures: the wrapper's overhead over raw
+//! Embree, Embree against obvhs, where obvhs wins, and the intersector's share of render time.
+
+use super::{fmt_opt, mrays, ratio};
+use crate::bench::{BenchReport, Mode, SceneResult, Subject, Workload};
+use crate::stats::median;
+use std::fmt::Write;
+
+/// The smallest and largest finite value of `v`, if any.
+fn range(v: &[f64]) -> Option<(f64, f64)> {
+    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    Some((
+        v.iter().copied().fold(f64::INFINITY, f64::min),
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ))
+}
+
+/// "`a` to `b`" with the given digits and unit, or "not measured".
+fn fmt_range(r: Option<(f64, f64)>, digits: usize, suffix: &str) -> String {
+    match r {
+        Some((a, b)) => format!("{a:.digits$}{suffix} to {b:.digits$}{suffix}"),
+        None => "not measured".into(),
+    }
+}
+
+/// The figures the findings summarise, gathered over every named scene.
+#[derive(Default)]
+struct Gathered {
+    /// Paired wrapper/raw medians of embree-medium, batched calls.
+    wrapper: Vec<f64>,
+    /// The same, single-ray calls.
+    wrapper_single: Vec<f64>,
+    /// embree-medium over obvhs-bvh2-medium, per workload (all threads, batched).
+    vs_bvh2: [Vec<f64>; 3],
+    /// embree-medium over obvhs-cwbvh-medium, per workload.
+    vs_cwbvh: [Vec<f64>; 3],
+    /// embree-medium's render time share inside the intersector, percent.
+    share: Vec<f64>,
+    /// The cases where an obvhs subject beats every Embree one, described.
+    obvhs_wins: Vec<String>,
+}
+
+impl Gathered {
+    fn of(r: &BenchReport) -> Self {
+        let all = r.env.threads.max(1);
+        let mut g = Self::default();
+        for s in &r.scenes {
+            for t in s.thread_counts() {
+                for w in Workload::ALL {
+                    if let Some(p) = s.paired(Subject::EMBREE_MEDIUM, w, Mode::Batch, t) {
+                        g.wrapper.push(p.median);
+                    }
+                    if let Some(p) = s.paired(Subject::EMBREE_MEDIUM, w, Mode::Single, t) {
+                        g.wrapper_single.push(p.median);
+                    }
+                }
+            }
+            for (i, &w) in Workload::ALL.iter().enumerate() {
+                let e = mrays(s, Subject::EMBREE_MEDIUM, w, Mode::Batch, all);
+                if let Some(x) = ratio(e, mrays(s, Subject::BVH2_MEDIUM, w, Mode::Batch, all)) {
+                    g.vs_bvh2[i].push(x);
+                }
+                if let Some(x) = ratio(e, mrays(s, Subject::CWBVH_MEDIUM, w, Mode::Batch, all)) {
+                    g.vs_cwbvh[i].push(x);
+                }
+                g.obvhs_wins.extend(obvhs_win(s, w, all));
+            }
+            if let Some(x) = s.render(Subject::EMBREE_MEDIUM, all) {
+                g.share.push(x.trace_percent());
+            }
+        }
+        g
+    }
+}
+
+/// Where the fastest obvhs subject beats the fastest wrapped Embree one on `w` (batched, `t`
+/// threads), described; `None` elsewhere.
+fn obvhs_win(s: &SceneResult, w: Workload, t: usize) -> Option<String> {
+    let best = |of: &dyn Fn(Subject) -> bool| {
+        s.subjects()
+            .into_iter()
+            .filter(|&c| of(c))
+            .filter_map(|c| mrays(s, c, w, Mode::Batch, t).map(|m| (m, c)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    let (eb, ec) = best(&|c| c.is_embree() && !c.is_raw())?;
+    let (ob, oc) = best(&|c| !c.is_embree())?;
+    (ob > eb).then(|| {
+        format!(
+            "{} {} rays ({} {:.1} vs {} {:.1} Mrays/s)",
+            s.name,
+            w.name(),
+            oc,
+            ob,
+            ec,
+            eb
+        )
+    })
+}
+
+/// The computed headline findings: wrapper overhead, Embree against obvhs, intersector share.
+pub fn findings(r: &BenchReport) -> String {
+    let mut o = String::new();
+    let all = r.env.threads.max(1);
+    let g = Gathered::of(r);
+    let _ = writeln!(
+        o,
+        "- **Wrapper overhead** (embree-medium through the safe wrapper over raw-embree-medium, \
+         same rays, throughput ratio from paired passes; median over every scene, workload and \
+         thread count, with the range of the per-case medians): batched (16-wide packets) {} \
+         ({}); single-ray calls {} ({}). 1.000 means no overhead; 0.970 is the 3% target.",
+        fmt_opt(Some(median(&g.wrapper)), 3),
+        fmt_range(range(&g.wrapper), 3, ""),
+        fmt_opt(Some(median(&g.wrapper_single)), 3),
+        fmt_range(range(&g.wrapper_single), 3, "")
+    );
+    for (i, w) in Workload::ALL.iter().enumerate() {
+        let _ = writeln!(
+            o,
+            "- **Embree / obvhs, {} rays** ({all} threads, batched, medium builds): {}× over \
+             BVH2, {}× over CWBVH.",
+            w.name(),
+            fmt_range(range(&g.vs_bvh2[i]), 2, ""),
+            fmt_range(range(&g.vs_cwbvh[i]), 2, "")
+        );
+    }
+    if g.obvhs_wins.is_empty() {
+        let _ = writeln!(
+            o,
+            "- **Where obvhs wins on ray throughput**: nowhere; the fastest Embree configuration \
+             beats the fastest obvhs one on every scene and workload."
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "- **Where obvhs wins on ray throughput**: {}.",
+            g.obvhs_wins.join("; ")
+        );
+    }
+    let _ = writeln!(
+        o,
+        "- **Share of render time inside intersection and occlusion calls** (embree-medium, \
+         {all} threads, the scenes' own Whitted renders): {}.",
+        fmt_range(range(&g.share), 0, "%")
+    );
+    o
+}

@@ -1,0 +1,119 @@
+//! Markdown tables and CSV from a [`BenchReport`]: every number in them comes from the
+//! measurements, none is typed by hand.
+//!
+//! [`markdown`] is the whole report: the machine, the [`findings()`], the comparison tables
+//! ([`tables`]); [`csv`] has every figure, one file per kind; [`splice`] puts the report into
+//! a section of a longer document.
+
+pub mod csv;
+pub mod findings;
+pub mod tables;
+
+pub use csv::{builds_csv, paired_csv, renders_csv, throughput_csv};
+pub use findings::findings;
+
+use super::{BenchReport, Mode, SceneResult, Subject, Workload};
+use std::fmt::Write;
+
+/// `v` with the given digits, or a dash when it is missing or not finite.
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.digits$}"),
+        _ => "–".into(),
+    }
+}
+
+/// Mrays/s of a throughput figure, if measured.
+fn mrays(s: &SceneResult, c: Subject, w: Workload, m: Mode, t: usize) -> Option<f64> {
+    s.find(c, w, m, t).map(|r| r.mrays())
+}
+
+/// `a / b` when both are there and `b` is positive.
+fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => Some(a / b),
+        _ => None,
+    }
+}
+
+/// The machine and the run, as a two-column table, then the scenes skipped.
+fn machine(o: &mut String, r: &BenchReport) {
+    let e = &r.env;
+    let _ = writeln!(o, "### Machine and run\n");
+    let _ = writeln!(o, "| | |\n|---|---|");
+    let _ = writeln!(o, "| CPU | {} |", e.cpu);
+    let _ = writeln!(o, "| hardware threads | {} |", e.threads);
+    let _ = writeln!(o, "| Embree | {} |", e.embree);
+    let _ = writeln!(o, "| whitted | {} |", e.whitted);
+    let _ = writeln!(o, "| date | {} |", e.date);
+    let _ = writeln!(
+        o,
+        "| repetitions | {} per throughput figure, {} per build, {} per render (medians, interleaved) |",
+        r.reps.0, r.reps.1, r.reps.2
+    );
+    let _ = writeln!(o, "| command | `{}` |\n", e.command);
+    for (name, why) in &r.skipped {
+        let _ = writeln!(o, "- skipped {name}: {why}");
+    }
+    if !r.skipped.is_empty() {
+        o.push('\n');
+    }
+}
+
+/// The markdown report: machine, findings, per-scene tables, ratio tables, the series.
+pub fn markdown(r: &BenchReport) -> String {
+    let mut o = String::new();
+    machine(&mut o, r);
+    let _ = writeln!(o, "### Findings (computed from the tables below)\n");
+    o.push_str(&findings(r));
+    o.push('\n');
+    if !r.scenes.is_empty() {
+        tables::wrapper_table(&mut o, r);
+        tables::obvhs_table(&mut o, r);
+    }
+    for s in &r.scenes {
+        tables::scene_tables(&mut o, s);
+    }
+    if !r.series.is_empty() {
+        tables::series_table(&mut o, r);
+    }
+    o
+}
+
+/// Replaces the text between `<!-- BEGIN {tag} -->` and `<!-- END {tag} -->` in `doc` with
+/// `content` (markers kept); appends a marked section when the markers are absent.
+pub fn splice(doc: &str, tag: &str, content: &str) -> String {
+    let begin = format!("<!-- BEGIN {tag} -->");
+    let end = format!("<!-- END {tag} -->");
+    match (doc.find(&begin), doc.find(&end)) {
+        (Some(b), Some(e)) if e > b => format!(
+            "{}{begin}\n{}\n{}",
+            &doc[..b],
+            content.trim_end(),
+            &doc[e..]
+        ),
+        _ => format!(
+            "{}\n{begin}\n{}\n{end}\n",
+            doc.trim_end(),
+            content.trim_end()
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splice_replaces_between_markers_and_appends_otherwise() {
+        let doc = "a\n<!-- BEGIN X -->\nold\n<!-- END X -->\nb\n";
+        let s = splice(doc, "X", "new");
+        assert_eq!(s, "a\n<!-- BEGIN X -->\nnew\n<!-- END X -->\nb\n");
+        let t = splice("intro\n", "Y", "body\n");
+        assert_eq!(t, "intro\n<!-- BEGIN Y -->\nbody\n<!-- END Y -->\n");
+        assert_eq!(
+            splice(&t, "Y", "other"),
+            "intro\n<!-- BEGIN Y -->\nother\n<!-- END Y -->\n"
+        );
+    }
+}
