@@ -28,7 +28,8 @@ const BATCH: usize = 4096;
 
 /// The bunny, or procedural spheres when its meshes are absent.
 fn scene() -> (String, Scene) {
-    let toml = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bunny.toml");
+    // The scenes are at the repository's root, two levels above this crate.
+    let toml = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bunny.toml");
     match whitted::scene::load(&toml) {
         Ok(l) => ("bunny".into(), l.scene),
         Err(e) => {
