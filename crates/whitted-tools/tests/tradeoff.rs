@@ -166,6 +166,15 @@ fn a_quick_sweep_measures_every_point_and_writes_its_report() {
     // A header, every point, and the reference's two noise rows.
     assert_eq!(csv.lines().count(), r.points.len() + 3);
     assert!(csv.contains("\nreference,noise-floor,"));
+    // Each point's row starts with its knob's name and value, as its label does.
+    for p in &r.points {
+        assert_eq!(p.label(), format!("{}={}", p.knob.name(), p.value));
+        assert!(
+            csv.contains(&format!("\n{},{},", p.knob, p.value)),
+            "{}",
+            p.label()
+        );
+    }
     // One recommendation per budget, each within its budget (or the base itself).
     let recs = whitted_tools::tradeoff::report::budget_recommendations(&r);
     assert_eq!(recs.len(), whitted_tools::tradeoff::report::BUDGETS.len());

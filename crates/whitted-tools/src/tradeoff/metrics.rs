@@ -8,13 +8,16 @@ use whitted::film::Film;
 pub struct ImageError {
     /// Root mean square of the per-channel difference in linear radiance.
     pub rmse: f64,
-    /// Mean over pixels and channels of `|a − b| / (b + ε)`, with `ε` one hundredth of the
-    /// reference's mean value, so that black pixels do not divide by zero.
+    /// Mean over pixels and channels of `|a − b| / (b + ε)`, with `ε` the reference's mean
+    /// value times [`EPSILON_OF_MEAN`], so that black pixels do not divide by zero.
     pub mean_relative: f64,
     /// Mean FLIP error in [0, 1] of the 8-bit sRGB images after the scene's exposure
     /// (67 pixels per degree: a 0.7 m viewing distance from a 4K monitor's width).
     pub flip: f64,
 }
+
+/// The mean relative error's `ε` as a fraction of the reference's mean value.
+pub const EPSILON_OF_MEAN: f64 = 1e-2;
 
 /// RMSE and mean relative error; FLIP too when `with_flip`.
 ///
@@ -33,7 +36,7 @@ pub fn compare(test: &Film, reference: &Film, exposure: f32, with_flip: bool) ->
         .map(|c| (c.x + c.y + c.z) as f64)
         .sum::<f64>()
         / n;
-    let eps = (mean_ref * 1e-2).max(1e-12);
+    let eps = (mean_ref * EPSILON_OF_MEAN).max(1e-12);
     let (mut se, mut rel) = (0.0f64, 0.0f64);
     for (a, b) in test.rgb.iter().zip(&reference.rgb) {
         for (x, y) in [(a.x, b.x), (a.y, b.y), (a.z, b.z)] {

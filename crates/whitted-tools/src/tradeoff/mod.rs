@@ -1,8 +1,11 @@
 //! What accuracy costs in time: a reference render per scene ([`mod@reference`]), error metrics
-//! ([`metrics`]), a sweep over the settings that trade accuracy for time ([`sweep`]) and the
-//! report it writes ([`report`]). `whitted tradeoff` drives it.
+//! ([`metrics`]), the knobs that trade accuracy for time ([`knob`]) and the settings planned
+//! from them ([`mod@plan`]), the sweep that measures them ([`sweep`]) and the report it writes
+//! ([`report`]). `whitted tradeoff` drives it.
 
+pub mod knob;
 pub mod metrics;
+pub mod plan;
 pub mod reference;
 pub mod report;
 pub mod sweep;

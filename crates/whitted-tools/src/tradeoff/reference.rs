@@ -43,6 +43,9 @@ impl Default for ReferencePlan {
     }
 }
 
+/// The reference's shading precision, whatever the scene's.
+pub const PRECISION: Precision = Precision::F64;
+
 /// The seeds of the two halves (xor-ed into the scene's). They differ from each other and
 /// from every seed a sweep uses in their high bits, while sample indices stay far below
 /// 2^40, so no sample of one render shares its jitter hash with a sample of another.
@@ -67,7 +70,7 @@ impl ReferencePlan {
         r.spp = self.half_spp(scene);
         r.max_depth = r.max_depth.max(self.max_depth);
         r.min_weight = 1e-4;
-        r.precision = Precision::F64;
+        r.precision = PRECISION;
         if r.area_lights != AreaLightMode::Off {
             r.area_lights = AreaLightMode::Sampled;
             r.area_light_samples = r.area_light_samples.max(self.area_samples);
@@ -192,22 +195,30 @@ fn mean(a: &Film, b: &Film) -> Film {
     out
 }
 
-fn assemble(
-    halves: [Film; 2],
-    settings: RenderSettings,
-    render_time: Duration,
+/// The two halves of a reference and what rendering them cost.
+struct Halves {
+    films: [Film; 2],
+    /// Render time of both.
+    time: Duration,
+    /// Rays traced by both.
     rays: u64,
+}
+
+/// The reference made of `halves`, with its noise floor at `exposure`.
+fn assemble(
+    halves: Halves,
+    settings: RenderSettings,
     exposure: f32,
     cached: bool,
     path: PathBuf,
 ) -> Reference {
-    let film = mean(&halves[0], &halves[1]);
+    let film = mean(&halves.films[0], &halves.films[1]);
     let mut r = Reference {
         film,
-        halves,
+        halves: halves.films,
         settings,
-        render_time,
-        rays,
+        render_time: halves.time,
+        rays: halves.rays,
         noise: NoiseFloor::default(),
         cached,
         path,
@@ -233,39 +244,22 @@ pub fn load_or_render(
 ) -> Result<Reference, TradeoffError> {
     let settings = plan.settings(scene);
     let exposure = scene.render.exposure;
-    let key = reference_key(scene, plan);
-    let meta = cache_dir.join(format!("reference-{key:016x}.txt"));
-    let half_path =
-        |k: usize| cache_dir.join(format!("reference-{key:016x}-{}.exr", ["a", "b"][k]));
-    if let (Ok(a), Ok(b), Ok(text)) = (
-        read_exr(&half_path(0)),
-        read_exr(&half_path(1)),
-        std::fs::read_to_string(&meta),
-    ) {
-        let size = (scene.camera.width, scene.camera.height);
-        if (a.width, a.height) == size && (b.width, b.height) == size {
-            let value = |name: &str| {
-                text.lines()
-                    .find_map(|l| {
-                        l.strip_prefix(name)?
-                            .strip_prefix(" = ")?
-                            .parse::<f64>()
-                            .ok()
-                    })
-                    .unwrap_or(0.0)
-            };
-            return Ok(assemble(
-                [a, b],
-                settings,
-                Duration::from_secs_f64(value("render_seconds")),
-                value("rays") as u64,
-                exposure,
-                true,
-                meta,
-            ));
-        }
+    let entry = CacheEntry::new(cache_dir, reference_key(scene, plan));
+    if let Some(halves) = entry.load(scene) {
+        return Ok(assemble(halves, settings, exposure, true, entry.meta));
     }
-    let mut halves = Vec::with_capacity(2);
+    let halves = render_halves(scene, plan, threads)?;
+    entry.store(&halves, scene, plan)?;
+    Ok(assemble(halves, settings, exposure, false, entry.meta))
+}
+
+/// Renders both halves of the reference.
+fn render_halves(
+    scene: &Scene,
+    plan: &ReferencePlan,
+    threads: Option<usize>,
+) -> Result<Halves, TradeoffError> {
+    let mut films = Vec::with_capacity(2);
     let (mut time, mut rays) = (Duration::ZERO, 0u64);
     // The halves differ only in their seeds: one acceleration structure serves both.
     let first = plan.half_settings(scene, 0);
@@ -284,38 +278,93 @@ pub fn load_or_render(
         )?;
         time += out.render_time;
         rays += out.counts.total();
-        halves.push(out.film);
+        films.push(out.film);
     }
-    std::fs::create_dir_all(cache_dir).map_err(|e| TradeoffError::Io {
-        path: cache_dir.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    for (k, film) in halves.iter().enumerate() {
-        film.write(&half_path(k), 0.0)?;
+    let films: [Film; 2] = films.try_into().expect("two halves");
+    Ok(Halves { films, time, rays })
+}
+
+/// Where one reference lives in the cache: a text file naming its settings and cost, and
+/// the two halves beside it.
+struct CacheEntry {
+    dir: PathBuf,
+    key: u64,
+    /// The text file.
+    meta: PathBuf,
+}
+
+impl CacheEntry {
+    fn new(dir: &Path, key: u64) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            key,
+            meta: dir.join(format!("reference-{key:016x}.txt")),
+        }
     }
-    let text = format!(
-        "# whitted reference render: two independent halves, reference-{key:016x}-a.exr and \
-         -b.exr; the reference is their mean\n\
-         render_seconds = {}\nrays = {rays}\nsettings = {:?}\nhalf_a = {:?}\nhalf_b = {:?}\n",
-        time.as_secs_f64(),
-        settings,
-        plan.half_settings(scene, 0),
-        plan.half_settings(scene, 1),
-    );
-    std::fs::write(&meta, text).map_err(|e| TradeoffError::Io {
-        path: meta.clone(),
-        reason: e.to_string(),
-    })?;
-    let [a, b]: [Film; 2] = halves.try_into().expect("two halves");
-    Ok(assemble(
-        [a, b],
-        settings,
-        time,
-        rays,
-        exposure,
-        false,
-        meta,
-    ))
+
+    /// Half `k`'s image.
+    fn half_path(&self, k: usize) -> PathBuf {
+        self.dir
+            .join(format!("reference-{:016x}-{}.exr", self.key, ["a", "b"][k]))
+    }
+
+    /// The cached halves, if both and the text file are there at the scene's image size.
+    fn load(&self, scene: &Scene) -> Option<Halves> {
+        let a = read_exr(&self.half_path(0)).ok()?;
+        let b = read_exr(&self.half_path(1)).ok()?;
+        let text = std::fs::read_to_string(&self.meta).ok()?;
+        let size = (scene.camera.width, scene.camera.height);
+        if (a.width, a.height) != size || (b.width, b.height) != size {
+            return None;
+        }
+        // A value the file lacks reads as 0: the images are what matters.
+        let value = |name: &str| {
+            text.lines()
+                .find_map(|l| {
+                    l.strip_prefix(name)?
+                        .strip_prefix(" = ")?
+                        .parse::<f64>()
+                        .ok()
+                })
+                .unwrap_or(0.0)
+        };
+        Some(Halves {
+            films: [a, b],
+            time: Duration::from_secs_f64(value("render_seconds")),
+            rays: value("rays") as u64,
+        })
+    }
+
+    /// Writes the halves and the text file.
+    fn store(
+        &self,
+        halves: &Halves,
+        scene: &Scene,
+        plan: &ReferencePlan,
+    ) -> Result<(), TradeoffError> {
+        std::fs::create_dir_all(&self.dir).map_err(|e| TradeoffError::Io {
+            path: self.dir.clone(),
+            reason: e.to_string(),
+        })?;
+        for (k, film) in halves.films.iter().enumerate() {
+            film.write(&self.half_path(k), 0.0)?;
+        }
+        let text = format!(
+            "# whitted reference render: two independent halves, reference-{:016x}-a.exr and \
+             -b.exr; the reference is their mean\n\
+             render_seconds = {}\nrays = {}\nsettings = {:?}\nhalf_a = {:?}\nhalf_b = {:?}\n",
+            self.key,
+            halves.time.as_secs_f64(),
+            halves.rays,
+            plan.settings(scene),
+            plan.half_settings(scene, 0),
+            plan.half_settings(scene, 1),
+        );
+        std::fs::write(&self.meta, text).map_err(|e| TradeoffError::Io {
+            path: self.meta.clone(),
+            reason: e.to_string(),
+        })
+    }
 }
 
 /// Reads the RGB channels of an EXR that [`Film::write`] produced.

@@ -1,15 +1,18 @@
-//! The sweep: one knob at a time and a few combinations, each setting rendered several
-//! times (interleaved, so machine drift hits every setting alike) and compared with the
-//! reference.
+//! The sweep: every planned setting ([`mod@super::plan`]) rendered several times
+//! (interleaved, so machine drift hits every setting alike) and compared with the
+//! reference; what it measured, and the questions the report asks of it.
 
+use super::knob::Knob;
 use super::metrics::{compare, ImageError};
+use super::plan::shown;
+pub use super::plan::{plan, Planned, SHOWN};
 use super::reference::{load_or_render, Reference, ReferencePlan};
 use super::TradeoffError;
 use std::path::PathBuf;
-use whitted::accel::{self, Backend, BackendKind, EmbreeQuality, Intersector};
+use whitted::accel::{self, Backend, Intersector};
 use whitted::film::Film;
 use whitted::render::{render, RenderOptions};
-use whitted::scene::{AreaLightMode, Precision, RenderSettings, Scene, ShadingModel};
+use whitted::scene::{AreaLightMode, RenderSettings, Scene};
 
 /// How to sweep.
 #[derive(Clone, Debug)]
@@ -47,9 +50,8 @@ impl Default for SweepOptions {
 /// One measured setting.
 #[derive(Clone, Debug)]
 pub struct Point {
-    /// The knob this point varies ("spp", "depth", "area", "model", "precision", "robust",
-    /// "quality", "backend", "spp×area", "spp×depth", or "base").
-    pub knob: &'static str,
+    /// The knob this point varies.
+    pub knob: Knob,
     /// The knob's value, e.g. "16" or "point".
     pub value: String,
     /// The settings rendered.
@@ -70,11 +72,13 @@ impl Point {
         format!("{}={}", self.knob, self.value)
     }
 
-    /// Median render time, seconds.
+    /// Median render time, seconds (0 before the point is rendered).
     pub fn time(&self) -> f64 {
-        let mut t = self.times.clone();
-        t.sort_by(f64::total_cmp);
-        t.get(t.len() / 2).copied().unwrap_or(0.0)
+        if self.times.is_empty() {
+            0.0
+        } else {
+            crate::stats::median(&self.times)
+        }
     }
 }
 
@@ -120,6 +124,31 @@ impl SweepResult {
             .max()
     }
 
+    /// The reference's samples per pixel over the most of any measured point.
+    pub fn spp_ratio(&self) -> f64 {
+        self.reference.settings.spp as f64 / self.max_spp().max(1) as f64
+    }
+
+    /// The reference's shadow samples per pixel and emitter over the most of any measured
+    /// point, or `None` when none samples the emitters.
+    pub fn light_ratio(&self) -> Option<f64> {
+        let ours = light_samples(&self.reference.settings);
+        self.max_light_samples()
+            .map(|n| ours as f64 / n.max(1) as f64)
+    }
+
+    /// The points that vary `knob`, in the order they were planned.
+    pub fn points_of(&self, knob: Knob) -> Vec<&Point> {
+        self.points.iter().filter(|p| p.knob == knob).collect()
+    }
+
+    /// The point that sets `knob` to `value`, if measured.
+    pub fn point(&self, knob: Knob, value: &str) -> Option<&Point> {
+        self.points
+            .iter()
+            .find(|p| p.knob == knob && p.value == value)
+    }
+
     /// The scene class the recommendations speak for.
     pub fn class(&self) -> &'static str {
         match (self.has_area_lights, self.has_mirrors) {
@@ -157,117 +186,6 @@ pub fn light_samples(s: &RenderSettings) -> u64 {
     s.spp as u64 * s.area_light_samples.max(1) as u64
 }
 
-/// A built acceleration structure with its configuration and build time (seconds).
-type Build = (Backend, Box<dyn Intersector>, f64);
-
-/// The settings to measure: the base, one knob at a time, and combinations.
-pub fn plan(
-    base: &RenderSettings,
-    has_area_lights: bool,
-    quick: bool,
-) -> Vec<(&'static str, String, RenderSettings)> {
-    let mut out = vec![("base", "scene".to_string(), base.clone())];
-    let mut push = |knob: &'static str, value: String, f: &dyn Fn(&mut RenderSettings)| {
-        let mut s = base.clone();
-        f(&mut s);
-        out.push((knob, value, s));
-    };
-    let spps: &[u32] = if quick {
-        &[1, 4, 16]
-    } else {
-        &[1, 2, 4, 8, 16, 32, 64, 128, 256]
-    };
-    for &n in spps {
-        push("spp", n.to_string(), &|s| s.spp = n);
-    }
-    let depths: &[u32] = if quick {
-        &[0, 2]
-    } else {
-        &[0, 1, 2, 3, 4, 6, 8]
-    };
-    for &d in depths {
-        push("depth", d.to_string(), &|s| s.max_depth = d);
-    }
-    if has_area_lights {
-        push("area", "point".into(), &|s| {
-            s.area_lights = AreaLightMode::Point
-        });
-        let areas: &[u32] = if quick {
-            &[1, 4, 16]
-        } else {
-            &[1, 2, 4, 8, 16, 32, 64, 128, 256]
-        };
-        for &n in areas {
-            push("area", n.to_string(), &|s| {
-                s.area_lights = AreaLightMode::Sampled;
-                s.area_light_samples = n;
-            });
-        }
-    }
-    for (m, name) in [
-        (ShadingModel::Phong, "phong"),
-        (ShadingModel::Blinn, "blinn"),
-    ] {
-        push("model", name.into(), &|s| s.model = m);
-    }
-    for (p, name) in [(Precision::F32, "f32"), (Precision::F64, "f64")] {
-        push("precision", name.into(), &|s| s.precision = p);
-    }
-    if quick {
-        return out;
-    }
-    for robust in [false, true] {
-        push("robust", robust.to_string(), &|s| {
-            s.backend.kind = BackendKind::Embree;
-            s.backend.embree.robust = robust;
-        });
-    }
-    for q in EmbreeQuality::ALL {
-        push("quality", q.name().into(), &|s| {
-            s.backend.kind = BackendKind::Embree;
-            s.backend.embree.quality = q;
-        });
-    }
-    for b in [
-        BackendKind::Embree,
-        BackendKind::ObvhsBvh2,
-        BackendKind::ObvhsCwbvh,
-    ] {
-        push("backend", b.name().into(), &|s| s.backend.kind = b);
-    }
-    if has_area_lights {
-        for &n in &[1u32, 4, 16, 64] {
-            for &a in &[1u32, 4, 16, 64] {
-                push("spp×area", format!("{n}×{a}"), &|s| {
-                    s.spp = n;
-                    s.area_lights = AreaLightMode::Sampled;
-                    s.area_light_samples = a;
-                });
-            }
-        }
-    }
-    for &n in &[1u32, 4, 16] {
-        for &d in &[1u32, 3, 6] {
-            push("spp×depth", format!("{n}×{d}"), &|s| {
-                s.spp = n;
-                s.max_depth = d;
-            });
-        }
-    }
-    out
-}
-
-/// The labels whose images the report shows next to the reference.
-pub const SHOWN: &[&str] = &[
-    "base=scene",
-    "spp=1",
-    "spp=16",
-    "depth=0",
-    "area=point",
-    "area=4",
-    "model=blinn",
-];
-
 /// Renders the reference (or loads it), then every planned setting `runs` times, interleaved.
 pub fn run(
     scene: &Scene,
@@ -279,11 +197,42 @@ pub fn run(
     scene.camera.height = opts.height;
     scene.validate()?;
     let has_area_lights = scene.emitters_light();
-
     let has_mirrors = scene.materials.iter().any(|m| m.kr > 0.0 || m.kt > 0.0);
+    let reference = reference(&scene, opts, progress)?;
+    let planned = plan(&scene.render, has_area_lights, opts.quick);
+    let builds = build_all(&planned, &scene)?;
+    let mut points: Vec<Point> = planned
+        .into_iter()
+        .map(|p| Point {
+            knob: p.knob,
+            value: p.value,
+            settings: p.settings,
+            times: Vec::new(),
+            build_time: 0.0,
+            rays: 0,
+            error: ImageError::default(),
+        })
+        .collect();
+    let base = scene.render.clone();
+    let films = measure(&mut scene, &mut points, &builds, &reference, opts, progress)?;
+    Ok(SweepResult {
+        reference,
+        base,
+        points,
+        films,
+        has_area_lights,
+        has_mirrors,
+    })
+}
 
+/// Loads or renders the reference of the resized scene, and says what it is.
+fn reference(
+    scene: &Scene,
+    opts: &SweepOptions,
+    progress: &dyn Fn(&str),
+) -> Result<Reference, TradeoffError> {
     progress("reference");
-    let reference = load_or_render(&scene, &opts.reference, &opts.cache_dir, opts.threads)?;
+    let reference = load_or_render(scene, &opts.reference, &opts.cache_dir, opts.threads)?;
     progress(&format!(
         "reference {} ({} spp, {:.1}s{}); noise floor FLIP {:.4}, as noisy as the reference {:.4}",
         reference.path.display(),
@@ -293,53 +242,67 @@ pub fn run(
         reference.noise.exact.flip,
         reference.noise.as_noisy.flip,
     ));
+    Ok(reference)
+}
 
-    let planned = plan(&scene.render, has_area_lights, opts.quick);
-    // One acceleration structure per distinct backend configuration, built before timing.
+/// A built acceleration structure with its configuration and build time.
+struct Build {
+    backend: Backend,
+    accel: Box<dyn Intersector>,
+    seconds: f64,
+}
+
+/// One acceleration structure per distinct backend configuration of the plan, built before
+/// any timing.
+fn build_all(planned: &[Planned], scene: &Scene) -> Result<Vec<Build>, TradeoffError> {
     let mut builds: Vec<Build> = Vec::new();
     let geometry = scene.geometries();
-    for (_, _, s) in &planned {
-        let key = s.backend;
-        if !builds.iter().any(|(k, _, _)| *k == key) {
-            let a = accel::build(key, &geometry)?;
-            let t = a.stats().build_time.as_secs_f64();
-            builds.push((key, a, t));
+    for p in planned {
+        let backend = p.settings.backend;
+        if !builds.iter().any(|b| b.backend == backend) {
+            let accel = accel::build(backend, &geometry)?;
+            let seconds = accel.stats().build_time.as_secs_f64();
+            builds.push(Build {
+                backend,
+                accel,
+                seconds,
+            });
         }
     }
+    Ok(builds)
+}
 
-    let mut points: Vec<Point> = planned
-        .iter()
-        .map(|(knob, value, s)| Point {
-            knob,
-            value: value.clone(),
-            settings: s.clone(),
-            times: Vec::new(),
-            build_time: 0.0,
-            rays: 0,
-            error: ImageError::default(),
-        })
-        .collect();
+/// Renders every point `opts.runs` times, interleaved, recording its times; the first run
+/// also measures its rays and error and keeps the images worth showing, which it returns.
+fn measure(
+    scene: &mut Scene,
+    points: &mut [Point],
+    builds: &[Build],
+    reference: &Reference,
+    opts: &SweepOptions,
+    progress: &dyn Fn(&str),
+) -> Result<Vec<(String, Film)>, TradeoffError> {
     let mut films = Vec::new();
     let render_opts = RenderOptions {
         threads: opts.threads,
         ..Default::default()
     };
+    let exposure = scene.render.exposure;
     // Each setting swaps its render settings into the one scene (no copy of the meshes).
-    let base = scene.render.clone();
     for run in 0..opts.runs.max(1) {
         for p in points.iter_mut() {
             scene.render = p.settings.clone();
-            let (_, accel, build_time) = builds
+            let build = builds
                 .iter()
-                .find(|(k, _, _)| *k == p.settings.backend)
+                .find(|b| b.backend == p.settings.backend)
                 .expect("built above");
-            let out = render(&scene, accel.as_ref(), &render_opts)?;
+            let out = render(scene, build.accel.as_ref(), &render_opts)?;
             p.times.push(out.render_time.as_secs_f64());
             if run == 0 {
-                p.build_time = *build_time;
+                p.build_time = build.seconds;
                 p.rays = out.counts.total();
-                p.error = compare(&out.film, &reference.film, base.exposure, true);
-                if SHOWN.contains(&p.label().as_str()) {
+                p.error = compare(&out.film, &reference.film, exposure, true);
+                if shown(p.knob, &p.value) {
                     films.push((p.label(), out.film));
                 }
                 progress(&format!(
@@ -351,12 +314,5 @@ pub fn run(
             }
         }
     }
-    Ok(SweepResult {
-        reference,
-        base,
-        points,
-        films,
-        has_area_lights,
-        has_mirrors,
-    })
+    Ok(films)
 }
