@@ -11,6 +11,7 @@ mod builtin;
 mod camera;
 mod error;
 mod file;
+mod line_limit;
 mod mtl;
 mod obj;
 mod transform;

@@ -30,6 +30,13 @@ pub(crate) struct MtlIndex {
 }
 
 impl MtlIndex {
+    /// Notes that `key` of `material` is written on line `line`.
+    fn record(&mut self, material: &str, key: &str, line: usize) {
+        self.keys
+            .insert((material.to_string(), key.to_string()), line);
+    }
+
+    /// The line of `key` in `material`, else of the material's `newmtl`.
     fn line_of(&self, material: &str, key: &str) -> Option<usize> {
         self.keys
             .get(&(material.to_string(), key.to_string()))
@@ -55,83 +62,105 @@ pub(crate) fn check(label: &str, text: &str) -> Result<CheckedMtl, String> {
     let mut index = MtlIndex::default();
     let mut current = String::new();
     for (i, line) in text.lines().enumerate() {
-        let n = i + 1;
-        let at = Location::line(label, n);
-        let trimmed = line.trim();
-        let mut words = trimmed.split_whitespace();
-        let key = words.next().unwrap_or("");
-        let rest: Vec<&str> = words.collect();
-        let number = |w: &str| w.parse::<f32>().is_ok();
-        match key {
-            "newmtl" => {
-                let name = trimmed["newmtl".len()..].trim();
-                if name.is_empty() {
-                    return Err(format!(
-                        "{at}: `newmtl` without a name; expected `newmtl NAME`"
-                    ));
-                }
-                current = name.to_string();
-                index.newmtl.insert(current.clone(), n);
-            }
-            k if COLOUR_KEYS.contains(&k) => {
-                if rest
-                    .first()
-                    .is_some_and(|w| *w == "spectral" || *w == "xyz")
-                {
-                    return Err(format!(
-                        "{at}: `{k} {}` (spectral or CIE XYZ colour) is not supported; expected `{k} r g b` or `{k} r`",
-                        rest[0]
-                    ));
-                }
-                let ok = match rest.len() {
-                    1 | 3.. => rest.iter().take(3).all(|w| number(w)),
-                    _ => false,
-                };
-                if !ok {
-                    return Err(format!(
-                        "{at}: `{trimmed}` is not a colour; expected `{k} r g b` (or `{k} r` for grey) with numbers"
-                    ));
-                }
-                index.keys.insert((current.clone(), k.to_string()), n);
-                if rest.len() == 1 {
-                    let v = rest[0];
-                    out.push_str(&format!("{k} {v} {v} {v}\n"));
-                    continue;
-                }
-            }
-            k @ ("Ns" | "Ni" | "d") => {
-                if !rest.first().is_some_and(|w| number(w)) {
-                    return Err(format!(
-                        "{at}: `{trimmed}` has no number; expected `{k} VALUE`"
-                    ));
-                }
-                index.keys.insert((current.clone(), k.to_string()), n);
-            }
-            "illum" => {
-                if rest.first().is_none_or(|w| w.parse::<u8>().is_err()) {
-                    return Err(format!(
-                        "{at}: `{trimmed}` is not an illumination model; expected `illum N` with N from 0 to 10"
-                    ));
-                }
-                index.keys.insert((current.clone(), "illum".to_string()), n);
-            }
-            k @ ("Tr" | "Tf") => {
-                index.keys.insert((current.clone(), k.to_string()), n);
-            }
-            k if k.starts_with("map_")
-                || matches!(k, "bump" | "disp" | "decal" | "refl" | "norm") =>
-            {
-                // Textures are not used; blanking the line keeps the line numbers and spares
-                // tobj's checks of texture statements.
+        match check_line(label, i + 1, line, &mut current, &mut index)? {
+            Some(replacement) => out.push_str(&replacement),
+            None => {
+                out.push_str(line);
                 out.push('\n');
-                continue;
             }
-            _ => {}
         }
-        out.push_str(line);
-        out.push('\n');
     }
     Ok(CheckedMtl { text: out, index })
+}
+
+/// Checks line `n` of an MTL file and records where its key is (`current` is the material
+/// being defined). Returns what tobj should read instead of the line, if anything.
+fn check_line(
+    label: &str,
+    n: usize,
+    line: &str,
+    current: &mut String,
+    index: &mut MtlIndex,
+) -> Result<Option<String>, String> {
+    let at = Location::line(label, n);
+    let trimmed = line.trim();
+    let mut words = trimmed.split_whitespace();
+    let key = words.next().unwrap_or("");
+    let rest: Vec<&str> = words.collect();
+    let number = |w: &str| w.parse::<f32>().is_ok();
+    match key {
+        "newmtl" => {
+            let name = trimmed["newmtl".len()..].trim();
+            if name.is_empty() {
+                return Err(format!(
+                    "{at}: `newmtl` without a name; expected `newmtl NAME`"
+                ));
+            }
+            *current = name.to_string();
+            index.newmtl.insert(current.clone(), n);
+        }
+        k if COLOUR_KEYS.contains(&k) => {
+            let expanded = check_colour(&at, k, trimmed, &rest)?;
+            index.record(current, k, n);
+            return Ok(expanded);
+        }
+        k @ ("Ns" | "Ni" | "d") => {
+            if !rest.first().is_some_and(|w| number(w)) {
+                return Err(format!(
+                    "{at}: `{trimmed}` has no number; expected `{k} VALUE`"
+                ));
+            }
+            index.record(current, k, n);
+        }
+        "illum" => {
+            if rest.first().is_none_or(|w| w.parse::<u8>().is_err()) {
+                return Err(format!(
+                    "{at}: `{trimmed}` is not an illumination model; expected `illum N` with N from 0 to 10"
+                ));
+            }
+            index.record(current, "illum", n);
+        }
+        k @ ("Tr" | "Tf") => index.record(current, k, n),
+        k if k.starts_with("map_") || matches!(k, "bump" | "disp" | "decal" | "refl" | "norm") => {
+            // Textures are not used; blanking the line keeps the line numbers and spares
+            // tobj's checks of texture statements.
+            return Ok(Some("\n".into()));
+        }
+        _ => {}
+    }
+    Ok(None)
+}
+
+/// Checks a colour statement `k rest…` (`trimmed` is the whole line). Returns the
+/// three-number form of a one-number colour, which tobj would refuse.
+fn check_colour(
+    at: &Location,
+    k: &str,
+    trimmed: &str,
+    rest: &[&str],
+) -> Result<Option<String>, String> {
+    if rest
+        .first()
+        .is_some_and(|w| *w == "spectral" || *w == "xyz")
+    {
+        return Err(format!(
+            "{at}: `{k} {}` (spectral or CIE XYZ colour) is not supported; expected `{k} r g b` or `{k} r`",
+            rest[0]
+        ));
+    }
+    let ok = match rest.len() {
+        1 | 3.. => rest.iter().take(3).all(|w| w.parse::<f32>().is_ok()),
+        _ => false,
+    };
+    if !ok {
+        return Err(format!(
+            "{at}: `{trimmed}` is not a colour; expected `{k} r g b` (or `{k} r` for grey) with numbers"
+        ));
+    }
+    Ok(match rest {
+        [v] => Some(format!("{k} {v} {v} {v}\n")),
+        _ => None,
+    })
 }
 
 /// MTL illumination models whose reflection is "ray trace on": a mirror term.
@@ -157,6 +186,97 @@ fn parse_rgb_text(s: &str) -> Option<Vec3> {
     }
 }
 
+/// One MTL material's name and where its keys are written, for messages.
+struct Source<'a> {
+    name: &'a str,
+    label: &'a str,
+    index: &'a MtlIndex,
+}
+
+impl Source<'_> {
+    /// Where `key` is written, or the file.
+    fn at(&self, key: &str) -> Location {
+        match self.index.line_of(self.name, key) {
+            Some(n) => Location::line(self.label, n),
+            None => Location::file(self.label),
+        }
+    }
+
+    /// The warning for a value of `key` that is not accepted.
+    fn bad(&self, key: &str, value: String, expected: &str) -> String {
+        format!(
+            "{}: material '{}': `{key}` = {value} is not accepted; expected {expected}; using the default material instead",
+            self.at(key),
+            self.name
+        )
+    }
+}
+
+/// The values of one MTL material that the mapping reads, each checked.
+struct MtlValues {
+    ka: Vec3,
+    kd: Vec3,
+    ks: Vec3,
+    ke: Vec3,
+    ns: f32,
+    tf: Option<Vec3>,
+    /// 1 = opaque, from `d` or else `1 − Tr`.
+    dissolve: f32,
+    illum: u8,
+}
+
+/// Reads and checks the values the mapping uses, in key order: the first bad one is the
+/// warning.
+fn read_values(m: &tobj::Material, src: &Source<'_>) -> Result<MtlValues, String> {
+    let colour = |key: &str, c: Option<[f32; 3]>, default: Vec3| -> Result<Vec3, String> {
+        let v = c.map(vec).unwrap_or(default);
+        if v.is_finite() && v.cmpge(Vec3::ZERO).all() {
+            Ok(v)
+        } else {
+            Err(src.bad(key, fmt_vec3(v), RGB_NON_NEGATIVE))
+        }
+    };
+    let ka = colour("Ka", m.ambient, Vec3::ZERO)?;
+    let kd = colour("Kd", m.diffuse, Vec3::splat(0.8))?;
+    let ks = colour("Ks", m.specular, Vec3::ZERO)?;
+    let ke = colour("Ke", m.emissive, Vec3::ZERO)?;
+    let ns = m.shininess.unwrap_or(0.0);
+    if !(ns.is_finite() && ns >= 0.0) {
+        return Err(src.bad("Ns", ns.to_string(), NON_NEGATIVE));
+    }
+    let tf = match m.unknown_param.get("Tf") {
+        None => None,
+        Some(s) => match parse_rgb_text(s) {
+            Some(v) if v.is_finite() && v.cmpge(Vec3::ZERO).all() => Some(v),
+            _ => return Err(src.bad("Tf", format!("\"{s}\""), RGB_NON_NEGATIVE)),
+        },
+    };
+    // d (dissolve, 1 = opaque) wins over Tr (= 1 − d) when both are given.
+    let dissolve = match (m.dissolve, m.unknown_param.get("Tr")) {
+        (Some(d), _) => {
+            if !(d.is_finite() && (0.0..=1.0).contains(&d)) {
+                return Err(src.bad("d", d.to_string(), UNIT));
+            }
+            d
+        }
+        (None, Some(tr)) => match tr.trim().parse::<f32>() {
+            Ok(t) if t.is_finite() && (0.0..=1.0).contains(&t) => 1.0 - t,
+            _ => return Err(src.bad("Tr", format!("\"{tr}\""), UNIT)),
+        },
+        (None, None) => 1.0,
+    };
+    Ok(MtlValues {
+        ka,
+        kd,
+        ks,
+        ke,
+        ns,
+        tf,
+        dissolve,
+        illum: m.illumination_model.unwrap_or(2),
+    })
+}
+
 /// Maps one tobj material to ours. `Ok` carries notes (for the warnings list) about values
 /// that were interpreted rather than taken literally; `Err` is a warning naming the key, its
 /// line and what is accepted, after which the caller uses the default material instead.
@@ -165,70 +285,47 @@ pub(crate) fn map_material(
     label: &str,
     index: &MtlIndex,
 ) -> Result<(Material, Vec<String>), String> {
-    let name = m.name.as_str();
-    let at = |key: &str| match index.line_of(name, key) {
-        Some(n) => Location::line(label, n),
-        None => Location::file(label),
+    let src = Source {
+        name: m.name.as_str(),
+        label,
+        index,
     };
-    let bad = |key: &str, value: String, expected: &str| {
-        format!(
-            "{}: material '{name}': `{key}` = {value} is not accepted; expected {expected}; using the default material instead",
-            at(key)
-        )
-    };
-    let colour = |key: &str, c: Option<[f32; 3]>, default: Vec3| -> Result<Vec3, String> {
-        let v = c.map(vec).unwrap_or(default);
-        if v.is_finite() && v.cmpge(Vec3::ZERO).all() {
-            Ok(v)
-        } else {
-            Err(bad(key, fmt_vec3(v), RGB_NON_NEGATIVE))
-        }
-    };
-    let ka_c = colour("Ka", m.ambient, Vec3::ZERO)?;
-    let kd_c = colour("Kd", m.diffuse, Vec3::splat(0.8))?;
-    let ks_c = colour("Ks", m.specular, Vec3::ZERO)?;
-    let ke_c = colour("Ke", m.emissive, Vec3::ZERO)?;
-    let ns = m.shininess.unwrap_or(0.0);
-    if !(ns.is_finite() && ns >= 0.0) {
-        return Err(bad("Ns", ns.to_string(), NON_NEGATIVE));
-    }
-    let tf = match m.unknown_param.get("Tf") {
-        None => None,
-        Some(s) => match parse_rgb_text(s) {
-            Some(v) if v.is_finite() && v.cmpge(Vec3::ZERO).all() => Some(v),
-            _ => return Err(bad("Tf", format!("\"{s}\""), RGB_NON_NEGATIVE)),
-        },
-    };
-    // d (dissolve, 1 = opaque) wins over Tr (= 1 − d) when both are given.
-    let dissolve = match (m.dissolve, m.unknown_param.get("Tr")) {
-        (Some(d), _) => {
-            if !(d.is_finite() && (0.0..=1.0).contains(&d)) {
-                return Err(bad("d", d.to_string(), UNIT));
-            }
-            d
-        }
-        (None, Some(tr)) => match tr.trim().parse::<f32>() {
-            Ok(t) if t.is_finite() && (0.0..=1.0).contains(&t) => 1.0 - t,
-            _ => return Err(bad("Tr", format!("\"{tr}\""), UNIT)),
-        },
-        (None, None) => 1.0,
-    };
-    let illum = m.illumination_model.unwrap_or(2);
+    let v = read_values(m, &src)?;
     let mut notes = Vec::new();
-
     let mut material = Material {
-        name: name.to_string(),
+        name: m.name.clone(),
         ..Material::default()
     };
+    diffuse_and_ambient(&mut material, &v, &src, &mut notes);
+    specular_and_mirror(&mut material, &v);
+    transmission(&mut material, &v, m.optical_density, &src, &mut notes);
+    if v.illum > 10 {
+        notes.push(format!(
+            "{}: material '{}': illum {} is not an MTL illumination model (0 to 10); treated as 2",
+            src.at("illum"),
+            src.name,
+            v.illum
+        ));
+    }
+    Ok((material, notes))
+}
 
+/// `k_d`, `O_d`, `k_a` and emission from `Kd`, `Ka` and `Ke`.
+fn diffuse_and_ambient(
+    material: &mut Material,
+    v: &MtlValues,
+    src: &Source<'_>,
+    notes: &mut Vec<String>,
+) {
+    let name = src.name;
     // Diffuse: k_d carries the strength, O_d the hue, so k_d·O_d = Kd exactly.
-    let kd = kd_c.max_element();
-    let ka_max = ka_c.max_element();
+    let kd = v.kd.max_element();
+    let ka_max = v.ka.max_element();
     material.kd = kd;
     material.diffuse_color = if kd > 0.0 {
-        kd_c / kd
+        v.kd / kd
     } else if ka_max > 0.0 && ka_max <= 1.0 {
-        ka_c / ka_max
+        v.ka / ka_max
     } else {
         Vec3::ONE
     };
@@ -237,35 +334,39 @@ pub(crate) fn map_material(
     // Cornell box's light has `Ka 20`): it is the author's way of saying "this glows".
     if ka_max > 1.0 {
         material.ka = 0.0;
-        if ke_c == Vec3::ZERO {
-            material.emission = ka_c;
+        if v.ke == Vec3::ZERO {
+            material.emission = v.ka;
             notes.push(format!(
                 "{}: material '{name}': Ka {} exceeds 1, which no reflectance can; taken as emission (Ke)",
-                at("Ka"),
-                fmt_vec3(ka_c)
+                src.at("Ka"),
+                fmt_vec3(v.ka)
             ));
         } else {
             notes.push(format!(
                 "{}: material '{name}': Ka {} exceeds 1, which no reflectance can; ignored (k_a = 0), Ke gives the emission",
-                at("Ka"),
-                fmt_vec3(ka_c)
+                src.at("Ka"),
+                fmt_vec3(v.ka)
             ));
         }
     } else {
         let od = material.diffuse_color;
-        material.ka = (ka_c.dot(od) / od.length_squared()).max(0.0);
+        material.ka = (v.ka.dot(od) / od.length_squared()).max(0.0);
     }
-    if ke_c != Vec3::ZERO {
-        material.emission = ke_c;
+    if v.ke != Vec3::ZERO {
+        material.emission = v.ke;
     }
+}
 
-    // Specular: exponents below 1 describe a lobe wider than the cosine (Blender writes
-    // Ns 0 for roughness 1): no highlight.
-    let ks = ks_c.max_element();
-    material.shininess = ns;
-    material.ks = if ns < 1.0 { 0.0 } else { ks };
-    material.specular_color = if ks > 0.0 { ks_c / ks } else { Vec3::ONE };
-    match illum {
+/// `k_s`, `O_s`, `n` from `Ks` and `Ns`, what `illum` 0 and 1 switch off, and the mirror
+/// term of the ray-traced `illum` models.
+fn specular_and_mirror(material: &mut Material, v: &MtlValues) {
+    // Exponents below 1 describe a lobe wider than the cosine (Blender writes Ns 0 for
+    // roughness 1): no highlight.
+    let ks = v.ks.max_element();
+    material.shininess = v.ns;
+    material.ks = if v.ns < 1.0 { 0.0 } else { ks };
+    material.specular_color = if ks > 0.0 { v.ks / ks } else { Vec3::ONE };
+    match v.illum {
         0 => {
             material.ka = 0.0;
             material.ks = 0.0;
@@ -273,43 +374,47 @@ pub(crate) fn map_material(
         1 => material.ks = 0.0,
         _ => {}
     }
-
-    if MIRROR_ILLUM.contains(&illum) {
+    if MIRROR_ILLUM.contains(&v.illum) {
         material.kr = ks.min(1.0);
     }
-    let glass = GLASS_ILLUM.contains(&illum);
-    if dissolve < 1.0 {
+}
+
+/// `k_t` from `d` (or `Tr`), `Tf` and the glass `illum` models, and `η` from `Ni`. Runs after
+/// [`specular_and_mirror`]: glass transmits what the mirror term leaves.
+fn transmission(
+    material: &mut Material,
+    v: &MtlValues,
+    ni: Option<f32>,
+    src: &Source<'_>,
+    notes: &mut Vec<String>,
+) {
+    let glass = GLASS_ILLUM.contains(&v.illum);
+    if v.dissolve < 1.0 {
         // Dissolve blends the surface with what lies behind it: d of the local shading,
         // 1 − d of the transmitted light.
-        material.kt = 1.0 - dissolve;
-        material.ka *= dissolve;
-        material.kd *= dissolve;
+        material.kt = 1.0 - v.dissolve;
+        material.ka *= v.dissolve;
+        material.kd *= v.dissolve;
     } else if glass {
-        material.kt = match tf {
+        material.kt = match v.tf {
             Some(tf) => tf.max_element().min(1.0),
             None => (1.0 - material.kr).max(0.0),
         };
     }
     if material.kt > 0.0 {
-        match m.optical_density {
+        match ni {
             Some(ni) if ni.is_finite() && ni > 0.0 => material.ior = ni,
             Some(ni) => notes.push(format!(
-                "{}: material '{name}' is transparent but Ni = {ni} is no index of refraction (expected a number > 0); using {}",
-                at("Ni"),
+                "{}: material '{}' is transparent but Ni = {ni} is no index of refraction (expected a number > 0); using {}",
+                src.at("Ni"),
+                src.name,
                 material.ior
             )),
             None => {}
         }
-    } else if let Some(ni) = m.optical_density.filter(|n| n.is_finite() && *n > 0.0) {
+    } else if let Some(ni) = ni.filter(|n| n.is_finite() && *n > 0.0) {
         material.ior = ni;
     }
-    if illum > 10 {
-        notes.push(format!(
-            "{}: material '{name}': illum {illum} is not an MTL illumination model (0 to 10); treated as 2",
-            at("illum")
-        ));
-    }
-    Ok((material, notes))
 }
 
 #[cfg(test)]

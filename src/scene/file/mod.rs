@@ -1,0 +1,160 @@
+//! The scene file loader: parses the TOML ([`schema`]), turns its tables into a [`Scene`]
+//! ([`tables`]), checks what the file states before reading any OBJ, reads the OBJ files it
+//! names ([`meshes`], through [`Files`]), and ends with the whole-scene warnings and checks.
+//!
+//! Every value the rules check is kept with its byte span ([`spans`]), so that a broken rule
+//! reports the file's own key (`camera.fov`, `materials.glass.ior`) and its line, while the
+//! rules themselves live once, in [`super::validate`].
+
+mod meshes;
+mod schema;
+mod sources;
+mod spans;
+mod tables;
+
+pub(crate) use sources::{Disk, Embedded, InMemory};
+
+use super::error::{Location, SceneError};
+use super::validate::{self, Limits};
+use super::Scene;
+use schema::SceneFile;
+use sources::Files;
+use spans::{syntax_error, Spans};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// What loading measured.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadStats {
+    /// OBJ files read.
+    pub obj_files: usize,
+    /// Meshes in the scene (one per OBJ object/group and material).
+    pub meshes: usize,
+    /// Triangles kept (after triangulation and after dropping degenerate ones).
+    pub triangles: usize,
+    /// Vertices over all meshes.
+    pub vertices: usize,
+    /// Degenerate triangles (repeated index or zero area) dropped.
+    pub degenerate_dropped: usize,
+    /// Time spent parsing OBJ and MTL text, summed over files (they are parsed in parallel,
+    /// so this can exceed the wall-clock time).
+    pub obj_parse_time: Duration,
+    /// Wall-clock time of the whole load.
+    pub total_time: Duration,
+}
+
+/// A loaded scene with what the loader has to say about it.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The validated scene.
+    pub scene: Scene,
+    /// Things worth telling the user that did not stop the load (a missing MTL, dropped
+    /// degenerate triangles, ignored normals, ...). Each names its file and line where known.
+    pub warnings: Vec<String>,
+    /// Counts and timings.
+    pub stats: LoadStats,
+}
+
+/// Parses and checks a scene file's text and loads every OBJ it names through `files`.
+pub(crate) fn load_with(
+    files: &dyn Files,
+    text: &str,
+    base_dir: &Path,
+    label: &str,
+    limits: &Limits,
+) -> Result<LoadedScene, SceneError> {
+    let start = Instant::now();
+    let file: SceneFile = toml::from_str(text).map_err(|e| syntax_error(text, label, e))?;
+    let mut spans = Spans::new(text, label);
+    let camera = tables::camera(&mut spans, &file.camera);
+    let ambient = tables::ambient(&mut spans, &file.ambient);
+    let lights = tables::lights(&mut spans, &file.lights);
+    let (materials, material_ids) = tables::materials(&mut spans, &file.materials);
+    let render = tables::render(&mut spans, &file.render);
+    let mut scene = Scene {
+        camera,
+        ambient,
+        lights,
+        materials,
+        meshes: Vec::new(),
+        render,
+    };
+    // Check what the file states before reading any OBJ: cheap errors first.
+    validate::scene_fields(&scene).map_err(|e| spans.issue(e))?;
+
+    let entries = meshes::entries(&spans, &file.meshes, &material_ids, base_dir, &mut scene)?;
+    let mut stats = LoadStats {
+        obj_files: entries.len(),
+        ..LoadStats::default()
+    };
+    let mut warnings = Vec::new();
+    meshes::add_meshes(
+        files,
+        &spans,
+        &entries,
+        &mut scene,
+        &mut stats,
+        &mut warnings,
+    )?;
+    warnings.extend(scene_warnings(&scene, label));
+    validate_whole(&scene, limits, label)?;
+    stats.meshes = scene.meshes.len();
+    stats.triangles = scene.triangle_count();
+    stats.vertices = scene.meshes.iter().map(|m| m.positions.len()).sum();
+    stats.total_time = start.elapsed();
+    Ok(LoadedScene {
+        scene,
+        warnings,
+        stats,
+    })
+}
+
+/// What the loaded scene as a whole has to say: nothing to see, nothing lighting it, or
+/// materials that return more light than reaches them.
+fn scene_warnings(scene: &Scene, label: &str) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if scene.meshes.is_empty() {
+        warnings.push(format!(
+            "{label}: the scene has no meshes; add [[meshes]] entries with OBJ files"
+        ));
+    }
+    if scene.lights.is_empty() && !scene.emitters_light() {
+        warnings.push(format!(
+            "{label}: the scene has no [[lights]] (and no emissive mesh with render.area_lights on); only ambient light and emission will show"
+        ));
+    }
+    // Allowed (the lecture's model does not forbid it), but the user should know: the
+    // reflected and refracted paths then carry more than the light that arrived.
+    for (i, m) in scene.materials.iter().enumerate() {
+        let used = scene.meshes.iter().any(|mesh| mesh.material as usize == i);
+        if used && m.kr + m.kt > 1.0 {
+            warnings.push(format!(
+                "{label}: material '{}' has k_r + k_t = {} > 1, so it returns more light than reaches it (not energy conserving); k_r + k_t <= 1 keeps every path's energy from growing",
+                m.name,
+                m.kr + m.kt
+            ));
+        }
+    }
+    warnings
+}
+
+/// The final safety net: everything the renderer relies on, with the same rules; a broken
+/// resource cap names the scene file.
+fn validate_whole(scene: &Scene, limits: &Limits, label: &str) -> Result<(), SceneError> {
+    scene.validate_with(limits).map_err(|e| match e {
+        SceneError::Limit {
+            what,
+            value,
+            limit,
+            flag,
+            ..
+        } => SceneError::Limit {
+            at: Location::file(label),
+            what,
+            value,
+            limit,
+            flag,
+        },
+        other => other,
+    })
+}
