@@ -280,9 +280,8 @@ fn update_doc(doc: &Path, md: &str, plots: &[PathBuf]) -> anyhow::Result<()> {
     let mut section = md.to_string();
     if !plots.is_empty() {
         section.push_str("### Charts\n\n");
-        let base = doc.parent().unwrap_or(Path::new("."));
         for p in plots {
-            let rel = pathdiff(p, base);
+            let rel = crate::paths::link_from(doc, p);
             section.push_str(&format!(
                 "![{}]({})\n\n",
                 p.file_stem().unwrap_or_default().to_string_lossy(),
@@ -315,14 +314,4 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// `p` relative to `base` when `p` is under it, else `p` as given (for links in the doc).
-fn pathdiff(p: &Path, base: &Path) -> String {
-    let p_abs = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let b_abs = std::fs::canonicalize(base).unwrap_or_else(|_| base.to_path_buf());
-    p_abs
-        .strip_prefix(&b_abs)
-        .map(|r| r.display().to_string())
-        .unwrap_or_else(|_| p.display().to_string())
 }

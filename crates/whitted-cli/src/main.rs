@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod export;
 mod info;
+mod paths;
 mod render;
 mod tradeoff;
 

@@ -148,7 +148,7 @@ fn sweep_scene(args: &TradeoffArgs, path: &Path) -> anyhow::Result<(String, Summ
     let result = sweep::run(&scene, &opts, &|msg| eprintln!("  {msg}"))?;
     let dir = args.out.join(&name);
     let link = match &args.doc {
-        Some(doc) => relative_link(doc, &dir),
+        Some(doc) => crate::paths::link_from(doc, &dir),
         None => dir.display().to_string(),
     };
     let md = report::write(&result, &name, scene.render.exposure, &dir, &link)?;
@@ -326,13 +326,4 @@ fn class_recommendations(summary: &[Summary]) -> String {
         }
     }
     md
-}
-
-/// `dir` as seen from the folder of `doc` (both relative to the working directory).
-fn relative_link(doc: &Path, dir: &Path) -> String {
-    let base = doc.parent().unwrap_or(Path::new(""));
-    match dir.strip_prefix(base) {
-        Ok(rel) => rel.display().to_string(),
-        Err(_) => dir.display().to_string(),
-    }
 }

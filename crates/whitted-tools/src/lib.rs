@@ -1,5 +1,5 @@
 //! whitted's measuring tools, outside the renderer library: the backend benchmark behind
-//! `whitted bench` ([`bench`]), the accuracy-against-time study behind `whitted tradeoff`
+//! `whitted bench` ([`bench`](mod@bench)), the accuracy-against-time study behind `whitted tradeoff`
 //! ([`tradeoff`]) and the loader contracts the fuzz targets check ([`fuzzing`]).
 //!
 //! They sit above every layer of the renderer and use only its public API (plus the
