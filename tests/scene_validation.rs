@@ -1,5 +1,8 @@
 //! One test per validation rule of the scene loader and of `Scene::validate`, each asserting
 //! that the message names the file, the line, the key and what would be accepted.
+//!
+//! Longer than most files on purpose: it is a catalogue with one short test per rule, read
+//! side by side with `docs/scene-format.md`, and splitting it would only scatter the rules.
 
 mod scene_support;
 
