@@ -7,8 +7,7 @@
 
 use crate::accel::Intersector;
 use crate::film::{Aovs, Film};
-use crate::integrator::whitted::Tile;
-use crate::integrator::{Effects, RayCounts, Scratch, TileIntegrator, TileOutput};
+use crate::integrator::{Effects, RayCounts, Scratch, Settings, Tile, TileIntegrator, TileOutput};
 use crate::scene::Scene;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -100,6 +99,8 @@ impl RenderOutput {
     }
 }
 
+/// The image cut into tiles of `size` pixels (smaller at the right and bottom edges), row
+/// by row.
 fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
     let size = size.max(1);
     let mut out = Vec::new();
@@ -148,18 +149,41 @@ fn render_in_pool(
     } else {
         Effects::ungated(scene)
     };
-    let mut integrator =
-        TileIntegrator::new(scene, accel, &effects).ok_or(RenderError::DegenerateCamera)?;
-    integrator.aovs = opts.aovs;
-    if !opts.cull {
-        integrator.trace_every_camera_ray();
-    }
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let tiles = tiles(w, h, opts.tile_size);
+    let settings = Settings {
+        aovs: opts.aovs,
+        cull: opts.cull,
+    };
+    let integrator = TileIntegrator::new(scene, accel, &effects, settings)
+        .ok_or(RenderError::DegenerateCamera)?;
+    let tiles = tiles(scene.camera.width, scene.camera.height, opts.tile_size);
+    let total = tiles.len();
+    let outputs = trace_tiles(&integrator, &tiles, opts);
+    let assembled = assemble(scene, &effects, opts.aovs, outputs);
+    Ok(RenderOutput {
+        film: assembled.film,
+        counts: assembled.counts,
+        effects,
+        render_time: start.elapsed(),
+        trace_time: assembled.trace_time,
+        tile_time: assembled.tile_time,
+        tiles_done: assembled.tiles_done,
+        tiles_total: total,
+    })
+}
+
+/// A finished tile: where it goes, what it produced, and how long it took.
+type TraceResult = (Tile, TileOutput, Duration);
+
+/// Traces `tiles` in parallel, each thread with its own scratch buffers, reporting progress
+/// and starting none once cancelled (`None` for those).
+fn trace_tiles(
+    integrator: &TileIntegrator<'_>,
+    tiles: &[Tile],
+    opts: &RenderOptions<'_>,
+) -> Vec<Option<TraceResult>> {
     let done = AtomicUsize::new(0);
     let total = tiles.len();
-
-    let outputs: Vec<Option<(Tile, TileOutput, Duration)>> = tiles
+    tiles
         .par_iter()
         .map_init(Scratch::default, |scratch, &tile| {
             if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
@@ -174,11 +198,30 @@ fn render_in_pool(
             }
             Some((tile, out, t0.elapsed()))
         })
-        .collect();
+        .collect()
+}
 
+/// The finished tiles put together, in tile order.
+struct Assembled {
+    film: Film,
+    counts: RayCounts,
+    trace_time: Duration,
+    tile_time: Duration,
+    tiles_done: usize,
+}
+
+/// Writes each finished tile's sums, divided by the samples traced, to its place in the film
+/// (with the AOV layers when `aovs`), and sums the counters and times.
+fn assemble(
+    scene: &Scene,
+    effects: &Effects,
+    aovs: bool,
+    outputs: Vec<Option<TraceResult>>,
+) -> Assembled {
+    let (w, h) = (scene.camera.width, scene.camera.height);
     let mut film = Film::new(w, h);
     let npix = film.rgb.len();
-    let mut aovs = opts.aovs.then(|| Aovs {
+    let mut aovs = aovs.then(|| Aovs {
         depth: vec![0.0; npix],
         normal: vec![Vec3::ZERO; npix],
         albedo: vec![Vec3::ZERO; npix],
@@ -205,14 +248,11 @@ fn render_in_pool(
         }
     }
     film.aovs = aovs;
-    Ok(RenderOutput {
+    Assembled {
         film,
         counts,
-        effects,
-        render_time: start.elapsed(),
         trace_time,
         tile_time,
         tiles_done,
-        tiles_total: total,
-    })
+    }
 }

@@ -1,5 +1,8 @@
 //! "Simulate only the effects a scene calls for": the analysis of a scene and its settings
 //! into the set of effects the integrator will simulate, each with the reason it is on or off.
+//!
+//! Each decision is stored once, in the field the integrator reads ([`Effects::shadows`],
+//! [`Effects::reflection`], ...); the report pairs it with the reason kept beside it.
 
 use crate::scene::Scene;
 use std::fmt;
@@ -87,12 +90,14 @@ pub struct Effects {
     pub refraction: bool,
     /// Jitter samples within the pixel (otherwise one sample at the pixel centre).
     pub antialiasing: bool,
-    /// Samples per pixel actually traced (1 without antialiasing: every sample would be the same ray).
+    /// Samples per pixel actually traced (1 without antialiasing: every sample would be the
+    /// same ray).
     pub spp: u32,
     /// `false` for [`Effects::ungated`]: rays are traced even where they cannot contribute.
     pub gated: bool,
-    /// Every decision with its reason, in a fixed order.
-    pub decisions: Vec<Decision>,
+    /// Every decided effect with the reason for its decision, in the report's order; whether
+    /// it is on is read from the fields above ([`Effects::is_on`]).
+    reasons: Vec<(Effect, String)>,
 }
 
 /// An effect switch of `[render.effects]`: `Err` with the reason when it is off.
@@ -101,6 +106,206 @@ fn effect_switch(on: bool) -> Result<(), String> {
         Ok(())
     } else {
         Err("switched off in [render.effects]".into())
+    }
+}
+
+/// Whether any channel is positive.
+fn nonzero(v: glam::Vec3) -> bool {
+    v.max_element() > 0.0
+}
+
+/// The decisions being made for one scene, in the report's order.
+struct Analysis<'s> {
+    scene: &'s Scene,
+    /// `false` for [`Effects::ungated`]: a switched-on effect is on even when nothing needs it.
+    gate: bool,
+    reasons: Vec<(Effect, String)>,
+}
+
+impl Analysis<'_> {
+    /// Decides one effect and records why: `switch` is `Err(why)` when the scene switches it
+    /// off, `possible` whether something in the scene can produce it, `why_not` the reason
+    /// when nothing can.
+    fn decide(
+        &mut self,
+        effect: Effect,
+        switch: Result<(), String>,
+        possible: bool,
+        why_not: String,
+    ) -> bool {
+        let gate = self.gate;
+        let on = switch.is_ok() && (possible || !gate);
+        let reason = if let Err(off) = switch {
+            off
+        } else if possible {
+            "needed".to_string()
+        } else if !gate {
+            format!("forced on (gating disabled), although {why_not}")
+        } else {
+            why_not
+        };
+        self.reasons.push((effect, reason));
+        on
+    }
+
+    /// Ambient and emitted light, the terms that need no light: `(ambient, emission)`.
+    fn unlit_terms(&mut self) -> (bool, bool) {
+        let (scene, sw) = (self.scene, &self.scene.render.effects);
+        let mats = &scene.materials;
+        let ambient = self.decide(
+            Effect::Ambient,
+            effect_switch(sw.ambient),
+            nonzero(scene.ambient) && mats.iter().any(|m| m.ka > 0.0 && nonzero(m.diffuse_color)),
+            if nonzero(scene.ambient) {
+                "no material has k_a·O_d > 0".into()
+            } else {
+                "I_a is zero".into()
+            },
+        );
+        let emission = self.decide(
+            Effect::Emission,
+            effect_switch(sw.emission),
+            mats.iter().any(|m| nonzero(m.emission)),
+            "no material emits".into(),
+        );
+        (ambient, emission)
+    }
+
+    /// The terms of the local model that lights feed: `(diffuse, specular)`.
+    fn lit_terms(&mut self) -> (bool, bool) {
+        let (scene, sw) = (self.scene, &self.scene.render.effects);
+        let mats = &scene.materials;
+        let lit = scene.lights.iter().any(|l| nonzero(l.intensity)) || scene.emitters_light();
+        let diffuse = self.decide(
+            Effect::Diffuse,
+            effect_switch(sw.diffuse),
+            lit && mats.iter().any(|m| m.kd > 0.0 && nonzero(m.diffuse_color)),
+            if lit {
+                "no material has k_d·O_d > 0".into()
+            } else {
+                "no light has non-zero intensity".into()
+            },
+        );
+        let specular = self.decide(
+            Effect::Specular,
+            effect_switch(sw.specular),
+            lit && mats.iter().any(|m| m.ks > 0.0 && nonzero(m.specular_color)),
+            if lit {
+                "no material has k_s·O_s > 0".into()
+            } else {
+                "no light has non-zero intensity".into()
+            },
+        );
+        (diffuse, specular)
+    }
+
+    /// Per point light, given whether any lit term is on: `(attenuation, shadows,
+    /// light_active)`.
+    fn point_lights(&mut self, terms: bool) -> (Vec<bool>, Vec<bool>, Vec<bool>) {
+        let (scene, sw) = (self.scene, &self.scene.render.effects);
+        let mut attenuation = Vec::new();
+        let mut shadows = Vec::new();
+        let mut light_active = Vec::new();
+        for (i, l) in scene.lights.iter().enumerate() {
+            let active = nonzero(l.intensity) && terms;
+            light_active.push(active || !self.gate);
+            attenuation.push(self.decide(
+                Effect::Attenuation(i),
+                effect_switch(sw.attenuation),
+                !l.attenuation.is_none() && active,
+                if !active {
+                    format!("light '{}' contributes nothing", l.name)
+                } else {
+                    "attenuation is (1, 0, 0)".into()
+                },
+            ));
+            shadows.push(self.decide(
+                Effect::Shadows(i),
+                if !l.shadows && sw.shadows {
+                    Err(format!("light '{}' has shadows = false", l.name))
+                } else {
+                    effect_switch(sw.shadows)
+                },
+                active,
+                format!("light '{}' contributes nothing", l.name),
+            ));
+        }
+        (attenuation, shadows, light_active)
+    }
+
+    /// Emissive meshes as lights, given whether any lit term is on: `(area_lights,
+    /// area_shadows)`.
+    fn area_lights(&mut self, terms: bool) -> (bool, bool) {
+        let scene = self.scene;
+        // Off by the scene's choice of lighting, not by an effect switch.
+        let area_switch = if scene.render.area_lights == crate::scene::AreaLightMode::Off {
+            Err("render.area_lights = \"off\": emitters are seen but light nothing".to_string())
+        } else {
+            Ok(())
+        };
+        let emitters = scene.emitters_light();
+        let area_lights = self.decide(
+            Effect::AreaLights,
+            area_switch.clone(),
+            emitters && terms,
+            if !emitters {
+                "no mesh has an emissive material".into()
+            } else {
+                "no material has a diffuse or specular term".into()
+            },
+        );
+        let area_shadows = self.decide(
+            Effect::AreaShadows,
+            area_switch.and(effect_switch(scene.render.effects.shadows)),
+            area_lights,
+            "no area lights".into(),
+        );
+        (area_lights, area_shadows)
+    }
+
+    /// The rays spawned at hits: `(reflection, refraction)`.
+    fn secondary_rays(&mut self) -> (bool, bool) {
+        let (scene, sw) = (self.scene, &self.scene.render.effects);
+        let mats = &scene.materials;
+        let depth = scene.render.max_depth > 0;
+        let reflection = self.decide(
+            Effect::Reflection,
+            effect_switch(sw.reflection),
+            depth && mats.iter().any(|m| m.kr > 0.0),
+            if depth {
+                "every k_r is zero".into()
+            } else {
+                "max depth is 0".into()
+            },
+        );
+        let refraction = self.decide(
+            Effect::Refraction,
+            effect_switch(sw.refraction),
+            depth && mats.iter().any(|m| m.kt > 0.0),
+            if depth {
+                "every k_t is zero".into()
+            } else {
+                "max depth is 0".into()
+            },
+        );
+        (reflection, refraction)
+    }
+
+    /// Several jittered samples per pixel. A sampling decision, not an effect that may or
+    /// may not contribute: it is never forced on, so one sample per pixel always means the
+    /// pixel centre.
+    fn antialiasing(&mut self) -> bool {
+        let sw = &self.scene.render.effects;
+        let antialiasing = sw.antialiasing && self.scene.render.spp > 1;
+        let reason = if !sw.antialiasing {
+            "switched off in [render.effects]: one sample at each pixel centre".into()
+        } else if antialiasing {
+            "needed".into()
+        } else {
+            "one sample per pixel".into()
+        };
+        self.reasons.push((Effect::Antialiasing, reason));
+        antialiasing
     }
 }
 
@@ -117,151 +322,19 @@ impl Effects {
         Self::build(scene, false)
     }
 
+    /// Makes every decision in the report's order; `gate` is `false` for [`Effects::ungated`].
     fn build(scene: &Scene, gate: bool) -> Self {
-        let sw = &scene.render.effects;
-        let mats = &scene.materials;
-        let mut decisions = Vec::new();
-        // `switch`: `Err(why)` when the scene switches the effect off, with the reason.
-        let mut decide =
-            |effect: Effect, switch: Result<(), String>, possible: bool, why_not: String| -> bool {
-                let on = switch.is_ok() && (possible || !gate);
-                let reason = if let Err(off) = switch {
-                    off
-                } else if possible {
-                    "needed".to_string()
-                } else if !gate {
-                    format!("forced on (gating disabled), although {why_not}")
-                } else {
-                    why_not
-                };
-                decisions.push(Decision { effect, on, reason });
-                on
-            };
-
-        let nonzero = |v: glam::Vec3| v.max_element() > 0.0;
-        let ambient = decide(
-            Effect::Ambient,
-            effect_switch(sw.ambient),
-            nonzero(scene.ambient) && mats.iter().any(|m| m.ka > 0.0 && nonzero(m.diffuse_color)),
-            if nonzero(scene.ambient) {
-                "no material has k_a·O_d > 0".into()
-            } else {
-                "I_a is zero".into()
-            },
-        );
-        let emission = decide(
-            Effect::Emission,
-            effect_switch(sw.emission),
-            mats.iter().any(|m| nonzero(m.emission)),
-            "no material emits".into(),
-        );
-        // Off by the scene's choice of lighting, not by an effect switch.
-        let area_switch = if scene.render.area_lights == crate::scene::AreaLightMode::Off {
-            Err("render.area_lights = \"off\": emitters are seen but light nothing".to_string())
-        } else {
-            Ok(())
+        let mut a = Analysis {
+            scene,
+            gate,
+            reasons: Vec::new(),
         };
-        let emitters = scene.emitters_light();
-        let lit = scene.lights.iter().any(|l| nonzero(l.intensity)) || emitters;
-        let diffuse = decide(
-            Effect::Diffuse,
-            effect_switch(sw.diffuse),
-            lit && mats.iter().any(|m| m.kd > 0.0 && nonzero(m.diffuse_color)),
-            if lit {
-                "no material has k_d·O_d > 0".into()
-            } else {
-                "no light has non-zero intensity".into()
-            },
-        );
-        let specular = decide(
-            Effect::Specular,
-            effect_switch(sw.specular),
-            lit && mats.iter().any(|m| m.ks > 0.0 && nonzero(m.specular_color)),
-            if lit {
-                "no material has k_s·O_s > 0".into()
-            } else {
-                "no light has non-zero intensity".into()
-            },
-        );
-        let mut attenuation = Vec::new();
-        let mut shadows = Vec::new();
-        let mut light_active = Vec::new();
-        for (i, l) in scene.lights.iter().enumerate() {
-            let active = nonzero(l.intensity) && (diffuse || specular);
-            light_active.push(active || !gate);
-            attenuation.push(decide(
-                Effect::Attenuation(i),
-                effect_switch(sw.attenuation),
-                !l.attenuation.is_none() && active,
-                if !active {
-                    format!("light '{}' contributes nothing", l.name)
-                } else {
-                    "attenuation is (1, 0, 0)".into()
-                },
-            ));
-            shadows.push(decide(
-                Effect::Shadows(i),
-                if !l.shadows && sw.shadows {
-                    Err(format!("light '{}' has shadows = false", l.name))
-                } else {
-                    effect_switch(sw.shadows)
-                },
-                active,
-                format!("light '{}' contributes nothing", l.name),
-            ));
-        }
-        let area_lights = decide(
-            Effect::AreaLights,
-            area_switch.clone(),
-            emitters && (diffuse || specular),
-            if !emitters {
-                "no mesh has an emissive material".into()
-            } else {
-                "no material has a diffuse or specular term".into()
-            },
-        );
-        let area_shadows = decide(
-            Effect::AreaShadows,
-            area_switch.and(effect_switch(sw.shadows)),
-            area_lights,
-            "no area lights".into(),
-        );
-
-        let depth = scene.render.max_depth > 0;
-        let reflection = decide(
-            Effect::Reflection,
-            effect_switch(sw.reflection),
-            depth && mats.iter().any(|m| m.kr > 0.0),
-            if depth {
-                "every k_r is zero".into()
-            } else {
-                "max depth is 0".into()
-            },
-        );
-        let refraction = decide(
-            Effect::Refraction,
-            effect_switch(sw.refraction),
-            depth && mats.iter().any(|m| m.kt > 0.0),
-            if depth {
-                "every k_t is zero".into()
-            } else {
-                "max depth is 0".into()
-            },
-        );
-        // Antialiasing is a sampling decision, not an effect that may or may not contribute:
-        // it is never forced on, so one sample per pixel always means the pixel centre.
-        let antialiasing = sw.antialiasing && scene.render.spp > 1;
-        decisions.push(Decision {
-            effect: Effect::Antialiasing,
-            on: antialiasing,
-            reason: if !sw.antialiasing {
-                "switched off in [render.effects]: one sample at each pixel centre".into()
-            } else if antialiasing {
-                "needed".into()
-            } else {
-                "one sample per pixel".into()
-            },
-        });
+        let (ambient, emission) = a.unlit_terms();
+        let (diffuse, specular) = a.lit_terms();
+        let (attenuation, shadows, light_active) = a.point_lights(diffuse || specular);
+        let (area_lights, area_shadows) = a.area_lights(diffuse || specular);
+        let (reflection, refraction) = a.secondary_rays();
+        let antialiasing = a.antialiasing();
         let spp = if antialiasing {
             scene.render.spp.max(1)
         } else {
@@ -282,19 +355,46 @@ impl Effects {
             antialiasing,
             spp,
             gated: gate,
-            decisions,
+            reasons: a.reasons,
         }
+    }
+
+    /// Whether `effect` is simulated (`false` for a light index the scene does not have).
+    pub fn is_on(&self, effect: Effect) -> bool {
+        let light = |v: &[bool], i: usize| v.get(i).copied().unwrap_or(false);
+        match effect {
+            Effect::Ambient => self.ambient,
+            Effect::Emission => self.emission,
+            Effect::Diffuse => self.diffuse,
+            Effect::Specular => self.specular,
+            Effect::Attenuation(i) => light(&self.attenuation, i),
+            Effect::Shadows(i) => light(&self.shadows, i),
+            Effect::AreaLights => self.area_lights,
+            Effect::AreaShadows => self.area_shadows,
+            Effect::Reflection => self.reflection,
+            Effect::Refraction => self.refraction,
+            Effect::Antialiasing => self.antialiasing,
+        }
+    }
+
+    /// Every decision with its reason, in a fixed order.
+    pub fn decisions(&self) -> impl Iterator<Item = Decision> + '_ {
+        self.reasons.iter().map(|(effect, reason)| Decision {
+            effect: *effect,
+            on: self.is_on(*effect),
+            reason: reason.clone(),
+        })
     }
 
     /// A human-readable summary: one line per effect, "on"/"off" and why.
     pub fn report(&self) -> String {
         let mut s = String::new();
-        for d in &self.decisions {
+        for (effect, reason) in &self.reasons {
             s.push_str(&format!(
                 "  {:<22} {:<4} {}\n",
-                d.effect.to_string(),
-                if d.on { "on" } else { "off" },
-                d.reason
+                effect.to_string(),
+                if self.is_on(*effect) { "on" } else { "off" },
+                reason
             ));
         }
         s

@@ -16,8 +16,9 @@ use crate::args::load_scene;
 use anyhow::Context;
 use glam::Vec3;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use whitted::scene::{Camera, Mesh, PointLight, Scene};
 
 /// Export arguments.
 #[derive(clap::Args, Debug)]
@@ -32,47 +33,76 @@ pub struct ExportArgs {
     pub spp: Option<u32>,
 }
 
+/// A vector as a TOML or JSON array.
 fn v3(v: Vec3) -> String {
     format!("[{}, {}, {}]", v.x, v.y, v.z)
 }
 
+/// `whitted export-direct`: writes the direct-lighting version of the scene (OBJ files,
+/// `whitted.toml`, `mitsuba.json`) to the output folder.
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     let (scene, _, name) = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
-    // The first point light that casts shadows; else the first emissive mesh as an isotropic
-    // point light of intensity L_e·A at its centroid (Mitsuba's point light is isotropic, so
-    // not the cosine lobe of `area_lights = "point"`; both renderers get this same light).
-    let light = match scene
-        .lights
-        .iter()
-        .find(|l| l.shadows)
-        .or(scene.lights.first())
-    {
-        Some(l) => l.clone(),
-        None => {
-            let a = whitted::integrator::lights::AreaLight::collect(&scene)
-                .into_iter()
-                .next()
-                .with_context(|| {
-                    format!(
-                        "{}: the scene has neither a point light nor an emitter",
-                        args.scene.display()
-                    )
-                })?;
-            whitted::scene::PointLight {
-                name: format!("{} as a point light", scene.meshes[a.mesh].name),
-                position: a.centroid,
-                intensity: a.emission * a.area,
-                attenuation: whitted::scene::Attenuation::INVERSE_SQUARE,
-                shadows: true,
-            }
-        }
-    };
+    let light = export_light(&scene, &args)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let spp = args.spp.unwrap_or(scene.render.spp).max(1);
     let cam = &scene.camera;
 
-    let mut toml = format!(
+    let mut toml = whitted_toml_header(&args, cam, &light, spp);
+    let meshes_json = write_meshes(&scene, &args.out, &mut toml)?;
+    let json = mitsuba_json(&name, cam, spp, &light, &meshes_json);
+    let tp = args.out.join("whitted.toml");
+    std::fs::write(&tp, toml).with_context(|| format!("writing {}", tp.display()))?;
+    let jp = args.out.join("mitsuba.json");
+    std::fs::write(&jp, json).with_context(|| format!("writing {}", jp.display()))?;
+    println!(
+        "export-direct: {} -> {} ({} meshes, {} triangles, {}x{} at {spp} spp, light '{}')",
+        args.scene.display(),
+        args.out.display(),
+        scene.meshes.len(),
+        scene.triangle_count(),
+        cam.width,
+        cam.height,
+        light.name
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The one light of the export: the first point light that casts shadows (or else the first
+/// point light); else the first emissive mesh as an isotropic point light of intensity L_e·A
+/// at its centroid (Mitsuba's point light is isotropic, so not the cosine lobe of
+/// `area_lights = "point"`; both renderers get this same light).
+fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<PointLight> {
+    if let Some(l) = scene
+        .lights
+        .iter()
+        .find(|l| l.shadows)
+        .or(scene.lights.first())
+    {
+        return Ok(l.clone());
+    }
+    let a = whitted::integrator::lights::AreaLight::collect(scene)
+        .into_iter()
+        .next()
+        .with_context(|| {
+            format!(
+                "{}: the scene has neither a point light nor an emitter",
+                args.scene.display()
+            )
+        })?;
+    Ok(PointLight {
+        name: format!("{} as a point light", scene.meshes[a.mesh].name),
+        position: a.centroid,
+        intensity: a.emission * a.area,
+        attenuation: whitted::scene::Attenuation::INVERSE_SQUARE,
+        shadows: true,
+    })
+}
+
+/// `whitted.toml` up to its materials and meshes: the camera, the light with inverse-square
+/// attenuation, no ambient, depth 0.
+fn whitted_toml_header(args: &ExportArgs, cam: &Camera, light: &PointLight, spp: u32) -> String {
+    format!(
         "# Direct-lighting version of {src} for the Mitsuba peer benchmark, written by\n\
          # `whitted export-direct`. Matte materials with k_d O_d = rho/pi, one light.\n\
          ambient = 0\n\n[camera]\nposition = {}\nlook_at = {}\nup = {}\nfov = {}\nwidth = {}\nheight = {}\n\n\
@@ -89,32 +119,20 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
         v3(light.position),
         v3(light.intensity),
         src = args.scene.display(),
-    );
+    )
+}
+
+/// Writes every mesh as `mesh_<i>.obj` into `out`, appends its matte material and mesh to
+/// `toml`, and returns the meshes' entries of `mitsuba.json`.
+fn write_meshes(scene: &Scene, out: &Path, toml: &mut String) -> anyhow::Result<Vec<String>> {
     let mut meshes_json = Vec::new();
     for (i, m) in scene.meshes.iter().enumerate() {
         let mat = &scene.materials[m.material as usize];
         let rho = (mat.kd * mat.diffuse_color * std::f32::consts::PI).clamp(Vec3::ZERO, Vec3::ONE);
         let file = format!("mesh_{i}.obj");
-        let mut obj = String::with_capacity(m.positions.len() * 40 + m.triangles.len() * 30);
-        let _ = writeln!(obj, "# {} (exported by whitted export-direct)", m.name);
-        for p in &m.positions {
-            let _ = writeln!(obj, "v {} {} {}", p.x, p.y, p.z);
-        }
-        if let Some(n) = &m.normals {
-            for v in n {
-                let _ = writeln!(obj, "vn {} {} {}", v.x, v.y, v.z);
-            }
-        }
-        for t in &m.triangles {
-            let [a, b, c] = t.map(|k| k + 1);
-            if m.normals.is_some() {
-                let _ = writeln!(obj, "f {a}//{a} {b}//{b} {c}//{c}");
-            } else {
-                let _ = writeln!(obj, "f {a} {b} {c}");
-            }
-        }
-        let path = args.out.join(&file);
-        std::fs::write(&path, obj).with_context(|| format!("writing {}", path.display()))?;
+        let path = out.join(&file);
+        std::fs::write(&path, mesh_obj(m))
+            .with_context(|| format!("writing {}", path.display()))?;
         let _ = writeln!(
             toml,
             "[materials.m{i}]\nka = 0\nkd = 1\nks = 0\ndiffuse_color = {}\n\n[[meshes]]\nfile = \"{file}\"\nmaterial = \"m{i}\"\n",
@@ -126,7 +144,41 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
             m.normals.is_none()
         ));
     }
-    let json = format!(
+    Ok(meshes_json)
+}
+
+/// One mesh as OBJ text: its vertices, normals when it has them, and 1-based faces.
+fn mesh_obj(m: &Mesh) -> String {
+    let mut obj = String::with_capacity(m.positions.len() * 40 + m.triangles.len() * 30);
+    let _ = writeln!(obj, "# {} (exported by whitted export-direct)", m.name);
+    for p in &m.positions {
+        let _ = writeln!(obj, "v {} {} {}", p.x, p.y, p.z);
+    }
+    if let Some(n) = &m.normals {
+        for v in n {
+            let _ = writeln!(obj, "vn {} {} {}", v.x, v.y, v.z);
+        }
+    }
+    for t in &m.triangles {
+        let [a, b, c] = t.map(|k| k + 1);
+        if m.normals.is_some() {
+            let _ = writeln!(obj, "f {a}//{a} {b}//{b} {c}//{c}");
+        } else {
+            let _ = writeln!(obj, "f {a} {b} {c}");
+        }
+    }
+    obj
+}
+
+/// `mitsuba.json`: what `scripts/peer-bench` builds the Mitsuba scene from.
+fn mitsuba_json(
+    name: &str,
+    cam: &Camera,
+    spp: u32,
+    light: &PointLight,
+    meshes_json: &[String],
+) -> String {
+    format!(
         "{{\n  \"name\": \"{name}\",\n  \"width\": {},\n  \"height\": {},\n  \"spp\": {spp},\n  \
          \"camera\": {{\"origin\": {}, \"target\": {}, \"up\": {}, \"fov_y\": {}}},\n  \
          \"light\": {{\"position\": {}, \"intensity\": {}}},\n  \"meshes\": [\n{}\n  ]\n}}\n",
@@ -139,22 +191,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
         v3(light.position),
         v3(light.intensity),
         meshes_json.join(",\n")
-    );
-    let tp = args.out.join("whitted.toml");
-    std::fs::write(&tp, toml).with_context(|| format!("writing {}", tp.display()))?;
-    let jp = args.out.join("mitsuba.json");
-    std::fs::write(&jp, json).with_context(|| format!("writing {}", jp.display()))?;
-    println!(
-        "export-direct: {} -> {} ({} meshes, {} triangles, {}x{} at {spp} spp, light '{}')",
-        args.scene.display(),
-        args.out.display(),
-        scene.meshes.len(),
-        scene.triangle_count(),
-        cam.width,
-        cam.height,
-        light.name
-    );
-    Ok(ExitCode::SUCCESS)
+    )
 }
 
 /// Peer-worker arguments.

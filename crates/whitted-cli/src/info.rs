@@ -3,15 +3,39 @@
 use crate::args::{load_scene, Overrides};
 use std::path::Path;
 use std::process::ExitCode;
+use std::time::Duration;
 use whitted::integrator::Effects;
+use whitted::scene::Scene;
 
+/// Meshes listed one per line; the rest are counted.
+const LISTED_MESHES: usize = 20;
+
+/// `whitted info`: prints the scene at `path` (the built-in one when `None`) after the
+/// overrides, and the effects plan for rendering it.
 pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCode> {
     let (scene, load_time, _) = load_scene(path, overrides)?;
-    let c = &scene.camera;
     println!(
         "scene: {}",
         path.map_or("built-in Cornell box".into(), |p| p.display().to_string())
     );
+    print_camera(&scene);
+    print_meshes(&scene, load_time);
+    print_materials(&scene);
+    print_lights(&scene);
+    let r = &scene.render;
+    println!(
+        "render: {} spp, depth {}, {:?}, backend {}, seed {}",
+        r.spp, r.max_depth, r.model, r.backend, r.seed
+    );
+    let fx = Effects::analyse(&scene);
+    println!("effects (traced spp {}):", fx.spp);
+    print!("{}", fx.report());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Where the camera is, where it looks, and the image size.
+fn print_camera(scene: &Scene) {
+    let c = &scene.camera;
     println!(
         "camera: at {:?} looking at {:?}, up {:?}, fov {}°, {}x{}",
         c.position.to_array(),
@@ -21,6 +45,10 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
         c.width,
         c.height
     );
+}
+
+/// The mesh totals, the first [`LISTED_MESHES`] meshes and the scene's bounds.
+fn print_meshes(scene: &Scene, load_time: Duration) {
     let verts: usize = scene.meshes.iter().map(|m| m.positions.len()).sum();
     println!(
         "meshes: {} ({} triangles, {} vertices), loaded in {:.3}s",
@@ -29,7 +57,7 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
         verts,
         load_time.as_secs_f64()
     );
-    for m in scene.meshes.iter().take(20) {
+    for m in scene.meshes.iter().take(LISTED_MESHES) {
         println!(
             "  {:<40} {:>8} triangles  {:<7} material {}",
             m.name,
@@ -42,12 +70,16 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
             scene.materials[m.material as usize].name
         );
     }
-    if scene.meshes.len() > 20 {
-        println!("  ... and {} more", scene.meshes.len() - 20);
+    if scene.meshes.len() > LISTED_MESHES {
+        println!("  ... and {} more", scene.meshes.len() - LISTED_MESHES);
     }
     if let Some((lo, hi)) = scene.bounds() {
         println!("bounds: {:?} to {:?}", lo.to_array(), hi.to_array());
     }
+}
+
+/// Every material's coefficients, and its emission when it emits.
+fn print_materials(scene: &Scene) {
     println!("materials: {}", scene.materials.len());
     for m in &scene.materials {
         println!(
@@ -68,6 +100,10 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
             }
         );
     }
+}
+
+/// The ambient intensity and the point lights.
+fn print_lights(scene: &Scene) {
     println!("ambient: {:?}", scene.ambient.to_array());
     println!("lights: {}", scene.lights.len());
     for l in &scene.lights {
@@ -84,13 +120,4 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
             if l.shadows { "on" } else { "off" }
         );
     }
-    let r = &scene.render;
-    println!(
-        "render: {} spp, depth {}, {:?}, backend {}, seed {}",
-        r.spp, r.max_depth, r.model, r.backend, r.seed
-    );
-    let fx = Effects::analyse(&scene);
-    println!("effects (traced spp {}):", fx.spp);
-    print!("{}", fx.report());
-    Ok(ExitCode::SUCCESS)
 }

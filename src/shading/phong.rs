@@ -1,0 +1,124 @@
+//! The lecture's local illumination model, per RGB channel, for one light:
+//!
+//! `f_att · I_p · [k_d O_d (N·L) + k_s O_s (R·V)^n]`, with `R = 2N(N·L) − L`, or `(N·H)^n`
+//! with `H = (L+V)/|L+V|` for Blinn-Phong, plus the ambient term `I_a k_a O_d` once per hit.
+//! Written once as a macro and instantiated in single ([`single`]) and double ([`double`])
+//! precision.
+
+/// Which terms of the local model to evaluate: the integrator switches off what the scene
+/// cannot produce.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terms {
+    /// Evaluate `k_d O_d (N·L)`.
+    pub diffuse: bool,
+    /// Evaluate `k_s O_s (lobe)^n`.
+    pub specular: bool,
+}
+
+/// The Phong terms in one precision; instantiated for f32 ([`single`]) and f64 ([`double`]).
+macro_rules! phong_terms {
+    ($module:ident, $V:ty, $F:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub mod $module {
+            use super::Terms;
+            use crate::scene::{Material, ShadingModel};
+
+            /// The specular lobe value `(R·V)^n` (Phong) or `(N·H)^n` (Blinn), clamped to
+            /// non-negative bases so that fractional exponents never take the power of a
+            /// negative number.
+            ///
+            /// All vectors are unit length; `l` points to the light and `v` to the viewer.
+            #[inline]
+            pub fn specular_lobe(
+                model: ShadingModel,
+                n: $V,
+                l: $V,
+                v: $V,
+                n_dot_l: $F,
+                shininess: $F,
+            ) -> $F {
+                let base = match model {
+                    ShadingModel::Phong => {
+                        let r = n * (2.0 * n_dot_l) - l;
+                        r.dot(v)
+                    }
+                    ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
+                };
+                base.clamp(0.0, 1.0).powf(shininess)
+            }
+
+            /// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel,
+            /// before `f_att · I_p`. `n_dot_l` must be positive (the caller rejects lights
+            /// below the surface).
+            #[inline]
+            pub fn local_brdf_term(
+                m: &Material,
+                model: ShadingModel,
+                terms: Terms,
+                n: $V,
+                l: $V,
+                v: $V,
+                n_dot_l: $F,
+            ) -> $V {
+                let mut c = <$V>::ZERO;
+                if terms.diffuse && m.kd > 0.0 {
+                    c += <$V>::new(
+                        m.diffuse_color.x as $F,
+                        m.diffuse_color.y as $F,
+                        m.diffuse_color.z as $F,
+                    ) * (m.kd as $F * n_dot_l);
+                }
+                if terms.specular && m.ks > 0.0 {
+                    let lobe = specular_lobe(model, n, l, v, n_dot_l, m.shininess as $F);
+                    c += <$V>::new(
+                        m.specular_color.x as $F,
+                        m.specular_color.y as $F,
+                        m.specular_color.z as $F,
+                    ) * (m.ks as $F * lobe);
+                }
+                c
+            }
+        }
+    };
+}
+
+phong_terms!(
+    single,
+    glam::Vec3,
+    f32,
+    "The Phong terms in single precision."
+);
+phong_terms!(
+    double,
+    glam::DVec3,
+    f64,
+    "The Phong terms in double precision."
+);
+
+#[cfg(test)]
+mod tests {
+    use super::single::specular_lobe;
+    use crate::scene::ShadingModel;
+    use glam::Vec3;
+
+    #[test]
+    fn specular_lobe_is_finite_for_extreme_exponents() {
+        let (n, l) = (Vec3::Y, Vec3::new(1.0, 1.0, 0.0).normalize());
+        let v_away = Vec3::new(1.0, 0.2, 0.0).normalize(); // R·V < 0
+        for s in [0.0, 1e-3, 0.5, 1.0, 1e6] {
+            for v in [Vec3::new(-1.0, 1.0, 0.0).normalize(), v_away] {
+                for model in [ShadingModel::Phong, ShadingModel::Blinn] {
+                    let x = specular_lobe(model, n, l, v, n.dot(l), s);
+                    assert!(
+                        x.is_finite() && (0.0..=1.0).contains(&x),
+                        "{model:?} n={s}: {x}"
+                    );
+                }
+            }
+        }
+        // At the mirror direction the Phong lobe is 1 up to rounding of R·V (an ulp below 1
+        // raised to 1e3 is still within 1e-4 of 1).
+        let v = Vec3::new(-1.0, 1.0, 0.0).normalize();
+        assert!((specular_lobe(ShadingModel::Phong, n, l, v, n.dot(l), 1e3) - 1.0).abs() < 1e-4);
+    }
+}

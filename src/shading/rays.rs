@@ -1,0 +1,140 @@
+//! The geometry of spawned rays: mirror reflection, Snell refraction with total internal
+//! reflection, and the robust origin offset that keeps a spawned ray off the surface it
+//! leaves (no fixed epsilon).
+
+use glam::Vec3;
+
+/// Moves a point off a surface along `n` by an amount that scales with the magnitudes
+/// involved (Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection",
+/// Ray Tracing Gems ch. 6): per coordinate, 256·n ulps away from the surface, or `n / 65536`
+/// absolute for coordinates within 1/32 of zero, where ulps are too small to help; and in
+/// every coordinate at least `n` times 256 ulps of `scale`, the largest coordinate magnitude
+/// of the triangle the point lies on (see [`triangle_scale`]).
+///
+/// Why the floor: Wächter and Binder's per-coordinate offset assumes each coordinate's error
+/// is proportional to that coordinate. The error of the next intersection test is not: a
+/// watertight test translates the vertices to the ray origin and shears them, and its
+/// rounding is a few ulps of the *largest* coordinates involved. A wall in the plane x = 0
+/// with y and z up to 559 (the Cornell box's) got an origin 1.5e-5 off the wall, less than an
+/// ulp of 559, so its shadow rays hit the wall itself at t = 0 in the watertight backends
+/// (tests/stability/self_intersection.rs, "coordinate plane"). The barycentric hit point's own
+/// error is likewise a few ulps of the vertices, not of the point.
+///
+/// `n` is the geometric normal on the side the new ray leaves towards. `p` should be the hit
+/// point reconstructed from barycentrics (`origin + t·dir` has error proportional to `t`).
+#[inline]
+pub fn offset_ray_origin(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    // 256 ulps of the largest magnitude (within a factor 2: ulp(x) ∈ (x·2^-24, x·2^-23]).
+    let m = p.abs().max_element().max(scale);
+    let floor = if m.is_finite() {
+        m * (INT_SCALE * f32::EPSILON)
+    } else {
+        0.0
+    };
+    let axis = |p: f32, n: f32| -> f32 {
+        let per_coordinate = if p.abs() < ORIGIN {
+            p + FLOAT_SCALE * n
+        } else {
+            let of = (INT_SCALE * n) as i32;
+            // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
+            // p and n agree in sign, towards it otherwise.
+            let bits = p.to_bits() as i32;
+            let moved = if p < 0.0 {
+                bits.wrapping_sub(of)
+            } else {
+                bits.wrapping_add(of)
+            };
+            let q = f32::from_bits(moved as u32);
+            if q.is_finite() {
+                q
+            } else {
+                p
+            }
+        };
+        let floored = p + n * floor;
+        if !floored.is_finite() {
+            return per_coordinate;
+        }
+        // Whichever moves farther along n.
+        if n > 0.0 {
+            per_coordinate.max(floored)
+        } else {
+            per_coordinate.min(floored)
+        }
+    };
+    Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+}
+
+/// The largest coordinate magnitude of a triangle: the `scale` of [`offset_ray_origin`].
+#[inline]
+pub fn triangle_scale(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    a.abs().max(b.abs()).max(c.abs()).max_element()
+}
+
+/// The mirror direction of `d` about the unit normal `n` (either side).
+#[inline]
+pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// The refracted direction of the unit direction `d` through a surface with unit normal `n`
+/// facing against `d` (`d·n < 0`), for the ratio `eta = η_incident / η_transmitted`.
+/// `None` on total internal reflection. The result is unit length.
+#[inline]
+pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
+    // cos²θt = 1 − η²(1 − cos²θi), evaluated as (1 − η)(1 + η) + η² cos²θi: the textbook
+    // order computes sin²θt ≈ 1 first and then 1 − sin²θt, which cancels for grazing rays
+    // (at cos θi = 1e-3 it bends rays by 0.7% even for η = 1); this order is exact for
+    // η = 1 and cancels only near the critical angle, where the answer is ill-conditioned.
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * (cos_i * cos_i);
+    if cos2_t <= 0.0 {
+        return None;
+    }
+    let cos_t = cos2_t.sqrt();
+    Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offset_moves_to_the_right_side_at_every_scale() {
+        for scale in [1e-3f32, 1.0, 1e2, 1e4, 1e6, 1e9] {
+            for n in [
+                Vec3::X,
+                -Vec3::Y,
+                Vec3::new(0.6, -0.8, 0.0),
+                Vec3::new(0.0, 0.0, -1.0),
+            ] {
+                let p = Vec3::new(0.7, -0.3, 0.2) * scale;
+                let q = offset_ray_origin(p, n, 0.0);
+                assert!((q - p).dot(n) > 0.0, "scale {scale} n {n}: {p} -> {q}");
+                // ... and by a small amount relative to the magnitude (at most ~256 ulps).
+                assert!(
+                    (q - p).length() <= p.abs().max_element() * 256.0 * f32::EPSILON * 2.0 + 1e-4
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn reflect_and_refract() {
+        let d = Vec3::new(1.0, -1.0, 0.0).normalize();
+        assert!((reflect(d, Vec3::Y) - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-6);
+        // ior 1: no bending, also at grazing incidence (cos θ = 1e-3).
+        assert!((refract(d, Vec3::Y, 1.0).unwrap() - d).length() < 1e-6);
+        let graze = Vec3::new(1.0, -1e-3, 0.0).normalize();
+        assert!((refract(graze, Vec3::Y, 1.0).unwrap() - graze).length() < 1e-7);
+        // Snell: sin θt = sin θi / 1.5.
+        let t = refract(d, Vec3::Y, 1.0 / 1.5).unwrap();
+        assert!((t.x - (45f32.to_radians().sin() / 1.5)).abs() < 1e-6);
+        // From glass to air beyond the critical angle (41.8° for 1.5): TIR.
+        let steep = Vec3::new(45f32.to_radians().sin(), -45f32.to_radians().cos(), 0.0);
+        assert!(refract(steep, Vec3::Y, 1.5).is_none());
+    }
+}
