@@ -97,6 +97,12 @@ impl RenderOutput {
     pub fn mrays_per_second(&self) -> f64 {
         self.counts.total() as f64 / self.render_time.as_secs_f64().max(1e-9) / 1e6
     }
+
+    /// The share of the tiles' time spent inside intersector calls, in `[0, 1]`: how much
+    /// of a render is tracing rather than shading.
+    pub fn trace_share(&self) -> f64 {
+        self.trace_time.as_secs_f64() / self.tile_time.as_secs_f64().max(1e-12)
+    }
 }
 
 /// The image cut into tiles of `size` pixels (smaller at the right and bottom edges), row

@@ -224,7 +224,7 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
             ..RenderOptions::default()
         };
         let out = render(&scene, accel.as_ref(), &opts)?;
-        let share = out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-12);
+        let share = out.trace_share();
         Ok(format!(
             "\"render\": {:.6}, \"camera\": {}, \"shadow\": {}, \"share\": {:.4}",
             out.render_time.as_secs_f64(),

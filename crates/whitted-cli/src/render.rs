@@ -220,7 +220,7 @@ fn print_rays(out: &RenderOutput) {
     println!(
         "  speed    {:.1} Mrays/s; {:.0}% of tile time inside the intersector",
         out.mrays_per_second(),
-        100.0 * out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-9)
+        100.0 * out.trace_share()
     );
     println!("  effects");
     print!("{}", out.effects.report());

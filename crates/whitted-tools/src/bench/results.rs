@@ -77,7 +77,7 @@ impl RenderSample {
     pub fn of(out: &RenderOutput) -> Self {
         Self {
             seconds: out.render_time.as_secs_f64(),
-            trace_share: out.trace_time.as_secs_f64() / out.tile_time.as_secs_f64().max(1e-12),
+            trace_share: out.trace_share(),
             rays: out.counts.total(),
         }
     }
