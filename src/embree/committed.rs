@@ -67,6 +67,20 @@ fn hit_from(t: f32, geom: u32, prim: u32, u: f32, v: f32, ng: Vec3) -> Option<Hi
     })
 }
 
+/// The hit a single-ray query left in `rh`, if any.
+#[inline]
+fn single_hit(rh: &sys::RTCRayHit) -> Option<Hit> {
+    let h = &rh.hit;
+    hit_from(
+        rh.ray.tfar,
+        h.geomID,
+        h.primID,
+        h.u,
+        h.v,
+        Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z),
+    )
+}
+
 macro_rules! packet_fns {
     ($intersect:ident, $occluded:ident, $n:literal, $RayHitN:ty, $RayN:ty, $rtc_i:path, $rtc_o:path) => {
         fn $intersect(
@@ -171,15 +185,7 @@ impl CommittedScene {
         // SAFETY: committed scene; `rh` has the installed layout and 16-byte alignment; null
         // arguments mean Embree's defaults.
         unsafe { sys::rtcIntersect1(self.scene.0, &mut rh, std::ptr::null_mut()) };
-        let h = &rh.hit;
-        hit_from(
-            rh.ray.tfar,
-            h.geomID,
-            h.primID,
-            h.u,
-            h.v,
-            Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z),
-        )
+        single_hit(&rh)
     }
 
     /// Whether anything blocks `ray` within `[tmin, tmax]`.
@@ -278,15 +284,7 @@ impl CommittedScene {
         };
         // SAFETY: committed scene; installed layout; initialised arguments.
         unsafe { sys::rtcIntersect1(self.scene.0, &mut rh, args) };
-        let h = &rh.hit;
-        hit_from(
-            rh.ray.tfar,
-            h.geomID,
-            h.primID,
-            h.u,
-            h.v,
-            Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z),
-        )
+        single_hit(&rh)
     }
 
     packet_fns!(
