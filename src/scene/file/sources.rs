@@ -3,7 +3,25 @@
 //! tests, [`Embedded`] for the built-in scene).
 
 use super::super::line_limit;
+use std::io::Read;
 use std::path::{Path, PathBuf};
+
+/// The UTF-8 byte-order mark that Windows tools write at the start of text files.
+const BOM: char = '\u{feff}';
+
+/// `text` without a leading byte-order mark: left in, it would be read as part of the first
+/// line (an OBJ's first vertex lost, every later index shifted by one).
+pub(crate) fn without_bom(text: &str) -> &str {
+    text.strip_prefix(BOM).unwrap_or(text)
+}
+
+/// An owned text without its leading byte-order mark.
+fn owned_without_bom(text: String) -> String {
+    match text.strip_prefix(BOM) {
+        Some(rest) => rest.to_string(),
+        None => text,
+    }
+}
 
 /// Where the loader reads the files a scene names: the file system, or memory (the built-in
 /// scene).
@@ -19,35 +37,75 @@ pub(crate) struct Disk {
 }
 
 impl Disk {
-    /// Fails with an `InvalidData` error, whose message says how to raise the cap, when the
-    /// file is larger than the cap.
-    fn check_size(&self, path: &Path) -> std::io::Result<()> {
-        let len = std::fs::metadata(path)?.len();
-        if len > self.max_bytes {
+    /// The error for a file larger than the cap; its message says how to raise the cap.
+    fn too_large(&self, len: u64) -> std::io::Error {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "the file is {len} bytes, over the limit of {} bytes; raise the limit with --max-file-size if this is intended",
+                self.max_bytes
+            ),
+        )
+    }
+
+    /// Opens `path` for reading at most one byte more than the cap. Refuses, before opening
+    /// it, anything that is not a regular file: opening a FIFO without a writer blocks
+    /// forever, and a device (`/dev/urandom`) reports size 0 and never ends. The read is
+    /// bounded too, for files whose size the metadata does not tell (`/proc`) or that grow.
+    fn open(&self, path: &Path) -> std::io::Result<std::io::Take<std::fs::File>> {
+        let meta = std::fs::metadata(path)?;
+        if !meta.is_file() {
             return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!(
-                    "the file is {len} bytes, over the limit of {} bytes; raise the limit with --max-file-size if this is intended",
-                    self.max_bytes
-                ),
+                std::io::ErrorKind::InvalidInput,
+                format!("it is {}, not a regular file", kind_of(&meta.file_type())),
             ));
+        }
+        if meta.len() > self.max_bytes {
+            return Err(self.too_large(meta.len()));
+        }
+        Ok(std::fs::File::open(path)?.take(self.max_bytes.saturating_add(1)))
+    }
+
+    /// Fails when a bounded read reached one byte past the cap.
+    fn check_read(&self, read: usize) -> std::io::Result<()> {
+        if read as u64 > self.max_bytes {
+            return Err(self.too_large(read as u64));
         }
         Ok(())
     }
 
     /// A scene file's text (which, unlike OBJ comments, must be UTF-8, as TOML requires).
     pub(crate) fn read_scene(&self, path: &Path) -> std::io::Result<String> {
-        self.check_size(path)?;
-        std::fs::read_to_string(path)
+        let mut text = String::new();
+        self.open(path)?.read_to_string(&mut text)?;
+        self.check_read(text.len())?;
+        Ok(owned_without_bom(text))
+    }
+}
+
+/// What a file that is not a regular file is, for the message that refuses it.
+fn kind_of(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_dir() {
+        "a folder"
+    } else if t.is_fifo() {
+        "a named pipe (FIFO)"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
     }
 }
 
 impl Files for Disk {
     fn read(&self, path: &Path) -> std::io::Result<String> {
-        self.check_size(path)?;
         // Read as a stream that checks line lengths as it goes, so that a file of one enormous
         // line is refused without being read whole, and every other file is read once.
-        let file = std::io::BufReader::new(std::fs::File::open(path)?);
+        let file = std::io::BufReader::new(self.open(path)?);
         let mut bytes = Vec::new();
         if let Some(line) = line_limit::first_long_line_keeping(file, Some(&mut bytes))? {
             return Err(std::io::Error::new(
@@ -55,8 +113,10 @@ impl Files for Disk {
                 line_limit::long_line_message(line),
             ));
         }
-        Ok(String::from_utf8(bytes)
-            .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
+        self.check_read(bytes.len())?;
+        Ok(owned_without_bom(String::from_utf8(bytes).unwrap_or_else(
+            |e| String::from_utf8_lossy(e.as_bytes()).into_owned(),
+        )))
     }
 }
 
@@ -68,7 +128,7 @@ impl Files for InMemory<'_> {
         self.0
             .iter()
             .find(|(p, _)| p == path)
-            .map(|(_, text)| text.clone())
+            .map(|(_, text)| without_bom(text).to_string())
             .ok_or_else(|| {
                 std::io::Error::new(
                     std::io::ErrorKind::NotFound,
