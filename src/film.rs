@@ -100,12 +100,13 @@ pub fn check_output_path(path: &Path) -> Result<Format, OutputError> {
     Ok(format)
 }
 
+/// A temporary file beside `path`, unique per process and call. Its name does not grow with
+/// the output's, so that any output name the file system accepts (up to 255 bytes) also
+/// leaves room for it.
 fn temp_path(path: &Path, what: &str) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{what}-{}.tmp", std::process::id()))
+    static N: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    path.with_file_name(format!(".whitted-{}-{n}.{what}.tmp", std::process::id()))
 }
 
 /// A rendered image: linear radiance per pixel, row-major from the top-left.
@@ -265,6 +266,21 @@ mod tests {
         assert_eq!(&b[3..], &[0, 255, 137]);
         // One stop up: 0.25 becomes 0.5.
         assert_eq!(f.to_srgb8(1.0)[5], 188);
+    }
+
+    #[test]
+    fn an_output_name_of_the_longest_legal_length_is_written() {
+        let dir = std::env::temp_dir().join(format!("whitted-film-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // 255 bytes is the usual file-name limit (ext4, tmpfs); the temporary file's name
+        // must fit beside it however long the output's is.
+        let path = dir.join(format!("{}.png", "x".repeat(251)));
+        check_output_path(&path).unwrap();
+        Film::new(2, 2).write(&path, 0.0).unwrap();
+        assert!(path.is_file());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().collect();
+        assert_eq!(left.len(), 1, "only the output is left: {left:?}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -54,25 +54,25 @@ pub struct Overrides {
     #[arg(long)]
     pub obvhs_preset: Option<ObvhsPreset>,
     /// Samples per pixel.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub spp: Option<u32>,
     /// Maximum recursion depth.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub depth: Option<u32>,
     /// Seed for the sample jitter.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>)]
     pub seed: Option<u64>,
     /// Image width (with --height).
-    #[arg(long, requires = "height")]
+    #[arg(long, requires = "height", allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub width: Option<u32>,
     /// Image height (with --width).
-    #[arg(long, requires = "width")]
+    #[arg(long, requires = "width", allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub height: Option<u32>,
     /// How emissive meshes light the scene: off, point or sampled.
     #[arg(long)]
     pub area_lights: Option<whitted::scene::AreaLightMode>,
     /// Area-light samples per emitter and shading point (implies --area-lights sampled).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub area_samples: Option<u32>,
     /// Shading precision: f32 or f64.
     #[arg(long)]
@@ -81,14 +81,36 @@ pub struct Overrides {
     #[arg(long)]
     pub model: Option<whitted::scene::ShadingModel>,
     /// Largest scene, OBJ or MTL file to read, in bytes (default 512 MiB).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>)]
     pub max_file_size: Option<u64>,
     /// Most triangles over all meshes (default 50 million).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>)]
     pub max_triangles: Option<u64>,
     /// Most camera samples, width × height × spp (default 2^33).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>)]
     pub max_samples: Option<u64>,
+}
+
+/// A whole number ≥ 0 for a count or a seed. Parsed here, not by clap's default, so that
+/// `-1` gets this message rather than advice to write `-- -1`.
+fn whole<T: std::str::FromStr>(s: &str) -> Result<T, String>
+where
+    T::Err: std::fmt::Display,
+{
+    if s.trim_start().starts_with('-') {
+        return Err(format!("must be a whole number >= 0, not {s}"));
+    }
+    s.parse::<T>()
+        .map_err(|e| format!("must be a whole number >= 0 ({e})"))
+}
+
+/// Exposure in stops: any finite number, as in a scene file (NaN would give a black image).
+fn stops(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("must be a finite number of stops, not {v}")),
+        Err(e) => Err(format!("must be a finite number of stops ({e})")),
+    }
 }
 
 impl Overrides {
@@ -156,10 +178,10 @@ pub struct RenderArgs {
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Worker threads (default: one per core).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub threads: Option<usize>,
     /// Exposure in stops for PNG output (overrides the scene's).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = stops)]
     pub exposure: Option<f32>,
     /// Write depth, normal and albedo layers (EXR output only).
     #[arg(long)]

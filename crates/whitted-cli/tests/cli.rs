@@ -321,3 +321,60 @@ fn png_and_exr_are_byte_identical_across_runs_and_thread_counts() {
         assert!(names.iter().any(|x| x == n), "{names:?}");
     }
 }
+
+#[test]
+fn negative_counts_and_non_finite_exposure_are_refused_with_what_is_accepted() {
+    let d = tmp("bad-numbers");
+    let out = d.join("never.png");
+    for (flag, value, accepted) in [
+        ("--threads", "-1", "must be a whole number >= 0, not -1"),
+        ("--depth", "-1", "must be a whole number >= 0, not -1"),
+        ("--seed", "-1", "must be a whole number >= 0, not -1"),
+        ("--spp", "-4", "must be a whole number >= 0, not -4"),
+        (
+            "--exposure",
+            "nan",
+            "must be a finite number of stops, not NaN",
+        ),
+        (
+            "--exposure",
+            "inf",
+            "must be a finite number of stops, not inf",
+        ),
+    ] {
+        let o = whitted()
+            .args(["render", flag, value, "-o"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{flag} {value} was accepted");
+        assert!(
+            err.contains(flag) && err.contains(accepted),
+            "{flag} {value}: {err}"
+        );
+        // clap's generic advice for values that look like flags does not apply here.
+        assert!(!err.contains("'-- "), "{flag} {value}: {err}");
+        assert!(!out.exists(), "{flag} {value} wrote an output");
+    }
+    // A negative exposure is a real setting.
+    let o = whitted()
+        .args([
+            "render",
+            "--exposure",
+            "-2",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--spp",
+            "1",
+            "-q",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_dir_all(&d);
+}
