@@ -29,7 +29,25 @@ pub enum RenderError {
         /// Why it failed.
         reason: String,
     },
+    /// Far more threads than the machine runs at once: each adds only scheduling cost, which
+    /// grows with their number (10,000 threads took minutes on a frame one thread renders in
+    /// milliseconds).
+    #[error("{threads} render threads is far above this machine's {cores} hardware threads; at most {limit} ({per_core} per hardware thread) are accepted")]
+    TooManyThreads {
+        /// Requested count.
+        threads: usize,
+        /// Hardware threads of the machine.
+        cores: usize,
+        /// The most accepted.
+        limit: usize,
+        /// The most accepted per hardware thread.
+        per_core: usize,
+    },
 }
+
+/// The most render threads accepted per hardware thread: [`RenderOptions::threads`] above
+/// this many times the machine's hardware threads is refused ([`RenderError::TooManyThreads`]).
+pub const MAX_THREADS_PER_CORE: usize = 16;
 
 /// How to run a render (the scene's own `[render]` settings say what to render).
 pub struct RenderOptions<'a> {
@@ -131,6 +149,16 @@ pub fn render(
 ) -> Result<RenderOutput, RenderError> {
     match opts.threads {
         Some(n) => {
+            let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+            let limit = cores * MAX_THREADS_PER_CORE;
+            if n > limit {
+                return Err(RenderError::TooManyThreads {
+                    threads: n,
+                    cores,
+                    limit,
+                    per_core: MAX_THREADS_PER_CORE,
+                });
+            }
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()

@@ -378,3 +378,52 @@ fn negative_counts_and_non_finite_exposure_are_refused_with_what_is_accepted() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn thread_counts_far_above_the_machine_are_refused_at_once() {
+    let d = tmp("threads");
+    let out = d.join("never.png");
+    let start = Instant::now();
+    let o = whitted()
+        .args([
+            "render",
+            "--threads",
+            "100000",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "accepted: {err}");
+    assert!(
+        err.contains("100000 render threads is far above this machine's")
+            && err.contains("per hardware thread) are accepted"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // A count at the machine's size still renders.
+    let o = whitted()
+        .args([
+            "render",
+            "--threads",
+            "3",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "1",
+            "-q",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_dir_all(&d);
+}
