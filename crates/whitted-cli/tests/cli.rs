@@ -322,6 +322,22 @@ fn png_and_exr_are_byte_identical_across_runs_and_thread_counts() {
     }
 }
 
+/// Renders the built-in scene at 8×8, one sample, with `args`, to `out`, and requires success.
+fn renders_tiny(args: &[&str], out: &Path) {
+    let o = whitted()
+        .arg("render")
+        .args(args)
+        .args(["--width", "8", "--height", "8", "--spp", "1", "-q", "-o"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 #[test]
 fn negative_counts_and_non_finite_exposure_are_refused_with_what_is_accepted() {
     let d = tmp("bad-numbers");
@@ -358,24 +374,7 @@ fn negative_counts_and_non_finite_exposure_are_refused_with_what_is_accepted() {
         assert!(!out.exists(), "{flag} {value} wrote an output");
     }
     // A negative exposure is a real setting.
-    let o = whitted()
-        .args([
-            "render",
-            "--exposure",
-            "-2",
-            "--width",
-            "8",
-            "--height",
-            "8",
-            "--spp",
-            "1",
-            "-q",
-            "-o",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    renders_tiny(&["--exposure", "-2"], &out);
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -383,7 +382,6 @@ fn negative_counts_and_non_finite_exposure_are_refused_with_what_is_accepted() {
 fn thread_counts_far_above_the_machine_are_refused_at_once() {
     let d = tmp("threads");
     let out = d.join("never.png");
-    let start = Instant::now();
     let o = whitted()
         .args([
             "render",
@@ -407,23 +405,6 @@ fn thread_counts_far_above_the_machine_are_refused_at_once() {
     );
     assert!(!out.exists());
     // A count at the machine's size still renders.
-    let o = whitted()
-        .args([
-            "render",
-            "--threads",
-            "3",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "--spp",
-            "1",
-            "-q",
-            "-o",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    renders_tiny(&["--threads", "3"], &out);
     let _ = std::fs::remove_dir_all(&d);
 }
