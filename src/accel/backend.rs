@@ -1,9 +1,11 @@
 //! Which intersector to build, and how: [`Backend`], the one backend configuration of the
 //! crate. Scene files, the command line, the benchmark and the tradeoff sweep all speak it.
 //!
-//! Each variant carries only the build options its backend reads, so that no configuration
-//! names an option that does nothing. Its [`label`](Backend::label) (`embree-medium-robust`,
-//! `obvhs-cwbvh-fast`, `brute`) names it in reports, CSV files and on the command line.
+//! It carries the options of every backend (a scene file may set them all, and the command
+//! line may then switch backends); each backend reads only its own, and
+//! [`effective`](Backend::effective) drops the rest. Its [`label`](Backend::label)
+//! (`embree-medium-robust`, `obvhs-cwbvh-fast`, `brute`) names what it builds in reports, CSV
+//! files and on the command line.
 
 use crate::names::{named_enum, UnknownName};
 

@@ -26,6 +26,7 @@ use super::watertight::{ShearedRay, TriangleHit};
 use super::{BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray as ORay, RayHit};
@@ -105,7 +106,11 @@ fn to_obvhs(r: &Ray) -> (ORay, f32) {
 
 /// obvhs's BVH2 over `tris` as its PLOC builder and reinsertion optimiser make it for
 /// `config`, with every box padded against defect 3.
-fn padded_bvh2(tris: &[[Vec3; 3]], config: &BvhBuildParams) -> Bvh2 {
+fn padded_bvh2(
+    tris: &[[Vec3; 3]],
+    config: &BvhBuildParams,
+    reinsertion: &mut ReinsertionOptimizer,
+) -> Bvh2 {
     let otris: Vec<obvhs::triangle::Triangle> = tris
         .iter()
         .map(|[a, b, c]| obvhs::triangle::Triangle {
@@ -144,17 +149,18 @@ fn padded_bvh2(tris: &[[Vec3; 3]], config: &BvhBuildParams) -> Bvh2 {
         config.search_depth_threshold,
     );
     bvh2.uses_spatial_splits = config.pre_split;
-    obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(
-        &mut bvh2,
-        config.reinsertion_batch_ratio,
-        None,
-    );
+    reinsertion.run(&mut bvh2, config.reinsertion_batch_ratio, None);
     bvh2
 }
 
 /// The tree to traverse, made from `bvh2` (the CWBVH when `wide`, else the BVH2 with its
 /// leaves collapsed and reinserted once more), with its primitive slots and node bytes.
-fn finish_tree(mut bvh2: Bvh2, config: &BvhBuildParams, wide: bool) -> (Tree, Vec<u32>, usize) {
+fn finish_tree(
+    mut bvh2: Bvh2,
+    config: &BvhBuildParams,
+    wide: bool,
+    reinsertion: &mut ReinsertionOptimizer,
+) -> (Tree, Vec<u32>, usize) {
     if wide {
         let cw = obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh(
             &bvh2,
@@ -171,7 +177,7 @@ fn finish_tree(mut bvh2: Bvh2, config: &BvhBuildParams, wide: bool) -> (Tree, Ve
             config.max_prims_per_leaf.clamp(1, 255),
             config.collapse_traversal_cost,
         );
-        obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(
+        reinsertion.run(
             &mut bvh2,
             config.reinsertion_batch_ratio
                 * config.post_collapse_reinsertion_batch_ratio_multiplier,
@@ -216,8 +222,10 @@ impl ObvhsBackend {
                 name,
             };
         }
-        let bvh2 = padded_bvh2(&tris, &config);
-        let (tree, slots, node_bytes) = finish_tree(bvh2, &config, wide);
+        // One optimiser for both reinsertion passes: it keeps its buffers.
+        let mut reinsertion = ReinsertionOptimizer::default();
+        let bvh2 = padded_bvh2(&tris, &config, &mut reinsertion);
+        let (tree, slots, node_bytes) = finish_tree(bvh2, &config, wide, &mut reinsertion);
         let slot_tris: Vec<[Vec3; 3]> = slots.iter().map(|&i| tris[i as usize]).collect();
         let slot_ids: Vec<(u32, u32)> = slots.iter().map(|&i| ids[i as usize]).collect();
         let memory_bytes = node_bytes + slots.len() * (4 + 36 + 8);

@@ -7,6 +7,7 @@
 //! [`Scene::validate`] before it is rendered), or the built-in Cornell box,
 //! [`default_scene`].
 
+mod bom;
 mod builtin;
 mod camera;
 mod error;

@@ -3,8 +3,9 @@
 use std::path::Path;
 
 /// `target` as a link from the markdown file `doc`: relative to `doc`'s folder when `target`
-/// lies under it (compared as given, then with both paths resolved, so that `./out` and
-/// `out` agree), otherwise `target` as given.
+/// lies under it (compared as given, then as absolute paths, so that `./out` and `out` agree;
+/// neither needs to exist yet, so the link is the same on the first run as on later ones),
+/// otherwise `target` as given.
 pub fn link_from(doc: &Path, target: &Path) -> String {
     let base = match doc.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -13,7 +14,7 @@ pub fn link_from(doc: &Path, target: &Path) -> String {
     if let Ok(rel) = target.strip_prefix(base) {
         return rel.display().to_string();
     }
-    let resolved = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let resolved = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     resolved(target)
         .strip_prefix(resolved(base))
         .map(|r| r.display().to_string())

@@ -11,6 +11,14 @@ pub fn median(v: &[f64]) -> f64 {
     }
 }
 
+/// The middle value of `v`, the upper of the two middle ones for an even count: unlike
+/// [`median`], always one of the measurements. `None` when empty.
+pub fn upper_median(v: &[f64]) -> Option<f64> {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(s.len() / 2).copied()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -20,5 +28,8 @@ mod tests {
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
         assert!(median(&[]).is_nan());
+        assert_eq!(upper_median(&[4.0, 1.0, 2.0, 3.0]), Some(3.0));
+        assert_eq!(upper_median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(upper_median(&[]), None);
     }
 }

@@ -64,7 +64,7 @@ pub(crate) fn load_with(
     limits: &Limits,
 ) -> Result<LoadedScene, SceneError> {
     let start = Instant::now();
-    let text = sources::without_bom(text);
+    let text = super::bom::without_bom(text);
     let file: SceneFile = toml::from_str(text).map_err(|e| syntax_error(text, label, e))?;
     let mut spans = Spans::new(text, label);
     let camera = tables::camera(&mut spans, &file.camera);

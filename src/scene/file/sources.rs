@@ -6,23 +6,6 @@ use super::super::line_limit;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// The UTF-8 byte-order mark that Windows tools write at the start of text files.
-const BOM: char = '\u{feff}';
-
-/// `text` without a leading byte-order mark: left in, it would be read as part of the first
-/// line (an OBJ's first vertex lost, every later index shifted by one).
-pub(crate) fn without_bom(text: &str) -> &str {
-    text.strip_prefix(BOM).unwrap_or(text)
-}
-
-/// An owned text without its leading byte-order mark.
-fn owned_without_bom(text: String) -> String {
-    match text.strip_prefix(BOM) {
-        Some(rest) => rest.to_string(),
-        None => text,
-    }
-}
-
 /// Where the loader reads the files a scene names: the file system, or memory (the built-in
 /// scene).
 pub(crate) trait Files: Sync {
@@ -79,7 +62,7 @@ impl Disk {
         let mut text = String::new();
         self.open(path)?.read_to_string(&mut text)?;
         self.check_read(text.len())?;
-        Ok(owned_without_bom(text))
+        Ok(text)
     }
 }
 
@@ -97,7 +80,7 @@ fn kind_of(t: &std::fs::FileType) -> &'static str {
     } else if t.is_socket() {
         "a socket"
     } else {
-        "not a regular file"
+        "a special file"
     }
 }
 
@@ -114,9 +97,8 @@ impl Files for Disk {
             ));
         }
         self.check_read(bytes.len())?;
-        Ok(owned_without_bom(String::from_utf8(bytes).unwrap_or_else(
-            |e| String::from_utf8_lossy(e.as_bytes()).into_owned(),
-        )))
+        Ok(String::from_utf8(bytes)
+            .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()))
     }
 }
 
@@ -128,7 +110,7 @@ impl Files for InMemory<'_> {
         self.0
             .iter()
             .find(|(p, _)| p == path)
-            .map(|(_, text)| without_bom(text).to_string())
+            .map(|(_, text)| text.clone())
             .ok_or_else(|| {
                 std::io::Error::new(
                     std::io::ErrorKind::NotFound,

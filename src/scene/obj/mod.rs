@@ -58,6 +58,7 @@ pub(crate) fn parse(
     mtl: Option<&MtlReader<'_>>,
 ) -> Result<ObjData, SceneError> {
     let start = Instant::now();
+    let text = super::bom::without_bom(text);
     let scan = prescan(label, text)?;
     let mut warnings = Vec::new();
     let text = hide_polylines(label, text, &scan, &mut warnings);

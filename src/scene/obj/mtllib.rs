@@ -109,12 +109,13 @@ fn check_library(
     label: &str,
     read: Result<String, String>,
 ) -> Result<CheckedMtl, (String, tobj::LoadError)> {
-    let text = read.map_err(|reason| {
+    let mut text = read.map_err(|reason| {
         (
             format!("cannot read '{label}': {reason}"),
             tobj::LoadError::OpenFileFailed,
         )
     })?;
+    super::super::bom::drop_bom(&mut text);
     // Like every MTL problem (and an MTL over the file-size cap), a line over the limit
     // costs the file's materials, not the load.
     let broken = |why: String| {

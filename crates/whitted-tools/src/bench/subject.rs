@@ -129,14 +129,6 @@ impl Subject {
         vec![Self::EMBREE_MEDIUM, Self::CWBVH_MEDIUM]
     }
 
-    /// The backend to build through `accel::build` (`None` for raw Embree).
-    pub fn backend(&self) -> Option<Backend> {
-        match *self {
-            Self::Backend(b) => Some(b),
-            Self::RawEmbree(_) => None,
-        }
-    }
-
     /// Whether this is raw Embree.
     pub fn is_raw(&self) -> bool {
         matches!(self, Self::RawEmbree(_))

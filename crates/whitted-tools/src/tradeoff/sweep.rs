@@ -5,7 +5,7 @@
 use super::knob::Knob;
 use super::metrics::{compare, ImageError};
 use super::plan::shown;
-pub use super::plan::{plan, Planned, SHOWN};
+use super::plan::{plan, Planned};
 use super::reference::{load_or_render, Reference, ReferencePlan};
 use super::TradeoffError;
 use std::path::PathBuf;
@@ -72,13 +72,10 @@ impl Point {
         format!("{}={}", self.knob, self.value)
     }
 
-    /// Median render time, seconds (0 before the point is rendered).
+    /// Median render time, seconds: the upper middle one for an even count, so that it is a
+    /// render that happened (0 before the point is rendered).
     pub fn time(&self) -> f64 {
-        if self.times.is_empty() {
-            0.0
-        } else {
-            crate::stats::median(&self.times)
-        }
+        crate::stats::upper_median(&self.times).unwrap_or(0.0)
     }
 }
 
