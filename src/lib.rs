@@ -55,4 +55,4 @@ pub mod scene;
 pub mod shading;
 
 pub use names::UnknownName;
-pub use ray::{Coherence, Hit, Ray};
+pub use ray::{Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES};

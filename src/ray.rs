@@ -93,3 +93,161 @@ pub enum Coherence {
     #[default]
     Incoherent,
 }
+
+/// Lanes of a [`RayPacket`] and a [`HitPacket`]: Embree's widest native packet, and the
+/// width the integrator shades in.
+pub const LANES: usize = 16;
+
+/// One bit per lane of a packet (bit `i` for lane `i`).
+pub type LaneMask = u16;
+
+/// Up to [`LANES`] rays as arrays per field (structure of arrays), aligned for 16-wide vector
+/// loads: the layout ray generation writes and Embree's packets read. Which lanes are in use
+/// is said by the caller (a count over a slice of packets), not stored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct RayPacket {
+    /// Origins, x.
+    pub org_x: [f32; LANES],
+    /// Origins, y.
+    pub org_y: [f32; LANES],
+    /// Origins, z.
+    pub org_z: [f32; LANES],
+    /// Nearest distances that count as hits.
+    pub tmin: [f32; LANES],
+    /// Directions, x (any non-zero length, as [`Ray::dir`]).
+    pub dir_x: [f32; LANES],
+    /// Directions, y.
+    pub dir_y: [f32; LANES],
+    /// Directions, z.
+    pub dir_z: [f32; LANES],
+    /// Farthest distances that count as hits.
+    pub tmax: [f32; LANES],
+}
+
+impl Default for RayPacket {
+    fn default() -> Self {
+        Self {
+            org_x: [0.0; LANES],
+            org_y: [0.0; LANES],
+            org_z: [0.0; LANES],
+            tmin: [0.0; LANES],
+            dir_x: [0.0; LANES],
+            dir_y: [0.0; LANES],
+            dir_z: [0.0; LANES],
+            tmax: [0.0; LANES],
+        }
+    }
+}
+
+impl RayPacket {
+    /// The ray in lane `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Ray {
+        Ray {
+            origin: Vec3::new(self.org_x[i], self.org_y[i], self.org_z[i]),
+            dir: Vec3::new(self.dir_x[i], self.dir_y[i], self.dir_z[i]),
+            tmin: self.tmin[i],
+            tmax: self.tmax[i],
+        }
+    }
+
+    /// Puts `r` in lane `i`.
+    #[inline]
+    pub fn set(&mut self, i: usize, r: &Ray) {
+        self.org_x[i] = r.origin.x;
+        self.org_y[i] = r.origin.y;
+        self.org_z[i] = r.origin.z;
+        self.tmin[i] = r.tmin;
+        self.dir_x[i] = r.dir.x;
+        self.dir_y[i] = r.dir.y;
+        self.dir_z[i] = r.dir.z;
+        self.tmax[i] = r.tmax;
+    }
+}
+
+/// The closest hits of a [`RayPacket`], as arrays per field. A lane without a hit has
+/// `geom_id == HitPacket::MISS`; its other fields are unspecified.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct HitPacket {
+    /// Distances along the rays ([`Hit::t`]).
+    pub t: [f32; LANES],
+    /// Barycentric weights of the second vertices ([`Hit::u`]).
+    pub u: [f32; LANES],
+    /// Barycentric weights of the third vertices ([`Hit::v`]).
+    pub v: [f32; LANES],
+    /// Unit geometric normals, x ([`Hit::normal`]).
+    pub ng_x: [f32; LANES],
+    /// Unit geometric normals, y.
+    pub ng_y: [f32; LANES],
+    /// Unit geometric normals, z.
+    pub ng_z: [f32; LANES],
+    /// Meshes hit ([`Hit::geom_id`]), or [`HitPacket::MISS`].
+    pub geom_id: [u32; LANES],
+    /// Triangles hit ([`Hit::prim_id`]).
+    pub prim_id: [u32; LANES],
+}
+
+impl Default for HitPacket {
+    fn default() -> Self {
+        Self {
+            t: [0.0; LANES],
+            u: [0.0; LANES],
+            v: [0.0; LANES],
+            ng_x: [0.0; LANES],
+            ng_y: [0.0; LANES],
+            ng_z: [0.0; LANES],
+            geom_id: [Self::MISS; LANES],
+            prim_id: [0; LANES],
+        }
+    }
+}
+
+impl HitPacket {
+    /// `geom_id` of a lane without a hit.
+    pub const MISS: u32 = u32::MAX;
+
+    /// The hit in lane `i`, if any.
+    #[inline]
+    pub fn get(&self, i: usize) -> Option<Hit> {
+        (self.geom_id[i] != Self::MISS).then(|| Hit {
+            t: self.t[i],
+            geom_id: self.geom_id[i],
+            prim_id: self.prim_id[i],
+            u: self.u[i],
+            v: self.v[i],
+            normal: Vec3::new(self.ng_x[i], self.ng_y[i], self.ng_z[i]),
+        })
+    }
+
+    /// Puts `h` (or a miss) in lane `i`.
+    #[inline]
+    pub fn set(&mut self, i: usize, h: Option<Hit>) {
+        match h {
+            Some(h) => {
+                self.t[i] = h.t;
+                self.geom_id[i] = h.geom_id;
+                self.prim_id[i] = h.prim_id;
+                self.u[i] = h.u;
+                self.v[i] = h.v;
+                self.ng_x[i] = h.normal.x;
+                self.ng_y[i] = h.normal.y;
+                self.ng_z[i] = h.normal.z;
+            }
+            None => self.geom_id[i] = Self::MISS,
+        }
+    }
+}
+
+/// Packets needed for `n` rays.
+#[inline]
+pub fn packets_for(n: usize) -> usize {
+    n.div_ceil(LANES)
+}
+
+/// How many of the [`LANES`] lanes of packet `k` of `n` rays are in use.
+#[inline]
+pub fn lanes_in(k: usize, n: usize) -> usize {
+    n.saturating_sub(k * LANES).min(LANES)
+}

@@ -13,7 +13,7 @@ pub mod obvhs;
 pub mod watertight;
 
 pub use crate::mesh::Geometry;
-pub use crate::ray::{Coherence, Hit, Ray};
+pub use crate::ray::{Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES};
 pub use backend::{Backend, BackendKind, EmbreeOptions, EmbreeQuality, ObvhsPreset};
 use glam::Vec3;
 use std::time::Duration;
@@ -108,6 +108,72 @@ pub trait Intersector: Send + Sync {
         );
         for (r, o) in rays.iter().zip(out) {
             *o = self.occluded(r);
+        }
+    }
+
+    /// Closest hits of `n` rays held in packets: ray `i` is lane `i % LANES` of
+    /// `rays[i / LANES]`, its hit goes to the same lane of `hits`. Lanes at or past `n` are
+    /// not traced and their hits are left unspecified. This is the form the integrator
+    /// traces its waves in; the default goes through [`Intersector::intersect`] per lane.
+    ///
+    /// # Panics
+    /// If `rays` or `hits` holds fewer than `n.div_ceil(LANES)` packets.
+    fn intersect_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        hits: &mut [HitPacket],
+        coherence: Coherence,
+    ) {
+        let _ = coherence;
+        let packets = crate::ray::packets_for(n);
+        assert!(
+            rays.len() >= packets && hits.len() >= packets,
+            "intersect_packets: {n} rays need {packets} packets, got {} rays and {} hits",
+            rays.len(),
+            hits.len()
+        );
+        for (k, (r, h)) in rays.iter().zip(hits.iter_mut()).take(packets).enumerate() {
+            for i in 0..crate::ray::lanes_in(k, n) {
+                h.set(i, self.intersect(&r.get(i)));
+            }
+        }
+    }
+
+    /// Occlusion of `n` rays held in packets, as [`Intersector::intersect_packets`] holds
+    /// them: bit `i % LANES` of `occluded[i / LANES]` is set when ray `i` is blocked. Bits of
+    /// lanes at or past `n` are zero. The default goes through [`Intersector::occluded`].
+    ///
+    /// # Panics
+    /// If `rays` or `occluded` holds fewer than `n.div_ceil(LANES)` entries.
+    fn occluded_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        occluded: &mut [LaneMask],
+        coherence: Coherence,
+    ) {
+        let _ = coherence;
+        let packets = crate::ray::packets_for(n);
+        assert!(
+            rays.len() >= packets && occluded.len() >= packets,
+            "occluded_packets: {n} rays need {packets} packets, got {} rays and {} masks",
+            rays.len(),
+            occluded.len()
+        );
+        for (k, (r, o)) in rays
+            .iter()
+            .zip(occluded.iter_mut())
+            .take(packets)
+            .enumerate()
+        {
+            let mut mask: LaneMask = 0;
+            for i in 0..crate::ray::lanes_in(k, n) {
+                if self.occluded(&r.get(i)) {
+                    mask |= 1 << i;
+                }
+            }
+            *o = mask;
         }
     }
 }
