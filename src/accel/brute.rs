@@ -3,14 +3,13 @@
 //! No acceleration at all, so it is slow (O(triangles) per ray) and obviously right: the
 //! ground truth that the tests hold every fast backend to.
 
-use super::watertight::ShearedRay;
+use super::watertight::{PackedTriangle, ShearedRay, TriangleHit};
 use super::{BuildStats, Geometry, Hit, Intersector, Ray, TriangleSoup};
-use glam::Vec3;
 use std::time::Instant;
 
 /// All triangles that have area, flattened, with their mesh and primitive ids.
 pub struct BruteForce {
-    triangles: Vec<[Vec3; 3]>,
+    triangles: Vec<PackedTriangle>,
     ids: Vec<(u32, u32)>,
     stats: BuildStats,
 }
@@ -26,7 +25,9 @@ impl BruteForce {
             ids,
             total: count,
         } = TriangleSoup::new(meshes);
-        let memory_bytes = triangles.len() * std::mem::size_of::<[Vec3; 3]>() + ids.len() * 8;
+        let triangles: Vec<PackedTriangle> =
+            triangles.into_iter().map(PackedTriangle::new).collect();
+        let memory_bytes = triangles.len() * std::mem::size_of::<PackedTriangle>() + ids.len() * 8;
         let stats = BuildStats {
             build_time: start.elapsed(),
             memory_bytes,
@@ -51,24 +52,24 @@ impl Intersector for BruteForce {
 
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let s = ShearedRay::new(ray);
-        let mut best: Option<(usize, super::watertight::TriangleHit)> = None;
+        let mut best: Option<(usize, TriangleHit)> = None;
         let mut tmax = ray.tmax;
-        for (i, [a, b, c]) in self.triangles.iter().enumerate() {
+        for (i, tri) in self.triangles.iter().enumerate() {
             // Strictly closer only, so that ties keep the lowest index: deterministic.
-            if let Some(h) = s.intersect_until(*a, *b, *c, tmax) {
+            if let Some(h) = s.intersect_packed(tri, tmax) {
                 if best.is_none() || h.t < tmax {
                     tmax = h.t;
                     best = Some((i, h));
                 }
             }
         }
-        best.map(|(i, h)| h.into_hit(self.triangles[i], self.ids[i]))
+        best.map(|(i, h)| h.into_hit(self.triangles[i].corners(), self.ids[i]))
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
         let s = ShearedRay::new(ray);
         self.triangles
             .iter()
-            .any(|[a, b, c]| s.intersect(*a, *b, *c).is_some())
+            .any(|tri| s.intersect_packed(tri, s.tmax).is_some())
     }
 }

@@ -22,7 +22,7 @@
 //! Triangles without area are left out of the BVH ([`super::watertight::is_degenerate`]):
 //! no ray can hit them, and the watertight test would report hits with a zero normal.
 
-use super::watertight::{ShearedRay, TriangleHit};
+use super::watertight::{PackedTriangle, ShearedRay, TriangleHit};
 use super::{BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
@@ -44,8 +44,9 @@ enum Tree {
 /// An obvhs BVH2 or CWBVH behind the [`Intersector`] trait.
 pub struct ObvhsBackend {
     tree: Tree,
-    /// Triangle vertices by BVH slot (a triangle split by spatial splits appears more than once).
-    slot_tris: Vec<[Vec3; 3]>,
+    /// Triangles by BVH slot (a triangle split by spatial splits appears more than once),
+    /// packed for the leaf test.
+    slot_tris: Vec<PackedTriangle>,
     /// `(geometry id, primitive id)` by BVH slot.
     slot_ids: Vec<(u32, u32)>,
     stats: BuildStats,
@@ -69,22 +70,31 @@ const DIR_EXPONENT: i32 = -40;
 /// slab containing the origin spans every distance obvhs can see.
 const INV_LIMIT: f32 = 1.2676506e30; // 2^100
 
+/// `1 / d` per lane, or ±[`INV_LIMIT`] where that is infinite or larger (zero and subnormal
+/// components), with the sign of `d`.
 #[inline]
-fn inverse(d: f32) -> f32 {
-    let inv = 1.0 / d;
-    if inv.is_finite() && inv.abs() <= INV_LIMIT {
-        inv
-    } else if d < 0.0 {
-        -INV_LIMIT
-    } else {
-        // Also for -0.0: CWBVH picks slab sides with `direction < 0.0`, which is false for -0.0.
-        INV_LIMIT
-    }
+fn inverse(d: Vec3A) -> Vec3A {
+    let inv = Vec3A::ONE / d;
+    // Also for -0.0: CWBVH picks slab sides with `direction < 0.0`, which is false for -0.0.
+    let limit = Vec3A::select(
+        d.cmplt(Vec3A::ZERO),
+        Vec3A::splat(-INV_LIMIT),
+        Vec3A::splat(INV_LIMIT),
+    );
+    // Infinities and NaN fail the comparison too.
+    Vec3A::select(inv.abs().cmple(Vec3A::splat(INV_LIMIT)), inv, limit)
 }
 
-/// The ray as obvhs sees it, and the factor `k` with `t = k · t_obvhs` (a power of two).
+/// A ray as obvhs sees it, with the exact power of two `k` such that `t = k · t_obvhs`.
+struct Scaled {
+    ray: ORay,
+    k: f32,
+    /// `1 / k`, also exact: dividing by `k` and multiplying by it give the same bits.
+    inv_k: f32,
+}
+
 #[inline]
-fn to_obvhs(r: &Ray) -> (ORay, f32) {
+fn to_obvhs(r: &Ray) -> Scaled {
     let m = r.dir.abs().max_element();
     // k = 2^(DIR_EXPONENT - exponent(m)), exact; for m = 0 or non-finite, 1.
     let k = if m.is_normal() {
@@ -93,15 +103,19 @@ fn to_obvhs(r: &Ray) -> (ORay, f32) {
     } else {
         1.0
     };
+    let inv_k = 1.0 / k;
     let d = Vec3A::from(r.dir * k);
-    let ray = ORay {
-        origin: Vec3A::from(r.origin),
-        direction: d,
-        inv_direction: Vec3A::new(inverse(d.x), inverse(d.y), inverse(d.z)),
-        tmin: r.tmin / k,
-        tmax: r.tmax / k,
-    };
-    (ray, k)
+    Scaled {
+        ray: ORay {
+            origin: Vec3A::from(r.origin),
+            direction: d,
+            inv_direction: inverse(d),
+            tmin: r.tmin * inv_k,
+            tmax: r.tmax * inv_k,
+        },
+        k,
+        inv_k,
+    }
 }
 
 /// obvhs's BVH2 over `tris` as its PLOC builder and reinsertion optimiser make it for
@@ -226,9 +240,13 @@ impl ObvhsBackend {
         let mut reinsertion = ReinsertionOptimizer::default();
         let bvh2 = padded_bvh2(&tris, &config, &mut reinsertion);
         let (tree, slots, node_bytes) = finish_tree(bvh2, &config, wide, &mut reinsertion);
-        let slot_tris: Vec<[Vec3; 3]> = slots.iter().map(|&i| tris[i as usize]).collect();
+        let slot_tris: Vec<PackedTriangle> = slots
+            .iter()
+            .map(|&i| PackedTriangle::new(tris[i as usize]))
+            .collect();
         let slot_ids: Vec<(u32, u32)> = slots.iter().map(|&i| ids[i as usize]).collect();
-        let memory_bytes = node_bytes + slots.len() * (4 + 36 + 8);
+        let memory_bytes =
+            node_bytes + slots.len() * (4 + std::mem::size_of::<PackedTriangle>() + 8);
         let build_time: Duration = start.elapsed();
         Self {
             tree,
@@ -244,7 +262,7 @@ impl ObvhsBackend {
     }
 
     fn hit(&self, slot: usize, h: TriangleHit) -> Hit {
-        h.into_hit(self.slot_tris[slot], self.slot_ids[slot])
+        h.into_hit(self.slot_tris[slot].corners(), self.slot_ids[slot])
     }
 }
 
@@ -259,15 +277,26 @@ impl Intersector for ObvhsBackend {
 
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let s = ShearedRay::new(ray);
-        let (oray, k) = to_obvhs(ray);
-        let mut best: Option<(usize, TriangleHit)> = None;
+        let Scaled {
+            ray: oray,
+            k,
+            inv_k,
+        } = to_obvhs(ray);
+        // The leaf test never returns an infinite t, so infinity stands for "no hit yet".
+        let mut best = (
+            usize::MAX,
+            TriangleHit {
+                t: f32::INFINITY,
+                u: 0.0,
+                v: 0.0,
+            },
+        );
         let mut closure = |tr: &ORay, slot: usize| -> f32 {
-            let [a, b, c] = self.slot_tris[slot];
             // tr.tmax is the closest hit so far in obvhs units; k·tmax is exact.
-            match s.intersect_until(a, b, c, (tr.tmax * k).min(ray.tmax)) {
-                Some(h) if best.is_none_or(|(_, b)| h.t < b.t) => {
-                    best = Some((slot, h));
-                    h.t / k
+            match s.intersect_packed(&self.slot_tris[slot], (tr.tmax * k).min(ray.tmax)) {
+                Some(h) if h.t < best.1.t => {
+                    best = (slot, h);
+                    h.t * inv_k
                 }
                 _ => f32::INFINITY,
             }
@@ -278,15 +307,15 @@ impl Intersector for ObvhsBackend {
             Tree::Cwbvh(b) => b.ray_traverse(oray, &mut rh, &mut closure),
             Tree::Empty => false,
         };
-        best.map(|(slot, h)| self.hit(slot, h))
+        let (slot, h) = best;
+        (slot != usize::MAX).then(|| self.hit(slot, h))
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
         let s = ShearedRay::new(ray);
-        let (oray, _) = to_obvhs(ray);
+        let oray = to_obvhs(ray).ray;
         let closure = |_: &ORay, slot: usize| -> f32 {
-            let [a, b, c] = self.slot_tris[slot];
-            if s.intersect(a, b, c).is_some() {
+            if s.intersect_packed(&self.slot_tris[slot], s.tmax).is_some() {
                 f32::NEG_INFINITY
             } else {
                 f32::INFINITY
@@ -308,7 +337,8 @@ mod tests {
     #[test]
     fn scaled_direction_is_exact_and_small() {
         let r = Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.3, -5.0, 0.0));
-        let (o, k) = to_obvhs(&r);
+        let Scaled { ray: o, k, inv_k } = to_obvhs(&r);
+        assert_eq!(k * inv_k, 1.0);
         assert_eq!(
             o.direction.abs().max_element().log2().floor(),
             DIR_EXPONENT as f32
@@ -319,7 +349,9 @@ mod tests {
             "a power-of-two scale is exact"
         );
         assert_eq!(o.inv_direction.z, INV_LIMIT);
-        assert_eq!(inverse(-0.0), INV_LIMIT);
-        assert_eq!(inverse(-1e-45), -INV_LIMIT);
+        assert_eq!(
+            inverse(Vec3A::new(-0.0, -1e-45, 0.25)),
+            Vec3A::new(INV_LIMIT, -INV_LIMIT, 4.0)
+        );
     }
 }

@@ -6,18 +6,92 @@
 //! three are recomputed in f64, which settles the sign for rays through edges and vertices.
 
 use crate::ray::Ray;
-use glam::Vec3;
+use glam::{Vec3, Vec3A, Vec3Swizzles};
 
-/// Per-ray constants of the test, computed once per ray.
+/// A coordinate axis. As an index it is known to be below 3, so indexing a three-element
+/// array with it is a plain load with no bounds check (glam's `Index<usize>` for `Vec3` is a
+/// chain of compares and branches instead).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+enum Axis {
+    X = 0,
+    Y = 1,
+    Z = 2,
+}
+
+impl Axis {
+    /// The next axis in the cyclic order x → y → z → x.
+    #[inline]
+    fn next(self) -> Self {
+        match self {
+            Self::X => Self::Y,
+            Self::Y => Self::Z,
+            Self::Z => Self::X,
+        }
+    }
+}
+
+/// Coordinate `k` of `p`, read in place.
+#[inline(always)]
+fn coord(p: &Vec3, k: Axis) -> f32 {
+    AsRef::<[f32; 3]>::as_ref(p)[k as usize]
+}
+
+/// A triangle laid out for [`ShearedRay`]: per axis, that coordinate of the three corners
+/// side by side (lane `i` is corner `i`). The test then reads the ray's three axes as three
+/// aligned loads and works on all three corners at once, with the same IEEE operations per
+/// lane as a scalar implementation, so the results are the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PackedTriangle {
+    by_axis: [Vec3A; 3],
+}
+
+impl PackedTriangle {
+    /// Packs the triangle `(p0, p1, p2)`.
+    #[inline]
+    pub fn new([p0, p1, p2]: [Vec3; 3]) -> Self {
+        Self {
+            by_axis: [
+                Vec3A::new(p0.x, p1.x, p2.x),
+                Vec3A::new(p0.y, p1.y, p2.y),
+                Vec3A::new(p0.z, p1.z, p2.z),
+            ],
+        }
+    }
+
+    /// The corners `[p0, p1, p2]`, exactly as packed.
+    #[inline]
+    pub fn corners(&self) -> [Vec3; 3] {
+        let [x, y, z] = self.by_axis;
+        [
+            Vec3::new(x.x, y.x, z.x),
+            Vec3::new(x.y, y.y, z.y),
+            Vec3::new(x.z, y.z, z.z),
+        ]
+    }
+
+    /// Coordinate `k` of the three corners.
+    #[inline(always)]
+    fn axis(&self, k: Axis) -> Vec3A {
+        self.by_axis[k as usize]
+    }
+}
+
+/// Per-ray constants of the test, computed once per ray: the axis permutation, the shear and
+/// the origin's coordinates in permuted order (each broadcast to every lane).
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
-    origin: Vec3,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
+    // The origin's coordinates along kx, ky, kz and the shear (dx/dz, dy/dz) in every lane,
+    // ready to apply to all three corners at once.
+    ox: Vec3A,
+    oy: Vec3A,
+    oz: Vec3A,
+    sx: Vec3A,
+    sy: Vec3A,
     sz: f32,
+    kx: Axis,
+    ky: Axis,
+    kz: Axis,
     /// The ray's `[tmin, tmax]`.
     pub tmin: f32,
     /// See `tmin`.
@@ -40,33 +114,39 @@ impl ShearedRay {
     /// Precomputes the shear for `ray`. The direction must be non-zero.
     #[inline]
     pub fn new(ray: &Ray) -> Self {
-        let d = ray.dir;
+        let d = &ray.dir;
         let a = d.abs();
         // kz: the dominant axis; kx, ky the others, swapped to keep the winding.
         let kz = if a.x > a.y {
             if a.x > a.z {
-                0
+                Axis::X
             } else {
-                2
+                Axis::Z
             }
         } else if a.y > a.z {
-            1
+            Axis::Y
         } else {
-            2
+            Axis::Z
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if d[kz] < 0.0 {
+        let mut kx = kz.next();
+        let mut ky = kx.next();
+        let dz = coord(d, kz);
+        if dz < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        let o = &ray.origin;
+        // (dx / dz, dy / dz, 1 / dz) in one division; each lane rounds as a scalar would.
+        let shear = Vec3A::new(coord(d, kx), coord(d, ky), 1.0) / Vec3A::splat(dz);
         Self {
-            origin: ray.origin,
+            ox: Vec3A::splat(coord(o, kx)),
+            oy: Vec3A::splat(coord(o, ky)),
+            oz: Vec3A::splat(coord(o, kz)),
+            sx: Vec3A::splat(shear.x),
+            sy: Vec3A::splat(shear.y),
+            sz: shear.z,
             kx,
             ky,
             kz,
-            sx: d[kx] / d[kz],
-            sy: d[ky] / d[kz],
-            sz: 1.0 / d[kz],
             tmin: ray.tmin,
             tmax: ray.tmax,
         }
@@ -76,7 +156,7 @@ impl ShearedRay {
     /// `t` in `[tmin, tmax]`, or `None`.
     #[inline]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3) -> Option<TriangleHit> {
-        self.intersect_until(p0, p1, p2, self.tmax)
+        self.intersect_packed(&PackedTriangle::new([p0, p1, p2]), self.tmax)
     }
 
     /// As [`intersect`](Self::intersect) but with `t <= tmax` replaced by `t <= tmax_now` (the
@@ -89,40 +169,33 @@ impl ShearedRay {
         p2: Vec3,
         tmax_now: f32,
     ) -> Option<TriangleHit> {
-        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
-        let a = p0 - self.origin;
-        let b = p1 - self.origin;
-        let c = p2 - self.origin;
-        let ax = a[kx] - self.sx * a[kz];
-        let ay = a[ky] - self.sy * a[kz];
-        let bx = b[kx] - self.sx * b[kz];
-        let by = b[ky] - self.sy * b[kz];
-        let cx = c[kx] - self.sx * c[kz];
-        let cy = c[ky] - self.sy * c[kz];
+        self.intersect_packed(&PackedTriangle::new([p0, p1, p2]), tmax_now)
+    }
 
-        let mut e0 = bx * cy - by * cx;
-        let mut e1 = cx * ay - cy * ax;
-        let mut e2 = ax * by - ay * bx;
-        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+    /// As [`intersect_until`](Self::intersect_until) for a triangle packed beforehand, the
+    /// form for traversal loops (same results, bit for bit).
+    #[inline(always)]
+    pub fn intersect_packed(&self, tri: &PackedTriangle, tmax_now: f32) -> Option<TriangleHit> {
+        // The corners relative to the origin in the ray's axis order; lane i is corner i.
+        let pz = tri.axis(self.kz) - self.oz;
+        // Sheared: lanes (ax, bx, cx) and (ay, by, cy) of the paper.
+        let x = (tri.axis(self.kx) - self.ox) - self.sx * pz;
+        let y = (tri.axis(self.ky) - self.oy) - self.sy * pz;
+        // Edge functions (e0, e1, e2) = (bx·cy − by·cx, cx·ay − cy·ax, ax·by − ay·bx).
+        let mut e = x.yzx() * y.zxy() - y.yzx() * x.zxy();
+        if e.cmpeq(Vec3A::ZERO).any() {
             // On an edge (or vertex) in f32: decide in f64, where the products are exact.
-            let (ax, ay, bx, by, cx, cy) = (
-                ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64,
-            );
-            e0 = (bx * cy - by * cx) as f32;
-            e1 = (cx * ay - cy * ax) as f32;
-            e2 = (ax * by - ay * bx) as f32;
+            e = edges_f64(x, y);
         }
-        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        if e.cmplt(Vec3A::ZERO).any() && e.cmpgt(Vec3A::ZERO).any() {
             return None;
         }
-        let det = e0 + e1 + e2;
+        let det = e.x + e.y + e.z;
         if det == 0.0 {
             return None;
         }
-        let az = self.sz * a[kz];
-        let bz = self.sz * b[kz];
-        let cz = self.sz * c[kz];
-        let t_scaled = e0 * az + e1 * bz + e2 * cz;
+        let tz = e * (pz * self.sz);
+        let t_scaled = tz.x + tz.y + tz.z;
         // Compare before dividing: t in [tmin, tmax_now] with the sign of det folded in.
         let (ts, ds) = if det < 0.0 {
             (-t_scaled, -det)
@@ -143,10 +216,25 @@ impl ShearedRay {
         }
         Some(TriangleHit {
             t,
-            u: e1 * inv,
-            v: e2 * inv,
+            u: e.y * inv,
+            v: e.z * inv,
         })
     }
+}
+
+/// The three edge functions from the sheared corners `x` = (ax, bx, cx), `y` = (ay, by, cy),
+/// in f64 (exact products of f32 values), rounded back to f32. Rare (rays through edges and
+/// vertices), so kept out of line to keep the leaf test small.
+#[cold]
+#[inline(never)]
+fn edges_f64(x: Vec3A, y: Vec3A) -> Vec3A {
+    let (ax, bx, cx) = (x.x as f64, x.y as f64, x.z as f64);
+    let (ay, by, cy) = (y.x as f64, y.y as f64, y.z as f64);
+    Vec3A::new(
+        (bx * cy - by * cx) as f32,
+        (cx * ay - cy * ax) as f32,
+        (ax * by - ay * bx) as f32,
+    )
 }
 
 impl TriangleHit {
