@@ -23,9 +23,10 @@
 //!
 //! | layer | module | owns |
 //! |---|---|---|
-//! | 0 | [`ray`] | [`Ray`], [`Hit`] and the shadow-ray convention every intersector speaks |
+//! | 0 | [`ray`] | [`Ray`], [`Hit`], their 16-lane packets and the shadow-ray convention every intersector speaks |
 //! | 0 | `rng`, `names` (private) | the deterministic random numbers; option names written once |
 //! | 1 | [`mesh`] | triangle meshes as backends see them ([`mesh::Geometry`]), their validation, generated meshes |
+//! | 1 | `lanes` (private) | the 16-lane vector types the wavefront shades in |
 //! | 2 | [`embree`] | the safe Embree 4 wrapper, the only `unsafe` code: device, scene builder, committed scene |
 //! | 3 | [`accel`] | [`accel::Intersector`], the backend configuration, the backends (Embree, obvhs BVH2 and CWBVH, brute force) |
 //! | 4 | [`scene`] | the scene model, scene files (TOML, OBJ/MTL), camera, validation, the built-in scene |
@@ -46,6 +47,7 @@ pub mod accel;
 pub mod embree;
 pub mod film;
 pub mod integrator;
+mod lanes;
 pub mod mesh;
 mod names;
 pub mod ray;

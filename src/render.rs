@@ -7,7 +7,9 @@
 
 use crate::accel::Intersector;
 use crate::film::{Aovs, Film};
-use crate::integrator::{Effects, RayCounts, Scratch, Settings, Tile, TileIntegrator, TileOutput};
+use crate::integrator::{
+    Effects, IntegratorError, Isa, RayCounts, Scratch, Settings, Tile, TileIntegrator, TileOutput,
+};
 use crate::scene::Scene;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -21,6 +23,9 @@ pub enum RenderError {
     /// The camera has no valid frame.
     #[error("the camera is degenerate: look_at equals the position, up is parallel to the view direction, fov is outside (0, 180) or the image is empty")]
     DegenerateCamera,
+    /// `WHITTED_ISA` names no instruction set.
+    #[error(transparent)]
+    Isa(crate::UnknownName),
     /// The thread pool could not be built.
     #[error("could not start {threads} render threads: {reason}")]
     Threads {
@@ -64,6 +69,9 @@ pub struct RenderOptions<'a> {
     /// default, part of the gating); `false` traces every camera ray, for measuring what the
     /// culling saves. The image is the same either way.
     pub cull: bool,
+    /// The instruction set to shade with; `None` for the environment variable `WHITTED_ISA`
+    /// or else the best the CPU has ([`Isa::resolve`]). The image is the same on every one.
+    pub isa: Option<Isa>,
     /// Called after each finished tile with (tiles done, tiles in all).
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
     /// When set, no new tile is started; the film holds the finished tiles.
@@ -78,6 +86,7 @@ impl Default for RenderOptions<'_> {
             aovs: false,
             gated: true,
             cull: true,
+            isa: None,
             progress: None,
             cancel: None,
         }
@@ -103,6 +112,8 @@ pub struct RenderOutput {
     pub tiles_done: usize,
     /// Tiles in all.
     pub tiles_total: usize,
+    /// The instruction set the tiles were shaded with.
+    pub isa: Isa,
 }
 
 impl RenderOutput {
@@ -184,11 +195,16 @@ fn render_in_pool(
         Effects::ungated(scene)
     };
     let settings = Settings {
+        isa: opts.isa,
         aovs: opts.aovs,
         cull: opts.cull,
     };
-    let integrator = TileIntegrator::new(scene, accel, &effects, settings)
-        .ok_or(RenderError::DegenerateCamera)?;
+    let integrator =
+        TileIntegrator::new(scene, accel, &effects, settings).map_err(|e| match e {
+            IntegratorError::Isa(e) => RenderError::Isa(e),
+            _ => RenderError::DegenerateCamera,
+        })?;
+    let isa = integrator.isa();
     let tiles = tiles(scene.camera.width, scene.camera.height, opts.tile_size);
     let total = tiles.len();
     let outputs = trace_tiles(&integrator, &tiles, opts);
@@ -202,6 +218,7 @@ fn render_in_pool(
         tile_time: assembled.tile_time,
         tiles_done: assembled.tiles_done,
         tiles_total: total,
+        isa,
     })
 }
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// The library's layers, lowest first; modules in one layer do not use each other.
 const LIBRARY: &[&[&str]] = &[
     &["names", "rng", "ray"],
-    &["mesh"],
+    &["mesh", "lanes"],
     &["embree"],
     &["accel"],
     &["scene"],

@@ -1,6 +1,8 @@
 //! Emissive meshes as area lights: their triangles, areas, a sampling distribution, and
 //! their far field for the point approximation.
 
+use crate::lanes::{F32s, Vec3s};
+use crate::ray::LANES;
 use crate::scene::Scene;
 use glam::{DVec3, Vec3};
 
@@ -144,6 +146,53 @@ impl AreaLight {
     }
 }
 
+impl AreaLight {
+    /// [`AreaLight::sample`] in 16 lanes, bit for bit: the point and its triangle's normal
+    /// for each lane's `(u, v)`.
+    #[inline(always)]
+    pub(crate) fn sample_lanes(&self, u: F32s, v: F32s) -> (Vec3s, Vec3s) {
+        let last = self.cdf.len() - 1;
+        // The triangle per lane: how many cumulative fractions are ≤ u (what
+        // `partition_point` finds, as the fractions never decrease), counted in lanes for
+        // the few triangles of a typical emitter, searched per lane otherwise.
+        let mut tri = [0usize; LANES];
+        if self.cdf.len() <= 8 {
+            let mut count = [0u32; LANES];
+            for &c in &self.cdf {
+                for i in 0..LANES {
+                    count[i] += (c <= u.0[i]) as u32;
+                }
+            }
+            for i in 0..LANES {
+                tri[i] = (count[i] as usize).min(last);
+            }
+        } else {
+            for i in 0..LANES {
+                tri[i] = self.cdf.partition_point(|&c| c <= u.0[i]).min(last);
+            }
+        }
+        let (mut lo, mut hi) = (F32s::splat(0.0), F32s::splat(0.0));
+        let zero = Vec3s::splat(Vec3::ZERO);
+        let (mut a, mut b, mut c, mut n) = (zero, zero, zero, zero);
+        for i in 0..LANES {
+            let t = tri[i];
+            lo.0[i] = if t == 0 { 0.0 } else { self.cdf[t - 1] };
+            hi.0[i] = self.cdf[t];
+            let [ta, tb, tc] = self.triangles[t];
+            a.set(i, ta);
+            b.set(i, tb);
+            c.set(i, tc);
+            n.set(i, self.normals[t]);
+        }
+        let width = hi - lo;
+        let rest = ((u - lo) / width).map(|x| x.clamp(0.0, 1.0));
+        let u = F32s::select(width.test(|w| w > 0.0), rest, F32s::splat(0.5));
+        let su = u.sqrt();
+        let (b0, b1) = (1.0 - su, v * su);
+        (a * b0 + b * b1 + c * (1.0 - b0 - b1), n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,6 +245,57 @@ mod tests {
             (m - Vec3::new(1.0 / 3.0, 2.0 / 3.0, 0.0)).length() < 0.01,
             "{m}"
         );
+    }
+
+    #[test]
+    fn lane_samples_are_the_scalar_samples_bit_for_bit() {
+        // A flat quad (2 triangles: counted in lanes) and a sphere (5120: searched per lane),
+        // with u at 0, 1 and cdf boundaries as well as random.
+        let quad = crate::mesh::procedural::TriMesh {
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 2.0, 0.0),
+                Vec3::new(0.0, 2.0, 0.0),
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let sphere = crate::mesh::procedural::icosphere(4);
+        for m in [quad, sphere] {
+            let mut scene = crate::scene::default_scene();
+            scene.meshes = vec![crate::scene::Mesh {
+                name: "e".into(),
+                positions: m.positions.clone(),
+                normals: None,
+                triangles: m.triangles.clone(),
+                material: 0,
+            }];
+            scene.materials = vec![crate::scene::Material {
+                emission: Vec3::ONE,
+                ..Default::default()
+            }];
+            let light = &AreaLight::collect(&scene)[0];
+            let mut rng = SplitMix64(5);
+            let mut us: Vec<f32> = light.cdf.iter().take(20).copied().collect();
+            us.extend([0.0, 1.0, 0.999_999_94]);
+            us.extend((0..200).map(|_| rng.next_f32()));
+            for chunk in us.chunks(LANES) {
+                let (mut u, mut v) = (F32s::splat(0.5), F32s::splat(0.0));
+                for (i, &x) in chunk.iter().enumerate() {
+                    u.0[i] = x;
+                    v.0[i] = rng.next_f32();
+                }
+                let (q, n) = light.sample_lanes(u, v);
+                for i in 0..chunk.len() {
+                    let (sq, sn) = light.sample(u.0[i], v.0[i]);
+                    assert_eq!(
+                        q.get(i).to_array().map(f32::to_bits),
+                        sq.to_array().map(f32::to_bits)
+                    );
+                    assert_eq!(n.get(i), sn);
+                }
+            }
+        }
     }
 
     fn pieces(m: &crate::mesh::procedural::TriMesh) -> Vec<(Vec3, f64)> {

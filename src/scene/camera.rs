@@ -1,6 +1,6 @@
 //! The pinhole camera: position, look-at, up, vertical field of view, image size.
 
-use crate::ray::Ray;
+use crate::ray::{Ray, RayPacket, LANES};
 use glam::Vec3;
 
 /// A pinhole camera as the scene file describes it.
@@ -87,6 +87,23 @@ impl CameraFrame {
         // `x − w/2` is exactly 0 at the centre and off by at most an ulp of w elsewhere.
         let d = self.forward + self.dx * (x - self.centre_x) + self.dy * (y - self.centre_y);
         Ray::new(self.origin, d)
+    }
+
+    /// [`ray_unnormalized`](Self::ray_unnormalized) at 16 film positions at once, written
+    /// straight into a ray packet (the same rays, bit for bit, in lanes).
+    #[inline(always)]
+    pub fn packet_unnormalized(&self, x: &[f32; LANES], y: &[f32; LANES], out: &mut RayPacket) {
+        for i in 0..LANES {
+            let (a, b) = (x[i] - self.centre_x, y[i] - self.centre_y);
+            out.org_x[i] = self.origin.x;
+            out.org_y[i] = self.origin.y;
+            out.org_z[i] = self.origin.z;
+            out.tmin[i] = 0.0;
+            out.dir_x[i] = self.forward.x + self.dx.x * a + self.dy.x * b;
+            out.dir_y[i] = self.forward.y + self.dx.y * a + self.dy.y * b;
+            out.dir_z[i] = self.forward.z + self.dx.z * a + self.dy.z * b;
+            out.tmax[i] = f32::INFINITY;
+        }
     }
 
     /// The eye position.

@@ -5,6 +5,11 @@
 //! Written once as a macro and instantiated in single ([`single`]) and double ([`double`])
 //! precision.
 
+use crate::lanes::{F32s, Mask, Vec3s};
+use crate::ray::LANES;
+use crate::scene::{Material, ShadingModel};
+use glam::Vec3;
+
 /// Which terms of the local model to evaluate: the integrator switches off what the scene
 /// cannot produce.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,6 +99,84 @@ phong_terms!(
     f64,
     "The Phong terms in double precision."
 );
+
+/// The material terms [`local_brdf_term_lanes`] needs, one lane per shading point.
+#[derive(Clone, Copy)]
+pub(crate) struct MaterialLanes {
+    /// `k_d`.
+    pub(crate) kd: F32s,
+    /// `k_s`.
+    pub(crate) ks: F32s,
+    /// The exponent `n`.
+    pub(crate) shininess: F32s,
+    /// `O_d`.
+    pub(crate) diffuse_color: Vec3s,
+    /// `O_s`.
+    pub(crate) specular_color: Vec3s,
+}
+
+impl MaterialLanes {
+    /// The materials `m(i)` of lanes `0..n` (later lanes get zeros).
+    #[inline(always)]
+    pub(crate) fn gather<'m>(n: usize, m: impl Fn(usize) -> &'m Material) -> Self {
+        let mut out = Self {
+            kd: F32s::splat(0.0),
+            ks: F32s::splat(0.0),
+            shininess: F32s::splat(0.0),
+            diffuse_color: Vec3s::splat(Vec3::ZERO),
+            specular_color: Vec3s::splat(Vec3::ZERO),
+        };
+        for i in 0..n {
+            let m = m(i);
+            out.kd.0[i] = m.kd;
+            out.ks.0[i] = m.ks;
+            out.shininess.0[i] = m.shininess;
+            out.diffuse_color.set(i, m.diffuse_color);
+            out.specular_color.set(i, m.specular_color);
+        }
+        out
+    }
+}
+
+/// [`single::local_brdf_term`] in 16 lanes, bit for bit; lanes outside `live` are not
+/// evaluated where that costs (the specular power) and give unspecified values.
+#[inline(always)]
+pub(crate) fn local_brdf_term_lanes(
+    m: &MaterialLanes,
+    model: ShadingModel,
+    terms: Terms,
+    live: Mask,
+    (n, l, v): (Vec3s, Vec3s, Vec3s),
+    n_dot_l: F32s,
+) -> Vec3s {
+    let zero = Vec3s::splat(Vec3::ZERO);
+    let mut c = zero;
+    if terms.diffuse {
+        let on = m.kd.test(|k| k > 0.0);
+        c = Vec3s::select(on, c + m.diffuse_color * (m.kd * n_dot_l), c);
+    }
+    if terms.specular {
+        let on = m.ks.test(|k| k > 0.0) & live;
+        if on.any() {
+            let base = match model {
+                ShadingModel::Phong => {
+                    let r = n * (2.0 * n_dot_l) - l;
+                    r.dot(v)
+                }
+                ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
+            };
+            // The power has no vector form: one call per lane that needs it.
+            let mut lobe = F32s::splat(0.0);
+            for i in 0..LANES {
+                if on.0[i] {
+                    lobe.0[i] = base.0[i].clamp(0.0, 1.0).powf(m.shininess.0[i]);
+                }
+            }
+            c = Vec3s::select(on, c + m.specular_color * (m.ks * lobe), c);
+        }
+    }
+    c
+}
 
 #[cfg(test)]
 mod tests {

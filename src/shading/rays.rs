@@ -2,6 +2,7 @@
 //! reflection, and the robust origin offset that keeps a spawned ray off the surface it
 //! leaves (no fixed epsilon).
 
+use crate::lanes::{F32s, Vec3s};
 use glam::Vec3;
 
 /// Moves a point off a surface along `n` by an amount that scales with the magnitudes
@@ -24,54 +25,99 @@ use glam::Vec3;
 /// point reconstructed from barycentrics (`origin + t·dir` has error proportional to `t`).
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
-    const ORIGIN: f32 = 1.0 / 32.0;
-    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    const INT_SCALE: f32 = 256.0;
-    // 256 ulps of the largest magnitude (within a factor 2: ulp(x) ∈ (x·2^-24, x·2^-23]).
-    let m = p.abs().max_element().max(scale);
-    let floor = if m.is_finite() {
+    let floor = offset_floor(p.abs().max_element(), scale);
+    Vec3::new(
+        offset_axis(p.x, n.x, floor),
+        offset_axis(p.y, n.y, floor),
+        offset_axis(p.z, n.z, floor),
+    )
+}
+
+/// [`offset_ray_origin`] in 16 lanes, bit for bit.
+#[inline(always)]
+pub(crate) fn offset_ray_origin_lanes(p: Vec3s, n: Vec3s, scale: F32s) -> Vec3s {
+    let floor = p.abs_max_element().zip(scale, offset_floor);
+    let axis = |p: F32s, n: F32s| {
+        F32s(std::array::from_fn(|i| {
+            offset_axis(p.0[i], n.0[i], floor.0[i])
+        }))
+    };
+    Vec3s {
+        x: axis(p.x, n.x),
+        y: axis(p.y, n.y),
+        z: axis(p.z, n.z),
+    }
+}
+
+/// The floor of the offset for a point of largest magnitude `m` on a triangle of `scale`:
+/// 256 ulps of the larger (within a factor 2: ulp(x) ∈ (x·2^-24, x·2^-23]).
+#[inline(always)]
+fn offset_floor(m: f32, scale: f32) -> f32 {
+    let m = m.max(scale);
+    if m.is_finite() {
         m * (INT_SCALE * f32::EPSILON)
     } else {
         0.0
-    };
-    let axis = |p: f32, n: f32| -> f32 {
-        let per_coordinate = if p.abs() < ORIGIN {
-            p + FLOAT_SCALE * n
+    }
+}
+
+/// Offsets per coordinate below this magnitude are absolute, not in ulps.
+const ORIGIN: f32 = 1.0 / 32.0;
+/// The absolute offset near the origin, per unit of normal.
+const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+/// The offset in ulps, per unit of normal.
+const INT_SCALE: f32 = 256.0;
+
+/// One coordinate `p` moved along normal coordinate `n`: by whichever moves farther, the
+/// per-coordinate offset or the `floor` along `n`.
+#[inline(always)]
+fn offset_axis(p: f32, n: f32, floor: f32) -> f32 {
+    let per_coordinate = if p.abs() < ORIGIN {
+        p + FLOAT_SCALE * n
+    } else {
+        let of = (INT_SCALE * n) as i32;
+        // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
+        // p and n agree in sign, towards it otherwise.
+        let bits = p.to_bits() as i32;
+        let moved = if p < 0.0 {
+            bits.wrapping_sub(of)
         } else {
-            let of = (INT_SCALE * n) as i32;
-            // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
-            // p and n agree in sign, towards it otherwise.
-            let bits = p.to_bits() as i32;
-            let moved = if p < 0.0 {
-                bits.wrapping_sub(of)
-            } else {
-                bits.wrapping_add(of)
-            };
-            let q = f32::from_bits(moved as u32);
-            if q.is_finite() {
-                q
-            } else {
-                p
-            }
+            bits.wrapping_add(of)
         };
-        let floored = p + n * floor;
-        if !floored.is_finite() {
-            return per_coordinate;
-        }
-        // Whichever moves farther along n.
-        if n > 0.0 {
-            per_coordinate.max(floored)
+        let q = f32::from_bits(moved as u32);
+        if q.is_finite() {
+            q
         } else {
-            per_coordinate.min(floored)
+            p
         }
     };
-    Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+    let floored = p + n * floor;
+    if !floored.is_finite() {
+        return per_coordinate;
+    }
+    if n > 0.0 {
+        per_coordinate.max(floored)
+    } else {
+        per_coordinate.min(floored)
+    }
 }
 
 /// The largest coordinate magnitude of a triangle: the `scale` of [`offset_ray_origin`].
 #[inline]
 pub fn triangle_scale(a: Vec3, b: Vec3, c: Vec3) -> f32 {
     a.abs().max(b.abs()).max(c.abs()).max_element()
+}
+
+/// [`triangle_scale`] in 16 lanes, bit for bit.
+#[inline(always)]
+pub(crate) fn triangle_scale_lanes(a: Vec3s, b: Vec3s, c: Vec3s) -> F32s {
+    let axis = |a: F32s, b: F32s, c: F32s| a.abs().max_gt(b.abs()).max_gt(c.abs());
+    let m = Vec3s {
+        x: axis(a.x, b.x, c.x),
+        y: axis(a.y, b.y, c.y),
+        z: axis(a.z, b.z, c.z),
+    };
+    m.x.max_gt(m.y).max_gt(m.z)
 }
 
 /// The mirror direction of `d` about the unit normal `n` (either side).

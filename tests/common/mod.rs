@@ -306,10 +306,65 @@ pub fn render_with(s: &Scene, kind: BackendKind) -> whitted::render::RenderOutpu
         ..s.render.backend
     };
     let accel = accel::build(backend, &s.geometries()).expect("build");
-    whitted::render::render(
+    render_on_every_isa(
         s,
         accel.as_ref(),
         &whitted::render::RenderOptions::default(),
     )
     .expect("render")
+}
+
+/// Renders `s` once on every instruction set this CPU runs (the vector paths and the
+/// baseline fallback, `whitted::integrator::Isa`), asserts that the images (and their
+/// layers) are the same bit for bit and the ray counts equal, and returns the render on the
+/// best one. So every test that renders through this checks the fallback too.
+pub fn render_on_every_isa(
+    s: &Scene,
+    accel: &dyn whitted::accel::Intersector,
+    opts: &whitted::render::RenderOptions<'_>,
+) -> Result<whitted::render::RenderOutput, whitted::render::RenderError> {
+    use whitted::integrator::Isa;
+    let best = Isa::detected();
+    let mut first: Option<whitted::render::RenderOutput> = None;
+    for isa in Isa::ALL.into_iter().rev().filter(|&i| i <= best) {
+        let o = whitted::render::RenderOptions {
+            isa: Some(isa),
+            ..*opts
+        };
+        let out = whitted::render::render(s, accel, &o)?;
+        assert_eq!(
+            out.isa, isa,
+            "the render ran on the instruction set it was asked for"
+        );
+        if let Some(f) = &first {
+            let bits = |o: &whitted::render::RenderOutput| {
+                let mut v: Vec<u32> = o
+                    .film
+                    .rgb
+                    .iter()
+                    .flat_map(|c| c.to_array())
+                    .map(f32::to_bits)
+                    .collect();
+                if let Some(a) = &o.film.aovs {
+                    v.extend(a.depth.iter().map(|d| d.to_bits()));
+                    v.extend(a.normal.iter().flat_map(|c| c.to_array()).map(f32::to_bits));
+                    v.extend(a.albedo.iter().flat_map(|c| c.to_array()).map(f32::to_bits));
+                }
+                v
+            };
+            assert!(
+                bits(f) == bits(&out),
+                "{isa} renders a different image than {}",
+                f.isa
+            );
+            assert_eq!(
+                f.counts, out.counts,
+                "{isa} traces other rays than {}",
+                f.isa
+            );
+        } else {
+            first = Some(out);
+        }
+    }
+    Ok(first.expect("the baseline always runs"))
 }

@@ -494,7 +494,7 @@ fn degenerate_scene_renders_finite_and_deterministic() {
         for b in backends() {
             let accel = b.build(&sc.geometries());
             let run = |threads| {
-                whitted::render::render(
+                crate::common::render_on_every_isa(
                     &sc,
                     accel.as_ref(),
                     &whitted::render::RenderOptions {

@@ -95,7 +95,8 @@ fn extreme_shininess_renders_the_analytic_lobe() {
         let mesh = &sc.meshes[0];
         for b in backends() {
             let accel = b.build(&sc.geometries());
-            let out = whitted::render::render(&sc, accel.as_ref(), &Default::default()).unwrap();
+            let out = crate::common::render_on_every_isa(&sc, accel.as_ref(), &Default::default())
+                .unwrap();
             assert_film_sane(&out, b.label);
             assert_eq!(out.counts.nonfinite, 0);
             let mut hits = vec![None; rays.len()];

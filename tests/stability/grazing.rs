@@ -125,7 +125,7 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
                 for &(k, target, eye) in &shots {
                     sc.camera.position = eye;
                     sc.camera.look_at = target;
-                    let out = whitted::render::render(
+                    let out = crate::common::render_on_every_isa(
                         &sc,
                         accel.as_ref(),
                         &whitted::render::RenderOptions::default(),

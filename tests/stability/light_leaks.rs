@@ -241,7 +241,7 @@ fn closed_box_with_the_light_outside_stays_dark_inside() {
             for (dir, up) in views {
                 sc.camera.look_at = dir * s;
                 sc.camera.up = up;
-                let out = whitted::render::render(
+                let out = crate::common::render_on_every_isa(
                     &sc,
                     accel.as_ref(),
                     &whitted::render::RenderOptions::default(),

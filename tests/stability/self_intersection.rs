@@ -312,7 +312,7 @@ fn no_shadow_acne_on_unoccluded_lit_surfaces() {
             let rays = pixel_rays(&sc);
             for b in backends() {
                 let accel = b.build(&sc.geometries());
-                let out = whitted::render::render(
+                let out = crate::common::render_on_every_isa(
                     &sc,
                     accel.as_ref(),
                     &whitted::render::RenderOptions::default(),

@@ -77,7 +77,8 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
         let rays = pixel_rays(&sc);
         for b in backends() {
             let accel = b.build(&sc.geometries());
-            let out = whitted::render::render(&sc, accel.as_ref(), &Default::default()).unwrap();
+            let out = crate::common::render_on_every_isa(&sc, accel.as_ref(), &Default::default())
+                .unwrap();
             assert_film_sane(&out, b.label);
             let lit = out.film.rgb.iter().filter(|c| **c != Vec3::ZERO).count();
             // A shading-normal-only tracer lights every pixel whose N_s faces the light.
@@ -180,7 +181,8 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
             for b in backends() {
                 let accel = b.build(&sc.geometries());
                 let out =
-                    whitted::render::render(&sc, accel.as_ref(), &Default::default()).unwrap();
+                    crate::common::render_on_every_isa(&sc, accel.as_ref(), &Default::default())
+                        .unwrap();
                 assert_film_sane(&out, b.label);
                 let mut hits = vec![None; rays.len()];
                 accel.intersect_batch(&rays, &mut hits, whitted::Coherence::Coherent);
@@ -281,7 +283,8 @@ fn mirror_with_bent_normals_reflects_away_from_the_surface() {
         let mesh = &sc.meshes[0];
         for b in backends() {
             let accel = b.build(&sc.geometries());
-            let out = whitted::render::render(&sc, accel.as_ref(), &Default::default()).unwrap();
+            let out = crate::common::render_on_every_isa(&sc, accel.as_ref(), &Default::default())
+                .unwrap();
             assert_film_sane(&out, b.label);
             let mut hits = vec![None; rays.len()];
             accel.intersect_batch(&rays, &mut hits, whitted::Coherence::Coherent);

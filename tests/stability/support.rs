@@ -4,7 +4,7 @@
 use glam::{Quat, Vec3};
 use whitted::accel::{self, BackendKind, EmbreeOptions, Geometry, Intersector};
 use whitted::mesh::procedural::TriMesh;
-use whitted::render::{render, RenderOptions, RenderOutput};
+use whitted::render::{RenderOptions, RenderOutput};
 use whitted::scene::{Mesh, Scene};
 use whitted::{Hit, Ray};
 
@@ -190,7 +190,8 @@ pub fn tessellated_box(lo: Vec3, hi: Vec3, n: u32) -> TriMesh {
 /// Renders `scene` on `backend` with the default options (gated, one thread pool).
 pub fn render_on(scene: &Scene, backend: &Backend) -> RenderOutput {
     let accel = backend.build(&scene.geometries());
-    render(scene, accel.as_ref(), &RenderOptions::default()).expect("render")
+    crate::common::render_on_every_isa(scene, accel.as_ref(), &RenderOptions::default())
+        .expect("render")
 }
 
 /// The camera rays the integrator traces for a one-sample, unjittered render: one through

@@ -1,6 +1,7 @@
-//! Direct lighting at a surface point: every point light the effects plan keeps, and every
-//! area light (its point approximation or its Monte Carlo samples), each either added at
-//! once or queued behind a shadow ray.
+//! Direct lighting of 16 surface points at once, in single precision: every point light the
+//! effects plan keeps, and every area light (its point approximation or its Monte Carlo
+//! samples), each evaluated in lanes into a [`Contribution`] that `shade` commits per lane,
+//! added at once or queued behind a shadow ray.
 //!
 //! Shadows: one occlusion ray per light per shading point, from the robustly offset hit
 //! point towards the light, ending just short of it. Every surface is an opaque occluder for
@@ -8,22 +9,23 @@
 //! as in Whitted's original model without shadow attenuation. Light through glass is not
 //! simulated (it would need caustics).
 //!
-//! The loop is written once as a macro and instantiated in single and double precision
-//! ([`crate::scene::Precision`]).
+//! Double precision (`crate::scene::Precision::F64`) goes through `direct_f64`, one point at
+//! a time.
 
 use super::sampling::{hash, unit_floats};
-use super::shade::{saturate, Surface};
-use super::wave::{Path, PendingShadow, ShadeOut, AREA};
+use super::shade::needs_saturation_lanes;
+use super::wave::{Contribution, SurfaceLanes, AREA};
 use super::TileIntegrator;
 use crate::integrator::Effects;
-use crate::ray::Ray;
-use crate::scene::{AreaLightMode, Attenuation, Material, Scene};
-use crate::shading::offset_ray_origin;
+use crate::lanes::{F32s, Mask, Vec3s};
+use crate::ray::LANES;
+use crate::scene::{AreaLightMode, Attenuation, Scene};
+use crate::shading::{local_brdf_term_lanes, MaterialLanes};
 use glam::Vec3;
 
 /// How a light's contribution falls off with distance.
 #[derive(Clone, Copy)]
-enum Falloff<'a> {
+pub(super) enum Falloff<'a> {
     /// Factor 1: no arithmetic at all (attenuation (1, 0, 0), or switched off).
     None,
     /// The lecture's `1 / (c1 + c2 d + c3 d²)`, clamped or not.
@@ -32,16 +34,16 @@ enum Falloff<'a> {
     InverseSquare,
 }
 
-/// A point light as the direct-lighting loop uses it, with the effects plan's decisions for
+/// A point light as the direct-lighting code uses it, with the effects plan's decisions for
 /// it made once per render instead of once per shading point.
 #[derive(Clone, Copy)]
 pub(super) struct ActiveLight<'a> {
-    position: Vec3,
-    intensity: Vec3,
-    falloff: Falloff<'a>,
-    shadows: bool,
+    pub(super) position: Vec3,
+    pub(super) intensity: Vec3,
+    pub(super) falloff: Falloff<'a>,
+    pub(super) shadows: bool,
     /// Index in `Scene::lights`, for the per-light ray counts.
-    index: u32,
+    pub(super) index: u32,
 }
 
 /// The point lights of `scene` that `effects` keeps (`Effects::light_active`), in scene
@@ -66,211 +68,189 @@ pub(super) fn active_lights<'a>(scene: &'a Scene, effects: &Effects) -> Vec<Acti
         .collect()
 }
 
-/// Direct lighting at one surface point in one precision: every active point light, and
-/// every area light (its point approximation or its Monte Carlo samples), each either added
-/// at once or queued behind a shadow ray. Instantiated for f32 and f64 below.
-// The generated function runs to about 190 lines, past the usual 80: the point lights, the
-// point approximation of emitters and their samples all go through the one `light_at`
-// closure over the shading point, and the text is shared by both precisions, so it stays in
-// one piece until the loop is written generically over the precision.
-macro_rules! direct_lighting {
-    ($name:ident, $V:ty, $F:ty, $terms:path, $up:expr) => {
-        #[inline]
-        pub(super) fn $name(
-            &self,
-            s: &Surface,
-            m: &Material,
-            path: Path,
-            depth: u32,
-            o: &mut ShadeOut<'_>,
-        ) {
-            use $terms as phong;
-            let up = $up;
-            let fx = self.effects;
-            // In double precision the hit point and normals are rebuilt from the mesh; in
-            // single precision `up` is the identity and this is what the caller computed.
-            let (p, ng, ns, v) = if std::mem::size_of::<$F>() == 4 {
-                (up(s.p), up(s.ng), up(s.ns), up(s.v))
-            } else {
-                let mesh = &self.scene.meshes[s.mesh as usize];
-                let [a, b, c] = s.tri.map(|i| up(mesh.positions[i as usize]));
-                let (b0, b1, b2) = (s.b.0 as $F, s.b.1 as $F, s.b.2 as $F);
-                let p = a * b0 + b * b1 + c * b2;
-                let mut ng = (b - a).cross(c - a).normalize_or_zero();
-                if (ng.dot(up(s.ng)) < 0.0) {
-                    ng = -ng;
-                }
-                let ns = match &mesh.normals {
-                    Some(nrm) if s.ns != s.ng => {
-                        let [na, nb, nc] = s.tri.map(|i| up(nrm[i as usize]));
-                        let n = (na * b0 + nb * b1 + nc * b2).normalize_or_zero();
-                        if n.dot(ng) < 0.0 {
-                            -n
-                        } else {
-                            n
-                        }
-                    }
-                    _ => ng,
-                };
-                (p, ng, ns, up(s.v).normalize())
-            };
-            let w = path.weight as $F;
-            let mut shadow_origin = None;
-            let mut light_at = |pos: $V,
-                                intensity: $V,
-                                falloff: Falloff<'_>,
-                                shadows: bool,
-                                light: u32,
-                                o: &mut ShadeOut<'_>| {
-                let to_light = pos - p;
-                // A light behind the geometric surface, or below the shading normal,
-                // contributes nothing: sign tests need no normalisation, so most unlit
-                // points leave here cheaply.
-                if ng.dot(to_light) <= 0.0 || ns.dot(to_light) <= 0.0 {
-                    return;
-                }
-                // Scaled by its largest component before squaring, so that |L|² neither
-                // underflows (a light 1e-22 above the point: d² subnormal, L off unit length
-                // by 2%, N·L > 1) nor overflows (a light 1e20 away would be skipped):
-                // tests/stability/extreme.rs.
-                let big = to_light.abs().max_element();
-                if !(big > 0.0 && big.is_finite()) {
-                    // The light sits at the shading point: no direction, no contribution.
-                    return;
-                }
-                let u = to_light * (1.0 / big);
-                let len = u.length();
-                let d = big * len;
-                let l = u * (1.0 / len);
-                let n_dot_l = ns.dot(l);
-                if n_dot_l <= 0.0 {
-                    return;
-                }
-                let term = phong::local_brdf_term(m, self.model, self.terms, ns, l, v, n_dot_l);
-                if term == <$V>::ZERO && !self.is_ungated() {
-                    return;
-                }
-                let c = match falloff {
-                    Falloff::None => term * intensity * w,
-                    Falloff::Lecture(a) => term * intensity * (w * a.factor(d as f32) as $F),
-                    Falloff::InverseSquare => term * intensity * (w / (d * d)),
-                };
-                let c = saturate(Vec3::new(c.x as f32, c.y as f32, c.z as f32), o.counts);
-                if shadows {
-                    let origin = *shadow_origin.get_or_insert_with(|| {
-                        offset_ray_origin(
-                            Vec3::new(p.x as f32, p.y as f32, p.z as f32),
-                            Vec3::new(ng.x as f32, ng.y as f32, ng.z as f32),
-                            s.scale,
-                        )
-                    });
-                    let target = Vec3::new(pos.x as f32, pos.y as f32, pos.z as f32);
-                    o.shadow_rays.push(Ray::shadow_to(origin, target));
-                    o.shadow_pending.push(PendingShadow {
-                        pixel: path.pixel,
-                        light,
-                        radiance: c,
-                    });
-                } else {
-                    o.radiance[path.pixel as usize] += c;
-                }
-            };
+/// A light as seen from every lane: where it is, its intensity towards the lane, and what
+/// decides its contribution.
+struct LightLanes<'a> {
+    position: Vec3s,
+    intensity: Vec3s,
+    falloff: Falloff<'a>,
+    shadows: bool,
+    light: u32,
+    /// Lanes it can light at all.
+    live: Mask,
+}
 
-            for l in &self.point_lights {
-                light_at(
-                    up(l.position),
-                    up(l.intensity),
-                    l.falloff,
-                    l.shadows,
-                    l.index,
-                    o,
-                );
-            }
+/// One light a shading point sees, in the order contributions are committed: the point
+/// lights in scene order, then each area light (its point approximation, or each of its
+/// samples).
+#[derive(Clone, Copy, Debug)]
+pub(super) enum LightJob {
+    /// `TileIntegrator::point_lights[i]`.
+    Point(usize),
+    /// The point approximation of area light `e`.
+    AreaPoint(usize),
+    /// Sample `k` of area light `e`.
+    AreaSample(usize, u32),
+}
 
-            let n = self.area_samples;
-            for (e, al) in self.area_lights.iter().enumerate() {
-                if al.mesh == s.mesh as usize {
-                    // An emitter does not light itself (its own points lie in its plane).
-                    continue;
-                }
-                let le = up(al.emission);
-                match self.area_mode {
-                    AreaLightMode::Point => {
-                        // The emitter's far field: a point light at the centroid whose
-                        // intensity is L_e times the area it shows towards p, L_e·Σ A_k |n_k·ω|
-                        // (L_e·A·|cos θ_l| when flat; |cos| as emitters are two-sided). An
-                        // isotropic L_e·A would over-light what sees the emitter edge-on.
-                        let c = up(al.centroid);
-                        let to = p - c;
-                        let len = to.length();
-                        if len.is_nan() || len <= 0.0 {
-                            continue;
-                        }
-                        let mut shown: $F = 0.0;
-                        for (nk, ak) in &al.lobes {
-                            shown += (up(*nk).dot(to) / len).abs() * *ak as $F;
-                        }
-                        light_at(
-                            c,
-                            le * shown,
-                            Falloff::InverseSquare,
-                            fx.area_shadows,
-                            AREA,
-                            o,
-                        );
-                    }
-                    _ => {
-                        // N stratified samples of the emitter's area: each is a point light of
-                        // intensity L_e |cos θ_l| A / N (the Monte Carlo estimator of the
-                        // reflection equation over the emitter).
-                        let (sx, sy) = self.area_strata;
-                        for k in 0..n {
-                            let h = hash(
-                                path.key
-                                    ^ hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64),
-                            );
-                            let (j0, j1) = unit_floats(h);
-                            // Jittered strata: √N × √N cells of (u, v) when N is a square.
-                            let (cx, cy) = (k % sx, k / sx);
-                            let (q, nl) = al
-                                .sample((cx as f32 + j0) / sx as f32, (cy as f32 + j1) / sy as f32);
-                            let q = up(q);
-                            let to = p - q;
-                            let len = to.length();
-                            if len.is_nan() || len <= 0.0 {
-                                continue;
-                            }
-                            let cos_l = (up(nl).dot(to) / len).abs();
-                            let intensity = le * (cos_l * al.area as $F / n as $F);
-                            light_at(
-                                q,
-                                intensity,
-                                Falloff::InverseSquare,
-                                fx.area_shadows,
-                                AREA,
-                                o,
-                            );
-                        }
-                    }
-                }
-            }
+/// The jobs for `point_lights` point lights and `area_lights` area lights lit as `mode`
+/// with `samples` samples each.
+pub(super) fn light_jobs(
+    point_lights: usize,
+    area_lights: usize,
+    mode: AreaLightMode,
+    samples: u32,
+) -> Vec<LightJob> {
+    let mut jobs: Vec<LightJob> = (0..point_lights).map(LightJob::Point).collect();
+    for e in 0..area_lights {
+        match mode {
+            AreaLightMode::Point => jobs.push(LightJob::AreaPoint(e)),
+            _ => jobs.extend((0..samples).map(|k| LightJob::AreaSample(e, k))),
         }
-    };
+    }
+    jobs
 }
 
 impl TileIntegrator<'_> {
-    direct_lighting!(
-        direct_single,
-        glam::Vec3,
-        f32,
-        crate::shading::single,
-        |v: Vec3| v
-    );
-    direct_lighting!(
-        direct_double,
-        glam::DVec3,
-        f64,
-        crate::shading::double,
-        |v: Vec3| v.as_dvec3()
-    );
+    /// The contributions of every light at the points of `s` (materials `m`), in the order
+    /// they are committed.
+    #[inline(always)]
+    pub(super) fn direct_lanes(
+        &self,
+        depth: u32,
+        s: &SurfaceLanes,
+        m: &MaterialLanes,
+        out: &mut Vec<Contribution>,
+    ) {
+        // One call site for the light evaluation, so that it is compiled once per
+        // instruction set.
+        for &job in &self.light_jobs {
+            if let Some(light) = self.light_for(job, depth, s) {
+                out.push(self.light_lanes(s, m, &light));
+            }
+        }
+    }
+
+    /// What `job` is at every lane of `s`; `None` when it lights no lane.
+    #[inline(always)]
+    fn light_for(&self, job: LightJob, depth: u32, s: &SurfaceLanes) -> Option<LightLanes<'_>> {
+        let e = match job {
+            LightJob::Point(i) => {
+                let l = &self.point_lights[i];
+                return Some(LightLanes {
+                    position: Vec3s::splat(l.position),
+                    intensity: Vec3s::splat(l.intensity),
+                    falloff: l.falloff,
+                    shadows: l.shadows,
+                    light: l.index,
+                    live: s.live,
+                });
+            }
+            LightJob::AreaPoint(e) | LightJob::AreaSample(e, _) => e,
+        };
+        let al = &self.area_lights[e];
+        // An emitter does not light itself (its own points lie in its plane).
+        let not_self = Mask(std::array::from_fn(|i| s.mesh[i] as usize != al.mesh));
+        let live = s.live & not_self;
+        if !live.any() {
+            return None;
+        }
+        let le = Vec3s::splat(al.emission);
+        let (position, intensity, len) = match job {
+            LightJob::AreaSample(_, k) => {
+                // N stratified samples of the emitter's area: each is a point light of
+                // intensity L_e |cos θ_l| A / N (the Monte Carlo estimator of the reflection
+                // equation over the emitter).
+                let n = self.area_samples;
+                let (sx, sy) = self.area_strata;
+                let sample = hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64);
+                let (mut j0, mut j1) = (F32s::splat(0.0), F32s::splat(0.0));
+                for i in 0..LANES {
+                    (j0.0[i], j1.0[i]) = unit_floats(hash(s.key[i] ^ sample));
+                }
+                // Jittered strata: √N × √N cells of (u, v) when N is a square.
+                let (cx, cy) = ((k % sx) as f32, (k / sx) as f32);
+                let (q, nl) = al.sample_lanes((cx + j0) / sx as f32, (cy + j1) / sy as f32);
+                let to = s.p - q;
+                let len = to.length();
+                let cos_l = (nl.dot(to) / len).abs();
+                (q, le * (cos_l * al.area / n as f32), len)
+            }
+            _ => {
+                // The emitter's far field: a point light at the centroid whose intensity is
+                // L_e times the area it shows towards p, L_e·Σ A_k |n_k·ω| (L_e·A·|cos θ_l|
+                // when flat; |cos| as emitters are two-sided). An isotropic L_e·A would
+                // over-light what sees the emitter edge-on.
+                let to = s.p - al.centroid;
+                let len = to.length();
+                let mut shown = F32s::splat(0.0);
+                for (nk, ak) in &al.lobes {
+                    shown = shown + (Vec3s::splat(*nk).dot(to) / len).abs() * *ak;
+                }
+                (Vec3s::splat(al.centroid), le * shown, len)
+            }
+        };
+        Some(LightLanes {
+            position,
+            intensity,
+            falloff: Falloff::InverseSquare,
+            shadows: self.effects.area_shadows,
+            light: AREA,
+            live: live & len.test(|l| l > 0.0),
+        })
+    }
+
+    /// One light at every lane of `s`: `f_att · I_p · [k_d O_d (N·L) + k_s O_s (lobe)^n]`
+    /// times the path weight, where the light is above both the geometric and the shading
+    /// surface.
+    #[inline(always)]
+    fn light_lanes(&self, s: &SurfaceLanes, m: &MaterialLanes, l: &LightLanes<'_>) -> Contribution {
+        let to_light = l.position - s.p;
+        // A light behind the geometric surface, or below the shading normal, contributes
+        // nothing: sign tests need no normalisation. (Written as "not at or below zero": a
+        // NaN passes, as it always has, and is caught by the saturation.)
+        let below = |d: F32s| d.test(|d| d <= 0.0);
+        let above = !below(s.ng.dot(to_light)) & !below(s.ns.dot(to_light));
+        // Scaled by its largest component before squaring, so that |L|² neither underflows
+        // (a light 1e-22 above the point: d² subnormal, L off unit length by 2%, N·L > 1) nor
+        // overflows (a light 1e20 away would be skipped): tests/stability/extreme.rs. A light
+        // at the shading point has no direction and contributes nothing.
+        let big = to_light.abs_max_element();
+        let apart = big.test(|b| b > 0.0 && b.is_finite());
+        let u = to_light * (1.0 / big);
+        let len = u.length();
+        let d = big * len;
+        let dir = u * (1.0 / len);
+        let n_dot_l = s.ns.dot(dir);
+        let mut lit = l.live & above & apart & !below(n_dot_l);
+        let term = local_brdf_term_lanes(m, self.model, self.terms, lit, (s.ns, dir, s.v), n_dot_l);
+        if !self.is_ungated() {
+            lit = lit & !term.is_zero();
+        }
+        let w = s.weight;
+        let c = match l.falloff {
+            Falloff::None => term * l.intensity * w,
+            Falloff::Lecture(a) => term * l.intensity * (w * lecture_factor(a, d)),
+            Falloff::InverseSquare => term * l.intensity * (w / (d * d)),
+        };
+        Contribution {
+            radiance: c,
+            lit,
+            saturated: needs_saturation_lanes(c),
+            target: l.position,
+            shadows: l.shadows,
+            light: l.light,
+        }
+    }
+}
+
+/// [`Attenuation::factor`] per lane, bit for bit.
+#[inline(always)]
+fn lecture_factor(a: &Attenuation, d: F32s) -> F32s {
+    let f = 1.0 / (a.constant + d * (a.linear + d * a.quadratic));
+    if a.clamp {
+        f.map(|x| x.min(1.0))
+    } else {
+        f
+    }
 }

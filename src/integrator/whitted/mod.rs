@@ -2,18 +2,24 @@
 //! loop that drives the parts.
 //!
 //! Instead of one recursive ray at a time, a tile is traced in waves: all camera rays of
-//! the tile go through one batched intersector call (so Embree's 16-wide packets do the
-//! work), every hit is shaded, the shadow rays of the whole wave go through one batched
+//! the tile go through one intersector call in 16-lane packets (Embree's widest), every hit
+//! is shaded 16 at a time in vector lanes, the shadow rays of the whole wave go through one
 //! occlusion call, and the reflection and refraction rays form the next wave, up to the
-//! maximum depth. All buffers live in a [`Scratch`] that is reused from tile to tile, so
-//! per-ray work allocates nothing.
+//! maximum depth. Rays, hits and shadow rays are kept as arrays per field, in the packet
+//! layout the intersector takes. All buffers live in a [`Scratch`] that is reused from tile
+//! to tile, so per-ray work allocates nothing.
 //!
-//! The parts: `camera` makes the first wave, `shade` turns a hit into light and next-wave
-//! rays (`direct` for the lights and their shadow rays, `secondary` for reflection and
-//! refraction), `wave` holds the buffers, `sampling` the sample hash and strata.
+//! The whole tile loop is compiled for baseline x86-64, AVX2 and AVX-512 and runs on the
+//! best the CPU has ([`Isa`]); every path renders the same image, bit for bit.
+//!
+//! The parts: `camera` makes the first wave, `shade` gathers hits into lanes and commits
+//! their light and next-wave rays (`direct` for the lights in lanes, `direct_f64` for double
+//! precision, `secondary` for reflection and refraction), `wave` holds the buffers,
+//! `sampling` the sample hash and strata.
 
 mod camera;
 mod direct;
+mod direct_f64;
 mod sampling;
 mod secondary;
 mod shade;
@@ -22,17 +28,19 @@ mod wave;
 pub use wave::Scratch;
 
 use super::coverage::Coverage;
+use super::isa::Isa;
 use super::lights::AreaLight;
 use super::{Effects, RayCounts};
 use crate::accel::Intersector;
-use crate::ray::Coherence;
+use crate::ray::{lanes_in, packets_for, Coherence, HitPacket};
 use crate::scene::{AreaLightMode, CameraFrame, Precision, Scene, ShadingModel};
 use crate::shading::Terms;
 use direct::ActiveLight;
 use glam::Vec3;
+use multiversion::multiversion;
 use sampling::strata;
 use std::time::{Duration, Instant};
-use wave::{ShadeOut, AREA};
+use wave::AREA;
 
 /// A rectangle of pixels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,9 +73,12 @@ pub struct TileOutput {
 }
 
 /// How a [`TileIntegrator`] traces, beyond what the scene and the effects plan say. The
-/// default fills no AOVs and culls camera rays.
+/// default fills no AOVs, culls camera rays and runs on the best instruction set the CPU has.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Settings {
+    /// The instruction set to shade with; `None` for `WHITTED_ISA` or else the best the CPU
+    /// has ([`Isa::resolve`]).
+    pub isa: Option<Isa>,
     /// Fill the depth / normal / albedo sums of [`TileOutput`].
     pub aovs: bool,
     /// Resolve camera rays whose 4×4 pixel block sees no triangle without tracing them
@@ -79,6 +90,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
+            isa: None,
             aovs: false,
             cull: true,
         }
@@ -110,30 +122,54 @@ pub struct TileIntegrator<'a> {
     area_samples: u32,
     /// Their strata: `√N × √N` for a square `N`, otherwise `N × 1`.
     area_strata: (u32, u32),
+    /// Every light a shading point sees, in commit order.
+    light_jobs: Vec<direct::LightJob>,
     /// Which 4×4 pixel blocks can see geometry; camera rays elsewhere are not traced.
     /// `None` when geometry lies behind the eye (or culling is off): every block is traced.
     coverage: Option<Coverage>,
     /// Whether to fill the depth / normal / albedo sums.
     aovs: bool,
+    /// The instruction set the tiles are shaded with.
+    isa: Isa,
 }
 
 impl<'a> TileIntegrator<'a> {
     /// Prepares to trace `scene` with `accel` and the plan `effects`, as `settings` says.
-    /// `None` if the camera is degenerate (a validated scene never is).
+    ///
+    /// # Errors
+    /// [`IntegratorError::DegenerateCamera`] if the camera has no frame (a validated scene
+    /// never has), [`IntegratorError::Isa`] if `WHITTED_ISA` names no instruction set.
     pub fn new(
         scene: &'a Scene,
         accel: &'a dyn Intersector,
         effects: &'a Effects,
         settings: Settings,
-    ) -> Option<Self> {
-        let frame = scene.camera.frame()?;
+    ) -> Result<Self, IntegratorError> {
+        let frame = scene
+            .camera
+            .frame()
+            .ok_or(IntegratorError::DegenerateCamera)?;
+        let isa = Isa::resolve(settings.isa)?;
         let area_samples = match scene.render.area_lights {
             AreaLightMode::Sampled => scene.render.area_light_samples.max(1),
             _ => 1,
         };
-        Some(Self {
+        let point_lights = direct::active_lights(scene, effects);
+        let area_lights = if effects.area_lights {
+            AreaLight::collect(scene)
+        } else {
+            Vec::new()
+        };
+        let light_jobs = direct::light_jobs(
+            point_lights.len(),
+            area_lights.len(),
+            scene.render.area_lights,
+            area_samples,
+        );
+        Ok(Self {
             scene,
             accel,
+            light_jobs,
             effects,
             // Culling is part of the gating: the ungated plan traces every camera ray.
             coverage: if effects.gated && settings.cull {
@@ -152,36 +188,49 @@ impl<'a> TileIntegrator<'a> {
             seed: scene.render.seed,
             strata: strata(effects.spp),
             precision: scene.render.precision,
-            point_lights: direct::active_lights(scene, effects),
-            area_lights: if effects.area_lights {
-                AreaLight::collect(scene)
-            } else {
-                Vec::new()
-            },
+            point_lights,
+            area_lights,
             area_mode: scene.render.area_lights,
             area_samples,
             area_strata: strata(area_samples),
             aovs: settings.aovs,
+            isa,
         })
+    }
+
+    /// The instruction set the tiles are shaded with.
+    pub fn isa(&self) -> Isa {
+        self.isa
     }
 
     /// Traces one tile into `out` (resized and cleared here), using `scratch`'s buffers.
     pub fn trace_tile(&self, tile: Tile, scratch: &mut Scratch, out: &mut TileOutput) {
+        match self.isa {
+            Isa::Avx512 => trace_avx512(self, tile, scratch, out),
+            Isa::Avx2 => trace_avx2(self, tile, scratch, out),
+            Isa::Baseline => self.trace_tile_body(tile, scratch, out),
+        }
+    }
+
+    /// The wave loop, inlined into each instruction set's copy.
+    #[inline(always)]
+    fn trace_tile_body(&self, tile: Tile, s: &mut Scratch, out: &mut TileOutput) {
         self.reset(tile, out);
-        let s = scratch;
         self.push_camera_wave(tile, s, &mut out.counts);
         let mut depth = 0;
-        while !s.rays.is_empty() {
+        while s.wave.len() > 0 {
             self.intersect_wave(depth, s, out);
+            s.next.clear();
+            s.shadows.clear();
             self.shade_wave(depth, s, out);
             self.resolve_shadows(s, out);
-            std::mem::swap(&mut s.rays, &mut s.next_rays);
-            std::mem::swap(&mut s.paths, &mut s.next_paths);
+            std::mem::swap(&mut s.wave, &mut s.next);
             depth += 1;
         }
     }
 
     /// Sizes `out` for `tile` with every sum and counter at zero.
+    #[inline(always)]
     fn reset(&self, tile: Tile, out: &mut TileOutput) {
         let npix = (tile.w * tile.h) as usize;
         out.radiance.clear();
@@ -198,81 +247,53 @@ impl<'a> TileIntegrator<'a> {
         out.trace_time = Duration::ZERO;
     }
 
-    /// Intersects the wave's rays into `s.hits` in one batched call (camera rays as coherent
+    /// Intersects the wave's rays into `s.hits` in one call (camera rays as coherent
     /// packets).
+    #[inline(always)]
     fn intersect_wave(&self, depth: u32, s: &mut Scratch, out: &mut TileOutput) {
-        // Every entry is overwritten by the batch call: grow the buffer, never clear it.
-        let n = s.rays.len();
-        if s.hits.len() < n {
-            s.hits.resize(n, None);
+        // Every used lane is overwritten by the call: grow the buffer, never clear it.
+        let n = s.wave.len();
+        if s.hits.len() < packets_for(n) {
+            s.hits.resize(packets_for(n), HitPacket::default());
         }
-        let t0 = Instant::now();
         let coherence = if depth == 0 {
             Coherence::Coherent
         } else {
             Coherence::Incoherent
         };
-        self.accel
-            .intersect_batch(&s.rays, &mut s.hits[..n], coherence);
-        out.trace_time += t0.elapsed();
-    }
-
-    /// Shades every hit of the wave, which queues the next wave and the shadow rays.
-    fn shade_wave(&self, depth: u32, s: &mut Scratch, out: &mut TileOutput) {
-        s.next_rays.clear();
-        s.next_paths.clear();
-        s.shadow_rays.clear();
-        s.shadow_pending.clear();
-        for i in 0..s.rays.len() {
-            let Some(hit) = s.hits[i] else { continue };
-            let path = if depth == 0 {
-                self.camera_path(i, s)
-            } else {
-                s.paths[i]
-            };
-            self.shade(
-                depth,
-                &s.rays[i],
-                path,
-                &hit,
-                &mut ShadeOut {
-                    radiance: &mut out.radiance,
-                    counts: &mut out.counts,
-                    next_rays: &mut s.next_rays,
-                    next_paths: &mut s.next_paths,
-                    shadow_rays: &mut s.shadow_rays,
-                    shadow_pending: &mut s.shadow_pending,
-                },
-            );
-            if depth == 0 && self.aovs {
-                self.record_aovs(&s.rays[i], &hit, path.pixel as usize, out);
-            }
-        }
-    }
-
-    /// Traces the wave's shadow rays in one batched call and adds the radiance of those that
-    /// reach their light.
-    fn resolve_shadows(&self, s: &mut Scratch, out: &mut TileOutput) {
-        if s.shadow_rays.is_empty() {
-            return;
-        }
-        // Every entry is overwritten by the batch call: grow the buffer, never clear it.
-        let m = s.shadow_rays.len();
-        if s.occluded.len() < m {
-            s.occluded.resize(m, false);
-        }
         let t0 = Instant::now();
         self.accel
-            .occluded_batch(&s.shadow_rays, &mut s.occluded[..m], Coherence::Incoherent);
+            .intersect_packets(&s.wave.rays, n, &mut s.hits, coherence);
         out.trace_time += t0.elapsed();
-        for (p, &blocked) in s.shadow_pending.iter().zip(&s.occluded) {
-            if p.light == AREA {
-                out.counts.area_shadow += 1;
-            } else {
-                out.counts.shadow[p.light as usize] += 1;
-            }
-            if !blocked {
-                out.radiance[p.pixel as usize] += p.radiance;
+    }
+
+    /// Traces the wave's shadow rays in one call and adds the radiance of those that reach
+    /// their light.
+    #[inline(always)]
+    fn resolve_shadows(&self, s: &mut Scratch, out: &mut TileOutput) {
+        let q = &mut s.shadows;
+        let m = q.len();
+        if m == 0 {
+            return;
+        }
+        q.size_masks();
+        let t0 = Instant::now();
+        self.accel
+            .occluded_packets(&q.rays, m, &mut q.occluded, Coherence::Incoherent);
+        out.trace_time += t0.elapsed();
+        for k in 0..packets_for(m) {
+            let blocked = q.occluded[k];
+            for i in 0..lanes_in(k, m) {
+                let j = k * crate::ray::LANES + i;
+                let light = q.light[j];
+                if light == AREA {
+                    out.counts.area_shadow += 1;
+                } else {
+                    out.counts.shadow[light as usize] += 1;
+                }
+                if blocked & (1 << i) == 0 {
+                    out.radiance[q.pixel[j] as usize] += q.radiance[j];
+                }
             }
         }
     }
@@ -283,4 +304,32 @@ impl<'a> TileIntegrator<'a> {
     fn is_ungated(&self) -> bool {
         !self.effects.gated
     }
+}
+
+/// Why a [`TileIntegrator`] cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IntegratorError {
+    /// The camera has no valid frame.
+    #[error("the camera is degenerate: look_at equals the position, up is parallel to the view direction, fov is outside (0, 180) or the image is empty")]
+    DegenerateCamera,
+    /// `WHITTED_ISA` names no instruction set.
+    #[error(transparent)]
+    Isa(#[from] crate::UnknownName),
+}
+
+// The tile loop once per instruction set: everything it calls is `#[inline(always)]`, so the
+// lane code is compiled for the target's vector width. Each copy checks its target once more
+// and falls back to the baseline copy on a CPU without it (never the case: `Isa::resolve`
+// caps the request at the CPU).
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512bw+avx512dq+avx2+fma+bmi1+bmi2+lzcnt+popcnt"
+))]
+fn trace_avx512(it: &TileIntegrator<'_>, tile: Tile, s: &mut Scratch, out: &mut TileOutput) {
+    it.trace_tile_body(tile, s, out)
+}
+
+#[multiversion(targets("x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
+fn trace_avx2(it: &TileIntegrator<'_>, tile: Tile, s: &mut Scratch, out: &mut TileOutput) {
+    it.trace_tile_body(tile, s, out)
 }

@@ -3,8 +3,9 @@
 //! offset hit point, each dropped and counted when its path's weight falls below the cutoff.
 
 use super::sampling::hash;
+use super::shade::Sink;
 use super::shade::Surface;
-use super::wave::{Path, ShadeOut};
+use super::wave::Path;
 use super::TileIntegrator;
 use crate::integrator::RayCounts;
 use crate::ray::Ray;
@@ -16,13 +17,7 @@ impl TileIntegrator<'_> {
     /// Queues the reflection and refraction rays of a hit on `s` (material `m`) reached by
     /// `path`.
     #[inline]
-    pub(super) fn spawn_secondary(
-        &self,
-        s: &Surface,
-        m: &Material,
-        path: Path,
-        o: &mut ShadeOut<'_>,
-    ) {
+    pub(super) fn spawn_secondary(&self, s: &Surface, m: &Material, path: Path, o: &mut Sink<'_>) {
         let fx = self.effects;
         let dir = -s.v;
         if let Some(wr) = self.spawned_weight(fx.reflection, m.kr, path.weight, o.counts) {
@@ -53,34 +48,26 @@ impl TileIntegrator<'_> {
     /// Queues the mirror ray of `dir` at the surface point for the next wave, carrying `path`'s
     /// weight.
     #[inline]
-    fn push_reflection(&self, s: &Surface, dir: Vec3, path: Path, o: &mut ShadeOut<'_>) {
+    fn push_reflection(&self, s: &Surface, dir: Vec3, path: Path, o: &mut Sink<'_>) {
         let mut r = reflect(dir, s.ns);
         if r.dot(s.ng) <= 0.0 {
             // The shading normal would send the ray into the surface.
             r = reflect(dir, s.ng);
         }
-        o.next_rays.push(Ray::new(
-            offset_ray_origin(s.p, s.ng, s.scale),
-            r.normalize(),
-        ));
-        o.next_paths.push(Path {
-            key: hash(path.key ^ 0x7265_666c),
-            ..path
-        });
+        o.next.push(
+            &Ray::new(offset_ray_origin(s.p, s.ng, s.scale), r.normalize()),
+            Path {
+                key: hash(path.key ^ 0x7265_666c),
+                ..path
+            },
+        );
         o.counts.reflection += 1;
     }
 
     /// Queues the refracted ray of `dir` through the surface for the next wave, carrying
     /// `path`'s weight; beyond the critical angle, the mirror ray instead.
     #[inline]
-    fn push_refraction(
-        &self,
-        s: &Surface,
-        m: &Material,
-        dir: Vec3,
-        path: Path,
-        o: &mut ShadeOut<'_>,
-    ) {
+    fn push_refraction(&self, s: &Surface, m: &Material, dir: Vec3, path: Path, o: &mut Sink<'_>) {
         // Inside or outside is decided by the geometric normal: entering when the ray meets
         // the front (winding) side.
         let eta = if s.front { 1.0 / m.ior } else { m.ior };
@@ -89,12 +76,13 @@ impl TileIntegrator<'_> {
             .or_else(|| refract(dir, s.ng, eta).filter(|t| t.dot(s.ng) < 0.0));
         match t {
             Some(t) => {
-                o.next_rays
-                    .push(Ray::new(offset_ray_origin(s.p, -s.ng, s.scale), t));
-                o.next_paths.push(Path {
-                    key: hash(path.key ^ 0x7472_616e),
-                    ..path
-                });
+                o.next.push(
+                    &Ray::new(offset_ray_origin(s.p, -s.ng, s.scale), t),
+                    Path {
+                        key: hash(path.key ^ 0x7472_616e),
+                        ..path
+                    },
+                );
                 o.counts.refraction += 1;
             }
             None => {

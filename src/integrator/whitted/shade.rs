@@ -1,25 +1,29 @@
-//! Shading one hit: the surface point rebuilt from the barycentrics with its geometric and
-//! shading normals, the ambient and emitted light added at once, then direct lighting
-//! (`direct`) and the reflection and refraction rays of the next wave (`secondary`). Also the
-//! saturation every contribution passes through, and the camera hit's AOV samples.
+//! Shading a wave: its hits gathered 16 at a time into lanes, each surface point rebuilt from
+//! the barycentrics with its geometric and shading normals in lanes, then the lights
+//! (`direct`) evaluated in lanes, and each lane's light committed in the order the hits and
+//! lights come (the ambient and emitted light first, then each light's contribution added at
+//! once or queued behind its shadow ray), with the reflection and refraction rays of the next
+//! wave (`secondary`). Also the saturation every contribution passes through, and the camera
+//! hit's AOV samples.
 
-use super::wave::{Path, ShadeOut};
+use super::wave::{Path, ShadowQueue, SurfaceLanes, Wave};
 use super::{TileIntegrator, TileOutput};
 use crate::integrator::RayCounts;
-use crate::ray::{Hit, Ray};
-use crate::scene::{Material, Mesh, Precision};
-use crate::shading::triangle_scale;
+use crate::lanes::{F32s, Mask, Vec3s};
+use crate::ray::{lanes_in, HitPacket, LANES};
+use crate::scene::{Material, Precision};
+use crate::shading::{offset_ray_origin_lanes, triangle_scale_lanes, MaterialLanes};
 use glam::Vec3;
 
 /// Radiance contributions are saturated here, so that huge intensities cannot overflow a
 /// pixel's sum to infinity (1e30 · 10^4 samples is still finite).
-const MAX_CONTRIBUTION: f32 = 1e30;
+pub(super) const MAX_CONTRIBUTION: f32 = 1e30;
 
 /// `c`, or when it is not finite or beyond [`MAX_CONTRIBUTION`], its saturation (NaN
 /// channels become 0), counted in `counts.nonfinite`.
-#[inline]
+#[inline(always)]
 pub(super) fn saturate(c: Vec3, counts: &mut RayCounts) -> Vec3 {
-    if c.is_finite() && c.max_element() <= MAX_CONTRIBUTION {
+    if !needs_saturation(c) {
         return c;
     }
     counts.nonfinite += 1;
@@ -33,8 +37,20 @@ pub(super) fn saturate(c: Vec3, counts: &mut RayCounts) -> Vec3 {
     )
 }
 
-/// Where a ray hit, as the direct-lighting and reflection code need it (single precision; the
-/// double precision path recomputes what it needs from the mesh).
+/// Whether [`saturate`] changes `c`.
+#[inline(always)]
+fn needs_saturation(c: Vec3) -> bool {
+    !(c.is_finite() && c.max_element() <= MAX_CONTRIBUTION)
+}
+
+/// [`needs_saturation`] per lane.
+#[inline(always)]
+pub(super) fn needs_saturation_lanes(c: Vec3s) -> Mask {
+    let max = c.x.max_gt(c.y).max_gt(c.z);
+    !(c.is_finite() & max.test(|m| m <= MAX_CONTRIBUTION))
+}
+
+/// One lane of a [`SurfaceLanes`] as the reflection and double-precision code take it.
 pub(super) struct Surface {
     pub(super) p: Vec3,
     /// Geometric normal on the side the ray came from.
@@ -51,79 +67,189 @@ pub(super) struct Surface {
     pub(super) scale: f32,
 }
 
-impl Surface {
-    /// The surface `ray` hit on `mesh`.
-    #[inline]
-    fn at(mesh: &Mesh, ray: &Ray, hit: &Hit) -> Self {
-        let [i0, i1, i2] = mesh.triangles[hit.prim_id as usize];
-        let (b0, b1, b2) = (1.0 - hit.u - hit.v, hit.u, hit.v);
-        // Barycentric reconstruction: error of a few ulps of the vertices, not of t.
-        let (a, b, c) = (
-            mesh.positions[i0 as usize],
-            mesh.positions[i1 as usize],
-            mesh.positions[i2 as usize],
-        );
-        let p = a * b0 + b * b1 + c * b2;
-        let scale = triangle_scale(a, b, c);
-        let dir = ray.dir.normalize();
-        let front = hit.normal.dot(dir) < 0.0;
-        let ng = if front { hit.normal } else { -hit.normal };
-        let v = -dir;
-        // Shading normal: interpolated if the mesh has normals, turned to the viewer's side;
-        // if it still faces away from the viewer (interpolation bent it below the
-        // surface), the geometric normal is used instead (no black speckles, no light from
-        // behind).
-        let ns = match &mesh.normals {
-            Some(nrm) => {
-                let n = (nrm[i0 as usize] * b0 + nrm[i1 as usize] * b1 + nrm[i2 as usize] * b2)
-                    .normalize_or_zero();
-                let n = if n.dot(ng) < 0.0 { -n } else { n };
-                if n.dot(v) > 0.0 {
-                    n
-                } else {
-                    ng
-                }
-            }
-            None => ng,
-        };
-        Self {
-            p,
-            ng,
-            ns,
-            v,
-            front,
-            b: (b0, b1, b2),
-            tri: [i0, i1, i2],
-            mesh: hit.geom_id,
-            scale,
+impl SurfaceLanes {
+    /// Lane `i` as a [`Surface`].
+    #[inline(always)]
+    pub(super) fn surface(&self, i: usize) -> Surface {
+        Surface {
+            p: self.p.get(i),
+            ng: self.ng.get(i),
+            ns: self.ns.get(i),
+            v: self.v.get(i),
+            front: self.front.0[i],
+            b: (self.b[0].0[i], self.b[1].0[i], self.b[2].0[i]),
+            tri: self.tri[i],
+            mesh: self.mesh[i],
+            scale: self.scale.0[i],
+        }
+    }
+
+    /// Lane `i`'s path.
+    #[inline(always)]
+    pub(super) fn path(&self, i: usize) -> Path {
+        Path {
+            pixel: self.pixel[i],
+            weight: self.weight.0[i],
+            key: self.key[i],
         }
     }
 }
 
+/// What committing a lane's light may write: its pixel's radiance, the counters, the wave's
+/// shadow rays and the next wave.
+pub(super) struct Sink<'b> {
+    pub(super) radiance: &'b mut [Vec3],
+    pub(super) counts: &'b mut RayCounts,
+    pub(super) shadows: &'b mut ShadowQueue,
+    pub(super) next: &'b mut Wave,
+}
+
 impl TileIntegrator<'_> {
-    /// Shades one hit: adds its local light (or queues it behind a shadow ray) and queues
-    /// the reflection and refraction rays of the next wave.
-    #[inline]
-    pub(super) fn shade(&self, depth: u32, ray: &Ray, path: Path, hit: &Hit, o: &mut ShadeOut<'_>) {
-        let fx = self.effects;
-        let mesh = &self.scene.meshes[hit.geom_id as usize];
-        let m = &self.scene.materials[mesh.material as usize];
-        let surface = Surface::at(mesh, ray, hit);
-        self.add_emitted(m, path, o);
-        if fx.diffuse || fx.specular {
-            match self.precision {
-                Precision::F32 => self.direct_single(&surface, m, path, depth, o),
-                Precision::F64 => self.direct_double(&surface, m, path, depth, o),
+    /// Shades every hit of `wave` (hits in `hits`): queues the shadow rays and the next
+    /// wave, adds the light that needs no ray, and records the camera hits' AOVs.
+    #[inline(always)]
+    pub(super) fn shade_wave(&self, depth: u32, s: &mut super::Scratch, out: &mut TileOutput) {
+        let super::Scratch {
+            wave,
+            next,
+            hits,
+            shadows,
+            contributions,
+            hit_rays,
+            ..
+        } = s;
+        let n = wave.len();
+        hit_rays.clear();
+        for (k, packet) in hits[..crate::ray::packets_for(n)].iter().enumerate() {
+            for i in 0..lanes_in(k, n) {
+                if packet.geom_id[i] != HitPacket::MISS {
+                    hit_rays.push((k * LANES + i) as u32);
+                }
             }
         }
-        if depth < self.max_depth {
-            self.spawn_secondary(&surface, m, path, o);
+        let mut lanes = SurfaceLanes::default();
+        let mut o = Sink {
+            radiance: &mut out.radiance,
+            counts: &mut out.counts,
+            shadows,
+            next,
+        };
+        // One call site, so that the lane code is compiled once per instruction set.
+        for chunk in hit_rays.chunks(LANES) {
+            lanes.n = chunk.len();
+            lanes.ray[..chunk.len()].copy_from_slice(chunk);
+            self.shade_lanes(depth, wave, hits, &mut lanes, contributions, &mut o);
+        }
+        if depth == 0 && self.aovs {
+            for k in 0..crate::ray::packets_for(n) {
+                for i in 0..lanes_in(k, n) {
+                    if let Some(hit) = hits[k].get(i) {
+                        let ray = wave.rays[k].get(i);
+                        let pixel = wave.pixel[k * LANES + i] as usize;
+                        self.record_aovs(&ray, &hit, pixel, out);
+                    }
+                }
+            }
         }
     }
 
+    /// Shades the hits whose wave indices `lanes.ray[..lanes.n]` holds.
+    #[inline(always)]
+    fn shade_lanes(
+        &self,
+        depth: u32,
+        wave: &Wave,
+        hits: &[HitPacket],
+        lanes: &mut SurfaceLanes,
+        contributions: &mut Vec<super::wave::Contribution>,
+        o: &mut Sink<'_>,
+    ) {
+        self.gather(wave, hits, lanes);
+        let fx = self.effects;
+        let materials = &self.scene.materials;
+        let lit = fx.diffuse || fx.specular;
+        let single = lit && self.precision == Precision::F32;
+        contributions.clear();
+        let mut origin = lanes.p;
+        if single {
+            let m = MaterialLanes::gather(lanes.n, |i| &materials[lanes.material[i] as usize]);
+            self.direct_lanes(depth, lanes, &m, contributions);
+            if contributions.iter().any(|c| c.shadows) {
+                origin = offset_ray_origin_lanes(lanes.p, lanes.ng, lanes.scale);
+            }
+        }
+        for i in 0..lanes.n {
+            let m = &materials[lanes.material[i] as usize];
+            let path = lanes.path(i);
+            self.add_emitted(m, path, o);
+            if single {
+                commit_lane(i, path.pixel, origin.get(i), contributions, o);
+            } else if lit {
+                self.direct_double(&lanes.surface(i), m, path, depth, o);
+            }
+            if depth < self.max_depth {
+                self.spawn_secondary(&lanes.surface(i), m, path, o);
+            }
+        }
+    }
+
+    /// Fills `lanes` (whose `ray` and `n` are set) with each hit's surface and path.
+    #[inline(always)]
+    fn gather(&self, wave: &Wave, hits: &[HitPacket], lanes: &mut SurfaceLanes) {
+        let zero = Vec3s::splat(Vec3::ZERO);
+        let (mut a, mut b, mut c) = (zero, zero, zero);
+        let (mut na, mut nb, mut nc) = (zero, zero, zero);
+        let (mut hit_n, mut dir) = (zero, zero);
+        let (mut u, mut v) = (F32s::splat(0.0), F32s::splat(0.0));
+        let mut smooth = Mask::splat(false);
+        for i in 0..lanes.n {
+            let r = lanes.ray[i] as usize;
+            let (h, l) = (&hits[r / LANES], r % LANES);
+            let mesh = &self.scene.meshes[h.geom_id[l] as usize];
+            let tri = mesh.triangles[h.prim_id[l] as usize];
+            lanes.tri[i] = tri;
+            lanes.mesh[i] = h.geom_id[l];
+            lanes.material[i] = mesh.material;
+            a.set(i, mesh.positions[tri[0] as usize]);
+            b.set(i, mesh.positions[tri[1] as usize]);
+            c.set(i, mesh.positions[tri[2] as usize]);
+            if let Some(nrm) = &mesh.normals {
+                smooth.0[i] = true;
+                na.set(i, nrm[tri[0] as usize]);
+                nb.set(i, nrm[tri[1] as usize]);
+                nc.set(i, nrm[tri[2] as usize]);
+            }
+            u.0[i] = h.u[l];
+            v.0[i] = h.v[l];
+            hit_n.set(i, Vec3::new(h.ng_x[l], h.ng_y[l], h.ng_z[l]));
+            let ray = &wave.rays[r / LANES];
+            dir.set(i, Vec3::new(ray.dir_x[l], ray.dir_y[l], ray.dir_z[l]));
+            lanes.pixel[i] = wave.pixel[r];
+            lanes.weight.0[i] = wave.weight[r];
+            lanes.key[i] = wave.key[r];
+        }
+        lanes.live = Mask::first(lanes.n);
+        // Barycentric reconstruction: error of a few ulps of the vertices, not of t.
+        let (b0, b1, b2) = (1.0 - u - v, u, v);
+        lanes.b = [b0, b1, b2];
+        lanes.p = a * b0 + b * b1 + c * b2;
+        lanes.scale = triangle_scale_lanes(a, b, c);
+        let dir = dir.normalize();
+        lanes.front = hit_n.dot(dir).test(|d| d < 0.0);
+        lanes.ng = Vec3s::select(lanes.front, hit_n, -hit_n);
+        lanes.v = -dir;
+        // Shading normal: interpolated if the mesh has normals, turned to the viewer's side;
+        // if it still faces away from the viewer (interpolation bent it below the surface),
+        // the geometric normal is used instead (no black speckles, no light from behind).
+        let n = (na * b0 + nb * b1 + nc * b2).normalize_or_zero();
+        let n = Vec3s::select(n.dot(lanes.ng).test(|d| d < 0.0), -n, n);
+        let n = Vec3s::select(n.dot(lanes.v).test(|d| d > 0.0), n, lanes.ng);
+        lanes.ns = Vec3s::select(smooth, n, lanes.ng);
+    }
+
     /// Adds the light that needs no ray: `I_a k_a O_d` and the emitted radiance.
-    #[inline]
-    fn add_emitted(&self, m: &Material, path: Path, o: &mut ShadeOut<'_>) {
+    #[inline(always)]
+    fn add_emitted(&self, m: &Material, path: Path, o: &mut Sink<'_>) {
         let fx = self.effects;
         let w = path.weight;
         let pixel = path.pixel as usize;
@@ -139,7 +265,13 @@ impl TileIntegrator<'_> {
 
     /// Adds a camera hit to the AOV sums of its pixel: distance, the normal facing the
     /// camera, and the diffuse albedo.
-    pub(super) fn record_aovs(&self, ray: &Ray, hit: &Hit, pixel: usize, out: &mut TileOutput) {
+    fn record_aovs(
+        &self,
+        ray: &crate::ray::Ray,
+        hit: &crate::ray::Hit,
+        pixel: usize,
+        out: &mut TileOutput,
+    ) {
         let mesh = &self.scene.meshes[hit.geom_id as usize];
         let m = &self.scene.materials[mesh.material as usize];
         let n = if hit.normal.dot(ray.dir) > 0.0 {
@@ -150,5 +282,32 @@ impl TileIntegrator<'_> {
         out.depth[pixel] += hit.t * ray.dir.length();
         out.normal[pixel] += n;
         out.albedo[pixel] += m.kd * m.diffuse_color;
+    }
+}
+
+/// Commits lane `i`'s light contributions in light order: each one that reaches it is added
+/// to its pixel at once or queued behind a shadow ray from `origin`.
+#[inline(always)]
+fn commit_lane(
+    i: usize,
+    pixel: u32,
+    origin: Vec3,
+    contributions: &[super::wave::Contribution],
+    o: &mut Sink<'_>,
+) {
+    for c in contributions {
+        if !c.lit.0[i] {
+            continue;
+        }
+        let mut radiance = c.radiance.get(i);
+        if c.saturated.0[i] {
+            radiance = saturate(radiance, o.counts);
+        }
+        if c.shadows {
+            let dir = c.target.get(i) - origin;
+            o.shadows.push(origin, dir, pixel, c.light, radiance);
+        } else {
+            o.radiance[pixel as usize] += radiance;
+        }
     }
 }

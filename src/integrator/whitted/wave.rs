@@ -1,9 +1,10 @@
-//! The buffers of the wavefront: the rays of a wave and the paths they continue, the shadow
-//! rays a wave queues with the radiance they carry, and the next wave being built. They live
-//! in a [`Scratch`] reused from tile to tile, so per-ray work allocates nothing.
+//! The buffers of the wavefront, as arrays per field: the rays of a wave in 16-lane packets
+//! with the paths they continue, their hits, the shadow rays a wave queues with the radiance
+//! they carry, and the next wave being built. They live in a [`Scratch`] reused from tile to
+//! tile, so per-ray work allocates nothing.
 
-use crate::integrator::RayCounts;
-use crate::ray::{Hit, Ray};
+use crate::lanes::{F32s, Mask, Vec3s};
+use crate::ray::{packets_for, HitPacket, LaneMask, Ray, RayPacket, LANES};
 use glam::Vec3;
 
 /// What a ray of a wave carries for the pixel it will contribute to.
@@ -19,42 +20,201 @@ pub(super) struct Path {
     pub(super) key: u64,
 }
 
-/// Radiance that reaches its pixel if the shadow ray queued with it is not occluded.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct PendingShadow {
-    pub(super) pixel: u32,
-    /// Index of the point light, or `AREA` for an area-light sample.
-    pub(super) light: u32,
-    pub(super) radiance: Vec3,
+/// The rays of one wave in packets, with their paths (arrays per field).
+#[derive(Default)]
+pub(super) struct Wave {
+    pub(super) rays: Vec<RayPacket>,
+    pub(super) pixel: Vec<u32>,
+    pub(super) weight: Vec<f32>,
+    pub(super) key: Vec<u64>,
+}
+
+impl Wave {
+    /// Rays in the wave.
+    #[inline(always)]
+    pub(super) fn len(&self) -> usize {
+        self.pixel.len()
+    }
+
+    /// Empties the wave, keeping its memory.
+    #[inline(always)]
+    pub(super) fn clear(&mut self) {
+        self.rays.clear();
+        self.pixel.clear();
+        self.weight.clear();
+        self.key.clear();
+    }
+
+    /// Appends a ray with its path.
+    #[inline(always)]
+    pub(super) fn push(&mut self, ray: &Ray, path: Path) {
+        let i = self.len();
+        if i % LANES == 0 {
+            self.rays.push(RayPacket::default());
+        }
+        self.rays[i / LANES].set(i % LANES, ray);
+        self.pixel.push(path.pixel);
+        self.weight.push(path.weight);
+        self.key.push(path.key);
+    }
 }
 
 /// `PendingShadow::light` of area-light samples.
 pub(super) const AREA: u32 = u32::MAX;
 
+/// Shadow rays queued by a wave, each with the radiance that reaches its pixel if the ray is
+/// not occluded (arrays per field).
+#[derive(Default)]
+pub(super) struct ShadowQueue {
+    pub(super) rays: Vec<RayPacket>,
+    pub(super) pixel: Vec<u32>,
+    /// Index of the point light, or [`AREA`] for an area-light sample.
+    pub(super) light: Vec<u32>,
+    pub(super) radiance: Vec<Vec3>,
+    /// One bit per ray: occluded.
+    pub(super) occluded: Vec<LaneMask>,
+}
+
+impl ShadowQueue {
+    /// Rays queued.
+    #[inline(always)]
+    pub(super) fn len(&self) -> usize {
+        self.pixel.len()
+    }
+
+    /// Empties the queue, keeping its memory.
+    #[inline(always)]
+    pub(super) fn clear(&mut self) {
+        self.rays.clear();
+        self.pixel.clear();
+        self.light.clear();
+        self.radiance.clear();
+    }
+
+    /// Queues the shadow ray from `origin` along `dir` (to its target at `t = 1`, as
+    /// [`Ray::shadow_to`]) carrying `radiance` for `pixel`.
+    #[inline(always)]
+    pub(super) fn push(&mut self, origin: Vec3, dir: Vec3, pixel: u32, light: u32, radiance: Vec3) {
+        let i = self.len();
+        if i % LANES == 0 {
+            self.rays.push(RayPacket {
+                tmax: [Ray::SHADOW_END; LANES],
+                ..RayPacket::default()
+            });
+        }
+        let (p, l) = (&mut self.rays[i / LANES], i % LANES);
+        p.org_x[l] = origin.x;
+        p.org_y[l] = origin.y;
+        p.org_z[l] = origin.z;
+        p.dir_x[l] = dir.x;
+        p.dir_y[l] = dir.y;
+        p.dir_z[l] = dir.z;
+        self.pixel.push(pixel);
+        self.light.push(light);
+        self.radiance.push(radiance);
+    }
+
+    /// Sizes the occlusion masks for the queued rays.
+    #[inline(always)]
+    pub(super) fn size_masks(&mut self) {
+        let n = packets_for(self.len());
+        if self.occluded.len() < n {
+            self.occluded.resize(n, 0);
+        }
+    }
+}
+
+/// Up to 16 hits of a wave gathered into lanes, with what shading needs of each: the
+/// surface point, its normals and the path that reached it.
+pub(super) struct SurfaceLanes {
+    /// Lanes in use.
+    pub(super) n: usize,
+    /// Lanes in use, as a mask.
+    pub(super) live: Mask,
+    /// Index in the wave of each lane's ray.
+    pub(super) ray: [u32; LANES],
+    /// Hit point, reconstructed from the barycentrics.
+    pub(super) p: Vec3s,
+    /// Geometric normal on the side the ray came from.
+    pub(super) ng: Vec3s,
+    /// Shading normal on the viewer's side.
+    pub(super) ns: Vec3s,
+    /// Unit direction towards the viewer.
+    pub(super) v: Vec3s,
+    /// Whether the ray met the front (winding) side.
+    pub(super) front: Mask,
+    /// Largest coordinate magnitude of the hit triangle, for offsetting spawned rays.
+    pub(super) scale: F32s,
+    /// Barycentrics `(1 − u − v, u, v)`.
+    pub(super) b: [F32s; 3],
+    /// The hit triangle's vertex indices.
+    pub(super) tri: [[u32; 3]; LANES],
+    /// The hit mesh.
+    pub(super) mesh: [u32; LANES],
+    /// Its material.
+    pub(super) material: [u32; LANES],
+    /// The paths' weights.
+    pub(super) weight: F32s,
+    /// The paths' pixels.
+    pub(super) pixel: [u32; LANES],
+    /// The paths' keys.
+    pub(super) key: [u64; LANES],
+}
+
+impl Default for SurfaceLanes {
+    fn default() -> Self {
+        let zero = Vec3s::splat(Vec3::ZERO);
+        Self {
+            n: 0,
+            live: Mask::splat(false),
+            ray: [0; LANES],
+            p: zero,
+            ng: zero,
+            ns: zero,
+            v: zero,
+            front: Mask::splat(false),
+            scale: F32s::splat(0.0),
+            b: [F32s::splat(0.0); 3],
+            tri: [[0; 3]; LANES],
+            mesh: [0; LANES],
+            material: [0; LANES],
+            weight: F32s::splat(0.0),
+            pixel: [0; LANES],
+            key: [0; LANES],
+        }
+    }
+}
+
+/// One light's contribution at every lane of a [`SurfaceLanes`]: radiance where `lit`, and
+/// the shadow ray's direction to the light when it casts shadows.
+#[derive(Clone, Copy)]
+pub(super) struct Contribution {
+    /// The saturated radiance per lane.
+    pub(super) radiance: Vec3s,
+    /// Lanes it reaches (subject to the shadow ray).
+    pub(super) lit: Mask,
+    /// Lanes whose radiance needed saturating (counted as non-finite).
+    pub(super) saturated: Mask,
+    /// The light's point per lane, the shadow ray's target.
+    pub(super) target: Vec3s,
+    /// Whether a shadow ray decides it.
+    pub(super) shadows: bool,
+    /// Index of the point light, or [`AREA`].
+    pub(super) light: u32,
+}
+
 /// Reusable per-thread buffers for tracing tiles.
 #[derive(Default)]
 pub struct Scratch {
-    pub(super) rays: Vec<Ray>,
-    /// Paths of the rays of a wave after the first (camera rays imply theirs).
-    pub(super) paths: Vec<Path>,
-    /// Per camera pixel, in generation order: its tile pixel index and its first sample's
-    /// global index.
-    pub(super) camera_pixels: Vec<(u32, u64)>,
-    pub(super) hits: Vec<Option<Hit>>,
-    pub(super) next_rays: Vec<Ray>,
-    pub(super) next_paths: Vec<Path>,
-    pub(super) shadow_rays: Vec<Ray>,
-    pub(super) shadow_pending: Vec<PendingShadow>,
-    pub(super) occluded: Vec<bool>,
-}
-
-/// What shading one hit may write: its pixel's radiance, the counters, and the queues of the
-/// next wave and of the wave's shadow rays.
-pub(super) struct ShadeOut<'b> {
-    pub(super) radiance: &'b mut [Vec3],
-    pub(super) counts: &'b mut RayCounts,
-    pub(super) next_rays: &'b mut Vec<Ray>,
-    pub(super) next_paths: &'b mut Vec<Path>,
-    pub(super) shadow_rays: &'b mut Vec<Ray>,
-    pub(super) shadow_pending: &'b mut Vec<PendingShadow>,
+    pub(super) wave: Wave,
+    pub(super) next: Wave,
+    pub(super) hits: Vec<HitPacket>,
+    pub(super) shadows: ShadowQueue,
+    /// Film coordinates of the camera rays being generated.
+    pub(super) film_x: Vec<f32>,
+    pub(super) film_y: Vec<f32>,
+    /// The lights' contributions at the lanes being shaded.
+    pub(super) contributions: Vec<Contribution>,
+    /// Wave indices of the rays that hit something.
+    pub(super) hit_rays: Vec<u32>,
 }
