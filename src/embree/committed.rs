@@ -6,7 +6,7 @@ use super::settings::{coherence_flags, BuildQuality, PacketWidth, SceneFlags};
 use super::sys;
 use super::Device;
 use crate::ray::{Coherence, Hit, Ray};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use std::os::raw::c_int;
 use std::time::Duration;
 
@@ -34,7 +34,9 @@ unsafe impl Sync for CommittedScene {}
 #[repr(C, align(64))]
 struct Valid<const N: usize>([c_int; N]);
 
-/// Our ray as Embree's single-ray struct (all lanes of the mask, time 0).
+/// Our ray as Embree's single-ray struct (all lanes of the mask, time 0), field by field: the
+/// raw benchmark's conversion, done once before any timing. The queries use [`RayRows`].
+#[cfg(feature = "raw-embree")]
 #[inline]
 pub(super) fn to_rtc_ray(r: &Ray) -> sys::RTCRay {
     sys::RTCRay {
@@ -53,6 +55,90 @@ pub(super) fn to_rtc_ray(r: &Ray) -> sys::RTCRay {
     }
 }
 
+/// Embree's `RTCRay` as the three 16-byte rows it is laid out in: `org_x, org_y, org_z,
+/// tnear`; `dir_x, dir_y, dir_z, time`; `tfar` (its bits), `mask, id, flags`.
+///
+/// Embree starts a single-ray query with aligned 16-byte loads of the origin and direction
+/// rows. Built field by field, the struct is written by stores of mixed widths (the fields of
+/// [`Ray`] are ordered differently) that straddle those rows, and a load that spans several
+/// recent stores cannot be forwarded from them: it waits until they reach the cache, a stall
+/// on every call. Each row here is a [`Vec4`], a vector register on SIMD targets, so it is
+/// assembled in a register and written with one 16-byte store (arrays of four floats are not
+/// enough: the compiler merges their element stores with the neighbouring ones into the same
+/// straddling pattern).
+#[derive(Clone, Copy)]
+#[repr(C, align(16))]
+struct RayRows {
+    org: Vec4,
+    dir: Vec4,
+    /// `mask`, `id` and `flags` are integers; a float lane carries their bits unchanged.
+    rest: Vec4,
+}
+
+impl RayRows {
+    /// `r` with all lanes of the mask, time 0, id 0 and no flags.
+    #[inline(always)]
+    fn new(r: &Ray) -> Self {
+        Self {
+            org: Vec4::new(r.origin.x, r.origin.y, r.origin.z, r.tmin),
+            dir: Vec4::new(r.dir.x, r.dir.y, r.dir.z, 0.0),
+            rest: Vec4::new(r.tmax, f32::from_bits(u32::MAX), 0.0, 0.0),
+        }
+    }
+
+    /// `tfar` as Embree left it.
+    #[inline(always)]
+    fn tfar(&self) -> f32 {
+        self.rest.x
+    }
+}
+
+/// Embree's `RTCRayHit` with the ray as [`RayRows`].
+#[repr(C, align(16))]
+struct RayHitRows {
+    ray: RayRows,
+    hit: sys::RTCHit,
+}
+
+impl RayHitRows {
+    /// `r`, and a hit record that says "no hit".
+    #[inline(always)]
+    fn new(r: &Ray) -> Self {
+        Self {
+            ray: RayRows::new(r),
+            hit: sys::RTCHit {
+                geomID: sys::RTC_INVALID_GEOMETRY_ID,
+                ..Default::default()
+            },
+        }
+    }
+}
+
+// The rows are the installed headers' structs byte for byte (the queries pass them to Embree
+// as those structs): same size and alignment, and every field where the rows put it.
+const _: () = {
+    use std::mem::{align_of, offset_of, size_of};
+    assert!(size_of::<RayRows>() == size_of::<sys::RTCRay>());
+    assert!(align_of::<RayRows>() == align_of::<sys::RTCRay>());
+    assert!(size_of::<Vec4>() == 16);
+    assert!(offset_of!(sys::RTCRay, org_x) == offset_of!(RayRows, org));
+    assert!(offset_of!(sys::RTCRay, org_y) == offset_of!(RayRows, org) + 4);
+    assert!(offset_of!(sys::RTCRay, org_z) == offset_of!(RayRows, org) + 8);
+    assert!(offset_of!(sys::RTCRay, tnear) == offset_of!(RayRows, org) + 12);
+    assert!(offset_of!(sys::RTCRay, dir_x) == offset_of!(RayRows, dir));
+    assert!(offset_of!(sys::RTCRay, dir_y) == offset_of!(RayRows, dir) + 4);
+    assert!(offset_of!(sys::RTCRay, dir_z) == offset_of!(RayRows, dir) + 8);
+    assert!(offset_of!(sys::RTCRay, time) == offset_of!(RayRows, dir) + 12);
+    assert!(offset_of!(sys::RTCRay, tfar) == offset_of!(RayRows, rest));
+    assert!(offset_of!(sys::RTCRay, mask) == offset_of!(RayRows, rest) + 4);
+    assert!(offset_of!(sys::RTCRay, id) == offset_of!(RayRows, rest) + 8);
+    assert!(offset_of!(sys::RTCRay, flags) == offset_of!(RayRows, rest) + 12);
+    assert!(size_of::<RayHitRows>() == size_of::<sys::RTCRayHit>());
+    assert!(align_of::<RayHitRows>() == align_of::<sys::RTCRayHit>());
+    assert!(offset_of!(sys::RTCRayHit, ray) == offset_of!(RayHitRows, ray));
+    assert!(offset_of!(sys::RTCRayHit, hit) == offset_of!(RayHitRows, hit));
+};
+
 /// Embree's Ng is `(v0 - v1) × (v2 - v0)`, which is `(v1 - v0) × (v2 - v0)` up to sign
 /// and length; we return the unit normal of the documented winding (see [`Hit::normal`]).
 #[inline]
@@ -69,10 +155,10 @@ fn hit_from(t: f32, geom: u32, prim: u32, u: f32, v: f32, ng: Vec3) -> Option<Hi
 
 /// The hit a single-ray query left in `rh`, if any.
 #[inline]
-fn single_hit(rh: &sys::RTCRayHit) -> Option<Hit> {
+fn single_hit(rh: &RayHitRows) -> Option<Hit> {
     let h = &rh.hit;
     hit_from(
-        rh.ray.tfar,
+        rh.ray.tfar(),
         h.geomID,
         h.primID,
         h.u,
@@ -175,26 +261,24 @@ impl CommittedScene {
     /// The closest hit along `ray` within `[tmin, tmax]`, or `None`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let mut rh = sys::RTCRayHit {
-            ray: to_rtc_ray(ray),
-            hit: sys::RTCHit {
-                geomID: sys::RTC_INVALID_GEOMETRY_ID,
-                ..Default::default()
-            },
-        };
-        // SAFETY: committed scene; `rh` has the installed layout and 16-byte alignment; null
-        // arguments mean Embree's defaults.
-        unsafe { sys::rtcIntersect1(self.scene.0, &mut rh, std::ptr::null_mut()) };
+        let mut rh = RayHitRows::new(ray);
+        let p: *mut RayHitRows = &mut rh;
+        // SAFETY: committed scene; `rh` has the installed `RTCRayHit`'s size, alignment and
+        // field offsets (checked at compile time above); null arguments mean Embree's defaults.
+        unsafe { sys::rtcIntersect1(self.scene.0, p.cast(), std::ptr::null_mut()) };
         single_hit(&rh)
     }
 
     /// Whether anything blocks `ray` within `[tmin, tmax]`.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        let mut r = to_rtc_ray(ray);
-        // SAFETY: committed scene; `r` has the installed layout and alignment.
-        unsafe { sys::rtcOccluded1(self.scene.0, &mut r, std::ptr::null_mut()) };
-        r.tfar == f32::NEG_INFINITY
+        let mut r = RayRows::new(ray);
+        let p: *mut RayRows = &mut r;
+        // SAFETY: committed scene; `r` has the installed `RTCRay`'s size, alignment and field
+        // offsets (checked at compile time above); null arguments mean Embree's defaults.
+        unsafe { sys::rtcOccluded1(self.scene.0, p.cast(), std::ptr::null_mut()) };
+        // Embree sets tfar to -inf for occluded rays.
+        r.tfar() == f32::NEG_INFINITY
     }
 
     /// Closest hits for many rays, `out[i]` for `rays[i]`, through the widest native packets.
@@ -260,11 +344,13 @@ impl CommittedScene {
         match width {
             PacketWidth::One => {
                 for (r, o) in rays.iter().zip(out) {
-                    let mut ray = to_rtc_ray(r);
-                    // SAFETY: committed scene; installed layout; `args` initialised as the
-                    // header's `rtcInitOccludedArguments` does.
-                    unsafe { sys::rtcOccluded1(self.scene.0, &mut ray, &mut args) };
-                    *o = ray.tfar == f32::NEG_INFINITY;
+                    let mut ray = RayRows::new(r);
+                    let p: *mut RayRows = &mut ray;
+                    // SAFETY: committed scene; `ray` has the installed `RTCRay`'s layout (checked
+                    // at compile time above); `args` initialised as the header's
+                    // `rtcInitOccludedArguments` does.
+                    unsafe { sys::rtcOccluded1(self.scene.0, p.cast(), &mut args) };
+                    *o = ray.tfar() == f32::NEG_INFINITY;
                 }
             }
             PacketWidth::Four => self.occluded4(rays, out, &mut args),
@@ -275,15 +361,11 @@ impl CommittedScene {
 
     #[inline]
     fn intersect_with(&self, ray: &Ray, args: &mut sys::RTCIntersectArguments) -> Option<Hit> {
-        let mut rh = sys::RTCRayHit {
-            ray: to_rtc_ray(ray),
-            hit: sys::RTCHit {
-                geomID: sys::RTC_INVALID_GEOMETRY_ID,
-                ..Default::default()
-            },
-        };
-        // SAFETY: committed scene; installed layout; initialised arguments.
-        unsafe { sys::rtcIntersect1(self.scene.0, &mut rh, args) };
+        let mut rh = RayHitRows::new(ray);
+        let p: *mut RayHitRows = &mut rh;
+        // SAFETY: committed scene; `rh` has the installed `RTCRayHit`'s layout (checked at
+        // compile time above); initialised arguments.
+        unsafe { sys::rtcIntersect1(self.scene.0, p.cast(), args) };
         single_hit(&rh)
     }
 
