@@ -1,8 +1,11 @@
 //! The safe Embree wrapper: errors, exact single-triangle answers, batched == single,
-//! concurrent queries, mesh validation before FFI.
+//! packets == batches, concurrent queries, mesh validation before FFI.
+
+mod common;
 
 use glam::Vec3;
 use rayon::prelude::*;
+use whitted::accel::{self, Backend, HitPacket, LaneMask, RayPacket, LANES};
 use whitted::embree::{
     BuildQuality, Coherence, CommittedScene, Device, Error, ErrorCode, PacketWidth, SceneBuilder,
     SceneFlags,
@@ -485,4 +488,207 @@ fn drop_orders_are_sound() {
             });
         }
     });
+}
+
+/// `rays` in packets, lane `i % LANES` of packet `i / LANES`. The lanes past the last ray hold
+/// rays that must not matter: a NaN origin and a tmax of -inf (what an occluded lane reports),
+/// so that a wrapper which traced them or read their answers would be caught.
+fn packed(rays: &[Ray]) -> Vec<RayPacket> {
+    let junk = Ray::segment(Vec3::NAN, Vec3::X, 0.0, f32::NEG_INFINITY);
+    (0..rays.len().div_ceil(LANES))
+        .map(|k| {
+            let mut p = RayPacket::default();
+            for i in 0..LANES {
+                p.set(i, rays.get(k * LANES + i).unwrap_or(&junk));
+            }
+            p
+        })
+        .collect()
+}
+
+/// Every bit of an answer: equal floats with different bits (0.0 and -0.0) count as
+/// different, NaN as equal to itself.
+fn bits(h: Option<Hit>) -> Option<[u32; 8]> {
+    h.map(|h| {
+        [
+            h.t.to_bits(),
+            h.geom_id,
+            h.prim_id,
+            h.u.to_bits(),
+            h.v.to_bits(),
+            h.normal.x.to_bits(),
+            h.normal.y.to_bits(),
+            h.normal.z.to_bits(),
+        ]
+    })
+}
+
+/// The lanes in use of `n` rays' hit packets, in ray order.
+fn unpacked(hits: &[HitPacket], n: usize) -> Vec<Option<Hit>> {
+    (0..n).map(|i| hits[i / LANES].get(i % LANES)).collect()
+}
+
+/// `intersect_packets` and `occluded_packets` against the 16-wide batches on the same rays, for
+/// ray counts that fill no packet, exactly one, one and a bit, and many with a ragged end.
+fn check_packets_against_batches(s: &CommittedScene, rays: &[Ray], what: &str) {
+    for coherence in [Coherence::Coherent, Coherence::Incoherent] {
+        for n in [0, 1, 15, 16, 17, 1000] {
+            let rays = &rays[..n];
+            let packets = packed(rays);
+            let at = format!("{what}, {n} rays, {coherence:?}");
+
+            let mut batch = vec![None; n];
+            s.intersect_batch_width(rays, &mut batch, PacketWidth::Sixteen, coherence);
+            // Stale answers in the output must not survive: start from hits everywhere.
+            let mut hits = vec![
+                HitPacket {
+                    geom_id: [7; LANES],
+                    ..Default::default()
+                };
+                packets.len()
+            ];
+            s.intersect_packets(&packets, n, &mut hits, coherence);
+            let got = unpacked(&hits, n);
+            for (i, (g, b)) in got.iter().zip(&batch).enumerate() {
+                assert_eq!(bits(*g), bits(*b), "{at}: ray {i}");
+            }
+            if s.packet_width() == PacketWidth::Sixteen {
+                let mut native = vec![None; n];
+                s.intersect_batch(rays, &mut native, coherence);
+                assert_eq!(
+                    got.iter().map(|h| bits(*h)).collect::<Vec<_>>(),
+                    native.iter().map(|h| bits(*h)).collect::<Vec<_>>(),
+                    "{at}: against intersect_batch"
+                );
+            }
+
+            let mut occ = vec![false; n];
+            s.occluded_batch_width(rays, &mut occ, PacketWidth::Sixteen, coherence);
+            let mut masks: Vec<LaneMask> = vec![LaneMask::MAX; packets.len()];
+            s.occluded_packets(&packets, n, &mut masks, coherence);
+            for (i, &o) in occ.iter().enumerate() {
+                assert_eq!(
+                    masks[i / LANES] >> (i % LANES) & 1 == 1,
+                    o,
+                    "{at}: occlusion of ray {i}"
+                );
+            }
+            for (k, &m) in masks.iter().enumerate() {
+                let used = (n - k * LANES).min(LANES);
+                assert_eq!(
+                    u32::from(m) >> used,
+                    0,
+                    "{at}: packet {k} has bits set past its {used} lanes ({m:#06x})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn packets_agree_bit_for_bit_with_batches() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Medium);
+    let rays = random_rays(1000, 4);
+    let hits = rays.iter().filter(|r| s.intersect(r).is_some()).count();
+    assert!(hits > 200 && hits < 900, "{hits} hits");
+    check_packets_against_batches(&s, &rays, "spheres");
+    let robust = sphere_scene(
+        SceneFlags {
+            robust: true,
+            compact: true,
+        },
+        BuildQuality::High,
+    );
+    check_packets_against_batches(&robust, &rays, "spheres, robust and compact");
+}
+
+#[test]
+fn packets_agree_bit_for_bit_with_batches_on_the_bunny() {
+    let Some(m) = common::shared_obj("stanford-bunny.obj") else {
+        return;
+    };
+    let mut b = SceneBuilder::new(&Device::new().unwrap()).unwrap();
+    b.attach_triangle_mesh("bunny", &m.positions, &m.triangles)
+        .unwrap();
+    let s = b.commit().unwrap();
+    let (lo, hi) = common::bounds(&m);
+    // Camera rays (mostly hits, coherent) and rays from inside the bounds (mixed).
+    let mut rays = common::camera_rays(lo, hi, 23, Vec3::new(0.3, 0.2, 1.0));
+    rays.extend(common::random_rays(lo, hi, 1000 - rays.len(), 5));
+    let hits = rays.iter().filter(|r| s.intersect(r).is_some()).count();
+    assert!(hits > 200 && hits < 900, "{hits} hits");
+    check_packets_against_batches(&s, &rays, "bunny");
+}
+
+/// The Embree backend answers the trait's packet queries with its own packets, which give what
+/// its batches give.
+#[test]
+fn the_backend_overrides_the_packet_queries() {
+    let m = icosphere(3);
+    let geoms = [common::geometry("sphere", &m)];
+    let a = accel::build(Backend::default(), &geoms).unwrap();
+    let rays = random_rays(300, 6);
+    let packets = packed(&rays);
+    let mut batch = vec![None; rays.len()];
+    a.intersect_batch(&rays, &mut batch, Coherence::Incoherent);
+    let mut hits = vec![HitPacket::default(); packets.len()];
+    a.intersect_packets(&packets, rays.len(), &mut hits, Coherence::Incoherent);
+    let got = unpacked(&hits, rays.len());
+    assert_eq!(
+        got.iter().map(|h| bits(*h)).collect::<Vec<_>>(),
+        batch.iter().map(|h| bits(*h)).collect::<Vec<_>>()
+    );
+    let mut occ = vec![false; rays.len()];
+    a.occluded_batch(&rays, &mut occ, Coherence::Incoherent);
+    let mut masks = vec![0; packets.len()];
+    a.occluded_packets(&packets, rays.len(), &mut masks, Coherence::Incoherent);
+    for (i, &o) in occ.iter().enumerate() {
+        assert_eq!(masks[i / LANES] >> (i % LANES) & 1 == 1, o, "ray {i}");
+    }
+    assert_eq!(masks.last().copied().unwrap() >> (rays.len() % LANES), 0);
+}
+
+#[test]
+#[should_panic(expected = "intersect_packets: 17 rays need 2 packets, got 1 rays and 2 hits")]
+fn intersect_packets_panics_with_too_few_ray_packets() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
+    let mut hits = vec![HitPacket::default(); 2];
+    s.intersect_packets(&[RayPacket::default()], 17, &mut hits, Coherence::Coherent);
+}
+
+#[test]
+#[should_panic(expected = "intersect_packets: 33 rays need 3 packets, got 3 rays and 2 hits")]
+fn intersect_packets_panics_with_too_few_hit_packets() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
+    let mut hits = vec![HitPacket::default(); 2];
+    let rays = vec![RayPacket::default(); 3];
+    s.intersect_packets(&rays, 33, &mut hits, Coherence::Coherent);
+}
+
+#[test]
+#[should_panic(expected = "occluded_packets: 17 rays need 2 packets, got 1 rays and 2 masks")]
+fn occluded_packets_panics_with_too_few_ray_packets() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
+    s.occluded_packets(
+        &[RayPacket::default()],
+        17,
+        &mut [0; 2],
+        Coherence::Incoherent,
+    );
+}
+
+#[test]
+#[should_panic(expected = "occluded_packets: 16 rays need 1 packets, got 1 rays and 0 masks")]
+fn occluded_packets_panics_with_too_few_masks() {
+    let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
+    s.occluded_packets(&[RayPacket::default()], 16, &mut [], Coherence::Incoherent);
+}
+
+#[test]
+#[should_panic(expected = "intersect_packets: 17 rays need 2 packets")]
+fn the_backend_panics_with_too_few_packets() {
+    let m = icosphere(1);
+    let a = accel::build(Backend::default(), &[common::geometry("sphere", &m)]).unwrap();
+    let mut hits = vec![HitPacket::default(); 2];
+    a.intersect_packets(&[RayPacket::default()], 17, &mut hits, Coherence::Coherent);
 }

@@ -1,7 +1,11 @@
 //! The Embree backend: one Embree geometry per mesh in a committed scene, queried through the
-//! safe wrapper, with batches going through Embree's widest native packets.
+//! safe wrapper, with batches going through Embree's widest native packets and ray packets
+//! through 16-wide ones.
 
-use super::{AccelError, BuildStats, Coherence, EmbreeOptions, Geometry, Hit, Intersector, Ray};
+use super::{
+    AccelError, BuildStats, Coherence, EmbreeOptions, Geometry, Hit, HitPacket, Intersector,
+    LaneMask, Ray, RayPacket,
+};
 use crate::embree::{CommittedScene, Device, SceneBuilder, SceneFlags};
 
 /// An Embree scene behind the [`Intersector`] trait.
@@ -74,5 +78,27 @@ impl Intersector for EmbreeBackend {
 
     fn occluded_batch(&self, rays: &[Ray], out: &mut [bool], coherence: Coherence) {
         self.scene.occluded_batch(rays, out, coherence);
+    }
+
+    /// One `rtcIntersect16` per packet ([`CommittedScene::intersect_packets`]).
+    fn intersect_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        hits: &mut [HitPacket],
+        coherence: Coherence,
+    ) {
+        self.scene.intersect_packets(rays, n, hits, coherence);
+    }
+
+    /// One `rtcOccluded16` per packet ([`CommittedScene::occluded_packets`]).
+    fn occluded_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        occluded: &mut [LaneMask],
+        coherence: Coherence,
+    ) {
+        self.scene.occluded_packets(rays, n, occluded, coherence);
     }
 }

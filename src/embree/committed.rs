@@ -5,7 +5,9 @@ use super::builder::SceneHandle;
 use super::settings::{coherence_flags, BuildQuality, PacketWidth, SceneFlags};
 use super::sys;
 use super::Device;
-use crate::ray::{Coherence, Hit, Ray};
+use crate::ray::{
+    lanes_in, packets_for, Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES,
+};
 use glam::{Vec3, Vec4};
 use std::os::raw::c_int;
 use std::time::Duration;
@@ -167,6 +169,45 @@ fn single_hit(rh: &RayHitRows) -> Option<Hit> {
     )
 }
 
+/// Per lane, the factor that makes Embree's `Ng` a unit normal: `1 / |Ng|`, or 0 where that is
+/// not a finite positive number (as [`Vec3::normalize_or_zero`] does for one ray). One loop over
+/// the arrays, which the compiler vectorises, instead of a scalar square root per hit; every
+/// packet path goes through it, so they agree bit for bit.
+#[inline(always)]
+fn unit_scales<const N: usize>(x: &[f32; N], y: &[f32; N], z: &[f32; N]) -> [f32; N] {
+    let mut k = [0f32; N];
+    for i in 0..N {
+        let rcp = 1.0 / (x[i] * x[i] + y[i] * y[i] + z[i] * z[i]).sqrt();
+        k[i] = if rcp.is_finite() && rcp > 0.0 {
+            rcp
+        } else {
+            0.0
+        };
+    }
+    k
+}
+
+/// Embree's `valid` mask for a packet whose first `lanes` lanes are in use.
+#[inline(always)]
+fn set_valid<const N: usize>(valid: &mut Valid<N>, lanes: usize) {
+    for (i, v) in valid.0.iter_mut().enumerate() {
+        *v = if i < lanes { -1 } else { 0 };
+    }
+}
+
+/// The bits of the first `lanes` lanes of a packet.
+#[inline(always)]
+fn lane_bits(lanes: usize) -> LaneMask {
+    if lanes >= LANES {
+        LaneMask::MAX
+    } else {
+        (1 << lanes) - 1
+    }
+}
+
+// A lane that Embree reports no hit for is a miss in a `HitPacket` without translation.
+const _: () = assert!(HitPacket::MISS == sys::RTC_INVALID_GEOMETRY_ID);
+
 macro_rules! packet_fns {
     ($intersect:ident, $occluded:ident, $n:literal, $RayHitN:ty, $RayN:ty, $rtc_i:path, $rtc_o:path) => {
         fn $intersect(
@@ -198,29 +239,16 @@ macro_rules! packet_fns {
                 // SAFETY: committed scene; `rh` has the installed header's layout and alignment
                 // (see build.rs), `valid` is aligned to 64 bytes; inactive lanes are masked off.
                 unsafe { $rtc_i(valid.0.as_ptr(), self.scene.0, &mut rh, args) };
-                // Normal lengths for all lanes in one loop over the SoA arrays (the compiler
-                // vectorises it), instead of one scalar square root per hit.
                 let h = &rh.hit;
-                let mut rcp = [0f32; $n];
-                for i in 0..$n {
-                    let l2 = h.Ng_x[i] * h.Ng_x[i] + h.Ng_y[i] * h.Ng_y[i] + h.Ng_z[i] * h.Ng_z[i];
-                    rcp[i] = 1.0 / l2.sqrt();
-                }
+                let k = unit_scales(&h.Ng_x, &h.Ng_y, &h.Ng_z);
                 for (i, o) in out.iter_mut().enumerate() {
-                    *o = (h.geomID[i] != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
-                        let k = if rcp[i].is_finite() && rcp[i] > 0.0 {
-                            rcp[i]
-                        } else {
-                            0.0
-                        };
-                        Hit {
-                            t: rh.ray.tfar[i],
-                            geom_id: h.geomID[i],
-                            prim_id: h.primID[i],
-                            u: h.u[i],
-                            v: h.v[i],
-                            normal: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]) * k,
-                        }
+                    *o = (h.geomID[i] != sys::RTC_INVALID_GEOMETRY_ID).then(|| Hit {
+                        t: rh.ray.tfar[i],
+                        geom_id: h.geomID[i],
+                        prim_id: h.primID[i],
+                        u: h.u[i],
+                        v: h.v[i],
+                        normal: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]) * k[i],
                     });
                 }
             }
@@ -356,6 +384,132 @@ impl CommittedScene {
             PacketWidth::Four => self.occluded4(rays, out, &mut args),
             PacketWidth::Eight => self.occluded8(rays, out, &mut args),
             PacketWidth::Sixteen => self.occluded16(rays, out, &mut args),
+        }
+    }
+
+    /// Closest hits of `n` rays held in packets: ray `i` is lane `i % LANES` of
+    /// `rays[i / LANES]`, and its hit goes to the same lane of `hits` (a miss has
+    /// `geom_id == HitPacket::MISS`). Lanes at or past `n` are not traced; their hits are
+    /// unspecified. Each packet is one `rtcIntersect16` call, its arrays copied whole, with
+    /// the coherence hint as query flags.
+    ///
+    /// The answers are those of [`intersect_batch_width`](Self::intersect_batch_width) with
+    /// [`PacketWidth::Sixteen`] on the same rays, bit for bit, unit normals included: on a CPU
+    /// with native 16-wide packets that is [`intersect_batch`](Self::intersect_batch). Below
+    /// that width ([`packet_width`](Self::packet_width)) the call is the same: Embree then
+    /// traces the lanes one by one with its single-ray kernel.
+    ///
+    /// # Panics
+    /// If `rays` or `hits` holds fewer than `n.div_ceil(LANES)` packets.
+    pub fn intersect_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        hits: &mut [HitPacket],
+        coherence: Coherence,
+    ) {
+        let packets = packets_for(n);
+        assert!(
+            rays.len() >= packets && hits.len() >= packets,
+            "intersect_packets: {n} rays need {packets} packets, got {} rays and {} hits",
+            rays.len(),
+            hits.len()
+        );
+        let mut args = sys::intersect_arguments(coherence_flags(coherence));
+        // Embree reads but never writes time, mask and flags: set them once, not per packet.
+        let mut rh = sys::RTCRayHit16 {
+            ray: sys::RTCRay16 {
+                mask: [u32::MAX; LANES],
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut valid = Valid::<LANES>([0; LANES]);
+        for (k, (p, out)) in rays.iter().zip(hits.iter_mut()).take(packets).enumerate() {
+            set_valid(&mut valid, lanes_in(k, n));
+            rh.ray.org_x = p.org_x;
+            rh.ray.org_y = p.org_y;
+            rh.ray.org_z = p.org_z;
+            rh.ray.tnear = p.tmin;
+            rh.ray.dir_x = p.dir_x;
+            rh.ray.dir_y = p.dir_y;
+            rh.ray.dir_z = p.dir_z;
+            rh.ray.tfar = p.tmax;
+            rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; LANES];
+            // SAFETY: committed scene; `rh` has the installed header's layout and 64-byte
+            // alignment (see build.rs), `valid` is aligned to 64 bytes and masks off the lanes
+            // past `n`; `args` is initialised as the header's `rtcInitIntersectArguments` does.
+            unsafe { sys::rtcIntersect16(valid.0.as_ptr(), self.scene.0, &mut rh, &mut args) };
+            let h = &rh.hit;
+            let s = unit_scales(&h.Ng_x, &h.Ng_y, &h.Ng_z);
+            out.t = rh.ray.tfar;
+            out.u = h.u;
+            out.v = h.v;
+            out.geom_id = h.geomID;
+            out.prim_id = h.primID;
+            for (i, &k) in s.iter().enumerate() {
+                out.ng_x[i] = h.Ng_x[i] * k;
+                out.ng_y[i] = h.Ng_y[i] * k;
+                out.ng_z[i] = h.Ng_z[i] * k;
+            }
+        }
+    }
+
+    /// Occlusion of `n` rays held in packets, as [`intersect_packets`](Self::intersect_packets)
+    /// holds them: bit `i % LANES` of `occluded[i / LANES]` is set when something blocks ray
+    /// `i`. Bits of lanes at or past `n` are zero. Each packet is one `rtcOccluded16` call;
+    /// the answers are those of [`occluded_batch_width`](Self::occluded_batch_width) with
+    /// [`PacketWidth::Sixteen`], on any CPU (see [`intersect_packets`](Self::intersect_packets)).
+    ///
+    /// # Panics
+    /// If `rays` or `occluded` holds fewer than `n.div_ceil(LANES)` entries.
+    pub fn occluded_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        occluded: &mut [LaneMask],
+        coherence: Coherence,
+    ) {
+        let packets = packets_for(n);
+        assert!(
+            rays.len() >= packets && occluded.len() >= packets,
+            "occluded_packets: {n} rays need {packets} packets, got {} rays and {} masks",
+            rays.len(),
+            occluded.len()
+        );
+        let mut args = sys::occluded_arguments(coherence_flags(coherence));
+        // As above: time, mask and flags are only read by Embree.
+        let mut ray = sys::RTCRay16 {
+            mask: [u32::MAX; LANES],
+            ..Default::default()
+        };
+        let mut valid = Valid::<LANES>([0; LANES]);
+        for (k, (p, out)) in rays
+            .iter()
+            .zip(occluded.iter_mut())
+            .take(packets)
+            .enumerate()
+        {
+            let lanes = lanes_in(k, n);
+            set_valid(&mut valid, lanes);
+            ray.org_x = p.org_x;
+            ray.org_y = p.org_y;
+            ray.org_z = p.org_z;
+            ray.tnear = p.tmin;
+            ray.dir_x = p.dir_x;
+            ray.dir_y = p.dir_y;
+            ray.dir_z = p.dir_z;
+            ray.tfar = p.tmax;
+            // SAFETY: as for `intersect_packets`, for the ray part of the packet; `args` is
+            // initialised as the header's `rtcInitOccludedArguments` does.
+            unsafe { sys::rtcOccluded16(valid.0.as_ptr(), self.scene.0, &mut ray, &mut args) };
+            // Embree sets tfar to -inf for occluded rays. A lane past `n` keeps the caller's
+            // tmax, which may be anything (-inf too): its bit is cleared.
+            let mut mask: LaneMask = 0;
+            for (i, &t) in ray.tfar.iter().enumerate() {
+                mask |= LaneMask::from(t == f32::NEG_INFINITY) << i;
+            }
+            *out = mask & lane_bits(lanes);
         }
     }
 
