@@ -5,8 +5,10 @@ use super::builder::SceneHandle;
 use super::settings::{coherence_flags, BuildQuality, PacketWidth, SceneFlags};
 use super::sys;
 use super::Device;
-use crate::ray::{Coherence, Hit, Ray};
-use glam::Vec3;
+use crate::ray::{
+    lanes_in, packets_for, Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES,
+};
+use glam::{Vec3, Vec4};
 use std::os::raw::c_int;
 use std::time::Duration;
 
@@ -34,7 +36,9 @@ unsafe impl Sync for CommittedScene {}
 #[repr(C, align(64))]
 struct Valid<const N: usize>([c_int; N]);
 
-/// Our ray as Embree's single-ray struct (all lanes of the mask, time 0).
+/// Our ray as Embree's single-ray struct (all lanes of the mask, time 0), field by field: the
+/// raw benchmark's conversion, done once before any timing. The queries use [`RayRows`].
+#[cfg(feature = "raw-embree")]
 #[inline]
 pub(super) fn to_rtc_ray(r: &Ray) -> sys::RTCRay {
     sys::RTCRay {
@@ -53,6 +57,90 @@ pub(super) fn to_rtc_ray(r: &Ray) -> sys::RTCRay {
     }
 }
 
+/// Embree's `RTCRay` as the three 16-byte rows it is laid out in: `org_x, org_y, org_z,
+/// tnear`; `dir_x, dir_y, dir_z, time`; `tfar` (its bits), `mask, id, flags`.
+///
+/// Embree starts a single-ray query with aligned 16-byte loads of the origin and direction
+/// rows. Built field by field, the struct is written by stores of mixed widths (the fields of
+/// [`Ray`] are ordered differently) that straddle those rows, and a load that spans several
+/// recent stores cannot be forwarded from them: it waits until they reach the cache, a stall
+/// on every call. Each row here is a [`Vec4`], a vector register on SIMD targets, so it is
+/// assembled in a register and written with one 16-byte store (arrays of four floats are not
+/// enough: the compiler merges their element stores with the neighbouring ones into the same
+/// straddling pattern).
+#[derive(Clone, Copy)]
+#[repr(C, align(16))]
+struct RayRows {
+    org: Vec4,
+    dir: Vec4,
+    /// `mask`, `id` and `flags` are integers; a float lane carries their bits unchanged.
+    rest: Vec4,
+}
+
+impl RayRows {
+    /// `r` with all lanes of the mask, time 0, id 0 and no flags.
+    #[inline(always)]
+    fn new(r: &Ray) -> Self {
+        Self {
+            org: Vec4::new(r.origin.x, r.origin.y, r.origin.z, r.tmin),
+            dir: Vec4::new(r.dir.x, r.dir.y, r.dir.z, 0.0),
+            rest: Vec4::new(r.tmax, f32::from_bits(u32::MAX), 0.0, 0.0),
+        }
+    }
+
+    /// `tfar` as Embree left it.
+    #[inline(always)]
+    fn tfar(&self) -> f32 {
+        self.rest.x
+    }
+}
+
+/// Embree's `RTCRayHit` with the ray as [`RayRows`].
+#[repr(C, align(16))]
+struct RayHitRows {
+    ray: RayRows,
+    hit: sys::RTCHit,
+}
+
+impl RayHitRows {
+    /// `r`, and a hit record that says "no hit".
+    #[inline(always)]
+    fn new(r: &Ray) -> Self {
+        Self {
+            ray: RayRows::new(r),
+            hit: sys::RTCHit {
+                geomID: sys::RTC_INVALID_GEOMETRY_ID,
+                ..Default::default()
+            },
+        }
+    }
+}
+
+// The rows are the installed headers' structs byte for byte (the queries pass them to Embree
+// as those structs): same size and alignment, and every field where the rows put it.
+const _: () = {
+    use std::mem::{align_of, offset_of, size_of};
+    assert!(size_of::<RayRows>() == size_of::<sys::RTCRay>());
+    assert!(align_of::<RayRows>() == align_of::<sys::RTCRay>());
+    assert!(size_of::<Vec4>() == 16);
+    assert!(offset_of!(sys::RTCRay, org_x) == offset_of!(RayRows, org));
+    assert!(offset_of!(sys::RTCRay, org_y) == offset_of!(RayRows, org) + 4);
+    assert!(offset_of!(sys::RTCRay, org_z) == offset_of!(RayRows, org) + 8);
+    assert!(offset_of!(sys::RTCRay, tnear) == offset_of!(RayRows, org) + 12);
+    assert!(offset_of!(sys::RTCRay, dir_x) == offset_of!(RayRows, dir));
+    assert!(offset_of!(sys::RTCRay, dir_y) == offset_of!(RayRows, dir) + 4);
+    assert!(offset_of!(sys::RTCRay, dir_z) == offset_of!(RayRows, dir) + 8);
+    assert!(offset_of!(sys::RTCRay, time) == offset_of!(RayRows, dir) + 12);
+    assert!(offset_of!(sys::RTCRay, tfar) == offset_of!(RayRows, rest));
+    assert!(offset_of!(sys::RTCRay, mask) == offset_of!(RayRows, rest) + 4);
+    assert!(offset_of!(sys::RTCRay, id) == offset_of!(RayRows, rest) + 8);
+    assert!(offset_of!(sys::RTCRay, flags) == offset_of!(RayRows, rest) + 12);
+    assert!(size_of::<RayHitRows>() == size_of::<sys::RTCRayHit>());
+    assert!(align_of::<RayHitRows>() == align_of::<sys::RTCRayHit>());
+    assert!(offset_of!(sys::RTCRayHit, ray) == offset_of!(RayHitRows, ray));
+    assert!(offset_of!(sys::RTCRayHit, hit) == offset_of!(RayHitRows, hit));
+};
+
 /// Embree's Ng is `(v0 - v1) × (v2 - v0)`, which is `(v1 - v0) × (v2 - v0)` up to sign
 /// and length; we return the unit normal of the documented winding (see [`Hit::normal`]).
 #[inline]
@@ -69,10 +157,10 @@ fn hit_from(t: f32, geom: u32, prim: u32, u: f32, v: f32, ng: Vec3) -> Option<Hi
 
 /// The hit a single-ray query left in `rh`, if any.
 #[inline]
-fn single_hit(rh: &sys::RTCRayHit) -> Option<Hit> {
+fn single_hit(rh: &RayHitRows) -> Option<Hit> {
     let h = &rh.hit;
     hit_from(
-        rh.ray.tfar,
+        rh.ray.tfar(),
         h.geomID,
         h.primID,
         h.u,
@@ -80,6 +168,45 @@ fn single_hit(rh: &sys::RTCRayHit) -> Option<Hit> {
         Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z),
     )
 }
+
+/// Per lane, the factor that makes Embree's `Ng` a unit normal: `1 / |Ng|`, or 0 where that is
+/// not a finite positive number (as [`Vec3::normalize_or_zero`] does for one ray). One loop over
+/// the arrays, which the compiler vectorises, instead of a scalar square root per hit; every
+/// packet path goes through it, so they agree bit for bit.
+#[inline(always)]
+fn unit_scales<const N: usize>(x: &[f32; N], y: &[f32; N], z: &[f32; N]) -> [f32; N] {
+    let mut k = [0f32; N];
+    for i in 0..N {
+        let rcp = 1.0 / (x[i] * x[i] + y[i] * y[i] + z[i] * z[i]).sqrt();
+        k[i] = if rcp.is_finite() && rcp > 0.0 {
+            rcp
+        } else {
+            0.0
+        };
+    }
+    k
+}
+
+/// Embree's `valid` mask for a packet whose first `lanes` lanes are in use.
+#[inline(always)]
+fn set_valid<const N: usize>(valid: &mut Valid<N>, lanes: usize) {
+    for (i, v) in valid.0.iter_mut().enumerate() {
+        *v = if i < lanes { -1 } else { 0 };
+    }
+}
+
+/// The bits of the first `lanes` lanes of a packet.
+#[inline(always)]
+fn lane_bits(lanes: usize) -> LaneMask {
+    if lanes >= LANES {
+        LaneMask::MAX
+    } else {
+        (1 << lanes) - 1
+    }
+}
+
+// A lane that Embree reports no hit for is a miss in a `HitPacket` without translation.
+const _: () = assert!(HitPacket::MISS == sys::RTC_INVALID_GEOMETRY_ID);
 
 macro_rules! packet_fns {
     ($intersect:ident, $occluded:ident, $n:literal, $RayHitN:ty, $RayN:ty, $rtc_i:path, $rtc_o:path) => {
@@ -112,29 +239,16 @@ macro_rules! packet_fns {
                 // SAFETY: committed scene; `rh` has the installed header's layout and alignment
                 // (see build.rs), `valid` is aligned to 64 bytes; inactive lanes are masked off.
                 unsafe { $rtc_i(valid.0.as_ptr(), self.scene.0, &mut rh, args) };
-                // Normal lengths for all lanes in one loop over the SoA arrays (the compiler
-                // vectorises it), instead of one scalar square root per hit.
                 let h = &rh.hit;
-                let mut rcp = [0f32; $n];
-                for i in 0..$n {
-                    let l2 = h.Ng_x[i] * h.Ng_x[i] + h.Ng_y[i] * h.Ng_y[i] + h.Ng_z[i] * h.Ng_z[i];
-                    rcp[i] = 1.0 / l2.sqrt();
-                }
+                let k = unit_scales(&h.Ng_x, &h.Ng_y, &h.Ng_z);
                 for (i, o) in out.iter_mut().enumerate() {
-                    *o = (h.geomID[i] != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
-                        let k = if rcp[i].is_finite() && rcp[i] > 0.0 {
-                            rcp[i]
-                        } else {
-                            0.0
-                        };
-                        Hit {
-                            t: rh.ray.tfar[i],
-                            geom_id: h.geomID[i],
-                            prim_id: h.primID[i],
-                            u: h.u[i],
-                            v: h.v[i],
-                            normal: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]) * k,
-                        }
+                    *o = (h.geomID[i] != sys::RTC_INVALID_GEOMETRY_ID).then(|| Hit {
+                        t: rh.ray.tfar[i],
+                        geom_id: h.geomID[i],
+                        prim_id: h.primID[i],
+                        u: h.u[i],
+                        v: h.v[i],
+                        normal: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]) * k[i],
                     });
                 }
             }
@@ -175,26 +289,24 @@ impl CommittedScene {
     /// The closest hit along `ray` within `[tmin, tmax]`, or `None`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let mut rh = sys::RTCRayHit {
-            ray: to_rtc_ray(ray),
-            hit: sys::RTCHit {
-                geomID: sys::RTC_INVALID_GEOMETRY_ID,
-                ..Default::default()
-            },
-        };
-        // SAFETY: committed scene; `rh` has the installed layout and 16-byte alignment; null
-        // arguments mean Embree's defaults.
-        unsafe { sys::rtcIntersect1(self.scene.0, &mut rh, std::ptr::null_mut()) };
+        let mut rh = RayHitRows::new(ray);
+        let p: *mut RayHitRows = &mut rh;
+        // SAFETY: committed scene; `rh` has the installed `RTCRayHit`'s size, alignment and
+        // field offsets (checked at compile time above); null arguments mean Embree's defaults.
+        unsafe { sys::rtcIntersect1(self.scene.0, p.cast(), std::ptr::null_mut()) };
         single_hit(&rh)
     }
 
     /// Whether anything blocks `ray` within `[tmin, tmax]`.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        let mut r = to_rtc_ray(ray);
-        // SAFETY: committed scene; `r` has the installed layout and alignment.
-        unsafe { sys::rtcOccluded1(self.scene.0, &mut r, std::ptr::null_mut()) };
-        r.tfar == f32::NEG_INFINITY
+        let mut r = RayRows::new(ray);
+        let p: *mut RayRows = &mut r;
+        // SAFETY: committed scene; `r` has the installed `RTCRay`'s size, alignment and field
+        // offsets (checked at compile time above); null arguments mean Embree's defaults.
+        unsafe { sys::rtcOccluded1(self.scene.0, p.cast(), std::ptr::null_mut()) };
+        // Embree sets tfar to -inf for occluded rays.
+        r.tfar() == f32::NEG_INFINITY
     }
 
     /// Closest hits for many rays, `out[i]` for `rays[i]`, through the widest native packets.
@@ -260,11 +372,13 @@ impl CommittedScene {
         match width {
             PacketWidth::One => {
                 for (r, o) in rays.iter().zip(out) {
-                    let mut ray = to_rtc_ray(r);
-                    // SAFETY: committed scene; installed layout; `args` initialised as the
-                    // header's `rtcInitOccludedArguments` does.
-                    unsafe { sys::rtcOccluded1(self.scene.0, &mut ray, &mut args) };
-                    *o = ray.tfar == f32::NEG_INFINITY;
+                    let mut ray = RayRows::new(r);
+                    let p: *mut RayRows = &mut ray;
+                    // SAFETY: committed scene; `ray` has the installed `RTCRay`'s layout (checked
+                    // at compile time above); `args` initialised as the header's
+                    // `rtcInitOccludedArguments` does.
+                    unsafe { sys::rtcOccluded1(self.scene.0, p.cast(), &mut args) };
+                    *o = ray.tfar() == f32::NEG_INFINITY;
                 }
             }
             PacketWidth::Four => self.occluded4(rays, out, &mut args),
@@ -273,17 +387,139 @@ impl CommittedScene {
         }
     }
 
-    #[inline]
-    fn intersect_with(&self, ray: &Ray, args: &mut sys::RTCIntersectArguments) -> Option<Hit> {
-        let mut rh = sys::RTCRayHit {
-            ray: to_rtc_ray(ray),
-            hit: sys::RTCHit {
-                geomID: sys::RTC_INVALID_GEOMETRY_ID,
+    /// Closest hits of `n` rays held in packets: ray `i` is lane `i % LANES` of
+    /// `rays[i / LANES]`, and its hit goes to the same lane of `hits` (a miss has
+    /// `geom_id == HitPacket::MISS`). Lanes at or past `n` are not traced; their hits are
+    /// unspecified. Each packet is one `rtcIntersect16` call, its arrays copied whole, with
+    /// the coherence hint as query flags.
+    ///
+    /// The answers are those of [`intersect_batch_width`](Self::intersect_batch_width) with
+    /// [`PacketWidth::Sixteen`] on the same rays, bit for bit, unit normals included: on a CPU
+    /// with native 16-wide packets that is [`intersect_batch`](Self::intersect_batch). Below
+    /// that width ([`packet_width`](Self::packet_width)) the call is the same: Embree then
+    /// traces the lanes one by one with its single-ray kernel.
+    ///
+    /// # Panics
+    /// If `rays` or `hits` holds fewer than `n.div_ceil(LANES)` packets.
+    pub fn intersect_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        hits: &mut [HitPacket],
+        coherence: Coherence,
+    ) {
+        let packets = packets_for(n);
+        assert!(
+            rays.len() >= packets && hits.len() >= packets,
+            "intersect_packets: {n} rays need {packets} packets, got {} rays and {} hits",
+            rays.len(),
+            hits.len()
+        );
+        let mut args = sys::intersect_arguments(coherence_flags(coherence));
+        // Embree reads but never writes time, mask and flags: set them once, not per packet.
+        let mut rh = sys::RTCRayHit16 {
+            ray: sys::RTCRay16 {
+                mask: [u32::MAX; LANES],
                 ..Default::default()
             },
+            ..Default::default()
         };
-        // SAFETY: committed scene; installed layout; initialised arguments.
-        unsafe { sys::rtcIntersect1(self.scene.0, &mut rh, args) };
+        let mut valid = Valid::<LANES>([0; LANES]);
+        for (k, (p, out)) in rays.iter().zip(hits.iter_mut()).take(packets).enumerate() {
+            set_valid(&mut valid, lanes_in(k, n));
+            rh.ray.org_x = p.org_x;
+            rh.ray.org_y = p.org_y;
+            rh.ray.org_z = p.org_z;
+            rh.ray.tnear = p.tmin;
+            rh.ray.dir_x = p.dir_x;
+            rh.ray.dir_y = p.dir_y;
+            rh.ray.dir_z = p.dir_z;
+            rh.ray.tfar = p.tmax;
+            rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; LANES];
+            // SAFETY: committed scene; `rh` has the installed header's layout and 64-byte
+            // alignment (see build.rs), `valid` is aligned to 64 bytes and masks off the lanes
+            // past `n`; `args` is initialised as the header's `rtcInitIntersectArguments` does.
+            unsafe { sys::rtcIntersect16(valid.0.as_ptr(), self.scene.0, &mut rh, &mut args) };
+            let h = &rh.hit;
+            let s = unit_scales(&h.Ng_x, &h.Ng_y, &h.Ng_z);
+            out.t = rh.ray.tfar;
+            out.u = h.u;
+            out.v = h.v;
+            out.geom_id = h.geomID;
+            out.prim_id = h.primID;
+            for (i, &k) in s.iter().enumerate() {
+                out.ng_x[i] = h.Ng_x[i] * k;
+                out.ng_y[i] = h.Ng_y[i] * k;
+                out.ng_z[i] = h.Ng_z[i] * k;
+            }
+        }
+    }
+
+    /// Occlusion of `n` rays held in packets, as [`intersect_packets`](Self::intersect_packets)
+    /// holds them: bit `i % LANES` of `occluded[i / LANES]` is set when something blocks ray
+    /// `i`. Bits of lanes at or past `n` are zero. Each packet is one `rtcOccluded16` call;
+    /// the answers are those of [`occluded_batch_width`](Self::occluded_batch_width) with
+    /// [`PacketWidth::Sixteen`], on any CPU (see [`intersect_packets`](Self::intersect_packets)).
+    ///
+    /// # Panics
+    /// If `rays` or `occluded` holds fewer than `n.div_ceil(LANES)` entries.
+    pub fn occluded_packets(
+        &self,
+        rays: &[RayPacket],
+        n: usize,
+        occluded: &mut [LaneMask],
+        coherence: Coherence,
+    ) {
+        let packets = packets_for(n);
+        assert!(
+            rays.len() >= packets && occluded.len() >= packets,
+            "occluded_packets: {n} rays need {packets} packets, got {} rays and {} masks",
+            rays.len(),
+            occluded.len()
+        );
+        let mut args = sys::occluded_arguments(coherence_flags(coherence));
+        // As above: time, mask and flags are only read by Embree.
+        let mut ray = sys::RTCRay16 {
+            mask: [u32::MAX; LANES],
+            ..Default::default()
+        };
+        let mut valid = Valid::<LANES>([0; LANES]);
+        for (k, (p, out)) in rays
+            .iter()
+            .zip(occluded.iter_mut())
+            .take(packets)
+            .enumerate()
+        {
+            let lanes = lanes_in(k, n);
+            set_valid(&mut valid, lanes);
+            ray.org_x = p.org_x;
+            ray.org_y = p.org_y;
+            ray.org_z = p.org_z;
+            ray.tnear = p.tmin;
+            ray.dir_x = p.dir_x;
+            ray.dir_y = p.dir_y;
+            ray.dir_z = p.dir_z;
+            ray.tfar = p.tmax;
+            // SAFETY: as for `intersect_packets`, for the ray part of the packet; `args` is
+            // initialised as the header's `rtcInitOccludedArguments` does.
+            unsafe { sys::rtcOccluded16(valid.0.as_ptr(), self.scene.0, &mut ray, &mut args) };
+            // Embree sets tfar to -inf for occluded rays. A lane past `n` keeps the caller's
+            // tmax, which may be anything (-inf too): its bit is cleared.
+            let mut mask: LaneMask = 0;
+            for (i, &t) in ray.tfar.iter().enumerate() {
+                mask |= LaneMask::from(t == f32::NEG_INFINITY) << i;
+            }
+            *out = mask & lane_bits(lanes);
+        }
+    }
+
+    #[inline]
+    fn intersect_with(&self, ray: &Ray, args: &mut sys::RTCIntersectArguments) -> Option<Hit> {
+        let mut rh = RayHitRows::new(ray);
+        let p: *mut RayHitRows = &mut rh;
+        // SAFETY: committed scene; `rh` has the installed `RTCRayHit`'s layout (checked at
+        // compile time above); initialised arguments.
+        unsafe { sys::rtcIntersect1(self.scene.0, p.cast(), args) };
         single_hit(&rh)
     }
 
