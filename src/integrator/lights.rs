@@ -152,37 +152,41 @@ impl AreaLight {
     #[inline(always)]
     pub(crate) fn sample_lanes(&self, u: F32s, v: F32s) -> (Vec3s, Vec3s) {
         let last = self.cdf.len() - 1;
-        // The triangle per lane: how many cumulative fractions are ≤ u (what
-        // `partition_point` finds, as the fractions never decrease), counted in lanes for
-        // the few triangles of a typical emitter, searched per lane otherwise.
-        let mut tri = [0usize; LANES];
-        if self.cdf.len() <= 8 {
-            let mut count = [0u32; LANES];
-            for &c in &self.cdf {
-                for i in 0..LANES {
-                    count[i] += (c <= u.0[i]) as u32;
-                }
-            }
-            for i in 0..LANES {
-                tri[i] = (count[i] as usize).min(last);
-            }
-        } else {
-            for i in 0..LANES {
-                tri[i] = self.cdf.partition_point(|&c| c <= u.0[i]).min(last);
-            }
-        }
         let (mut lo, mut hi) = (F32s::splat(0.0), F32s::splat(0.0));
         let zero = Vec3s::splat(Vec3::ZERO);
         let (mut a, mut b, mut c, mut n) = (zero, zero, zero, zero);
-        for i in 0..LANES {
-            let t = tri[i];
-            lo.0[i] = if t == 0 { 0.0 } else { self.cdf[t - 1] };
-            hi.0[i] = self.cdf[t];
-            let [ta, tb, tc] = self.triangles[t];
-            a.set(i, ta);
-            b.set(i, tb);
-            c.set(i, tc);
-            n.set(i, self.normals[t]);
+        // The triangle per lane is how many cumulative fractions are ≤ u (what
+        // `partition_point` finds, as the fractions never decrease). For the few triangles
+        // of a typical emitter, each lane's triangle is picked by selects in lanes; for
+        // many, searched and fetched per lane.
+        if self.cdf.len() <= 8 {
+            let mut count = F32s::splat(0.0);
+            for &f in &self.cdf {
+                count =
+                    count + F32s::select(u.test(|u| f <= u), F32s::splat(1.0), F32s::splat(0.0));
+            }
+            let count = count.map(|c| c.min(last as f32));
+            for (t, (&f, tri)) in self.cdf.iter().zip(&self.triangles).enumerate() {
+                let here = count.test(|c| c == t as f32);
+                let below = if t == 0 { 0.0 } else { self.cdf[t - 1] };
+                lo = F32s::select(here, F32s::splat(below), lo);
+                hi = F32s::select(here, F32s::splat(f), hi);
+                a = Vec3s::select(here, Vec3s::splat(tri[0]), a);
+                b = Vec3s::select(here, Vec3s::splat(tri[1]), b);
+                c = Vec3s::select(here, Vec3s::splat(tri[2]), c);
+                n = Vec3s::select(here, Vec3s::splat(self.normals[t]), n);
+            }
+        } else {
+            for i in 0..LANES {
+                let t = self.cdf.partition_point(|&f| f <= u.0[i]).min(last);
+                lo.0[i] = if t == 0 { 0.0 } else { self.cdf[t - 1] };
+                hi.0[i] = self.cdf[t];
+                let [ta, tb, tc] = self.triangles[t];
+                a.set(i, ta);
+                b.set(i, tb);
+                c.set(i, tc);
+                n.set(i, self.normals[t]);
+            }
         }
         let width = hi - lo;
         let rest = ((u - lo) / width).map(|x| x.clamp(0.0, 1.0));

@@ -27,6 +27,17 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
         "render: {} spp, depth {}, {:?}, backend {}, seed {}",
         r.spp, r.max_depth, r.model, r.backend, r.seed
     );
+    let best = whitted::integrator::Isa::detected();
+    match whitted::integrator::Isa::resolve(None) {
+        Ok(isa) if isa == best => println!("shading: {} (the best this CPU runs)", isa.describe()),
+        Ok(isa) => println!(
+            "shading: {} (asked by {}; this CPU runs up to {})",
+            isa.describe(),
+            whitted::integrator::isa::ISA_VARIABLE,
+            best.name()
+        ),
+        Err(e) => println!("shading: {e}"),
+    }
     let fx = Effects::analyse(&scene);
     println!("effects (traced spp {}):", fx.spp);
     print!("{}", fx.report());

@@ -218,9 +218,10 @@ fn print_rays(out: &RenderOutput) {
         c.cut_off
     );
     println!(
-        "  speed    {:.1} Mrays/s; {:.0}% of tile time inside the intersector",
+        "  speed    {:.1} Mrays/s; {:.0}% of tile time inside the intersector; shaded on {}",
         out.mrays_per_second(),
-        100.0 * out.trace_share()
+        100.0 * out.trace_share(),
+        out.isa.describe()
     );
     println!("  effects");
     print!("{}", out.effects.report());
