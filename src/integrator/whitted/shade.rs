@@ -141,13 +141,11 @@ impl TileIntegrator<'_> {
             self.shade_lanes(depth, wave, hits, &mut lanes, contributions, &mut o);
         }
         if depth == 0 && self.aovs {
-            for k in 0..crate::ray::packets_for(n) {
-                for i in 0..lanes_in(k, n) {
-                    if let Some(hit) = hits[k].get(i) {
-                        let ray = wave.rays[k].get(i);
-                        let pixel = wave.pixel[k * LANES + i] as usize;
-                        self.record_aovs(&ray, &hit, pixel, out);
-                    }
+            for &r in hit_rays.iter() {
+                let (k, i) = (r as usize / LANES, r as usize % LANES);
+                if let Some(hit) = hits[k].get(i) {
+                    let ray = wave.rays[k].get(i);
+                    self.record_aovs(&ray, &hit, wave.pixel[r as usize] as usize, out);
                 }
             }
         }
