@@ -151,7 +151,7 @@ fn hit_from(t: f32, geom: u32, prim: u32, u: f32, v: f32, ng: Vec3) -> Option<Hi
         prim_id: prim,
         u,
         v,
-        normal: ng.normalize_or_zero(),
+        normal: ng * unit_scale(ng.x, ng.y, ng.z),
     })
 }
 
@@ -169,20 +169,30 @@ fn single_hit(rh: &RayHitRows) -> Option<Hit> {
     )
 }
 
-/// Per lane, the factor that makes Embree's `Ng` a unit normal: `1 / |Ng|`, or 0 where that is
-/// not a finite positive number (as [`Vec3::normalize_or_zero`] does for one ray). One loop over
-/// the arrays, which the compiler vectorises, instead of a scalar square root per hit; every
-/// packet path goes through it, so they agree bit for bit.
+/// The factor that makes Embree's `Ng` a unit normal: `1 / |Ng|`, or 0 where that is not a
+/// finite positive number, as [`Vec3::normalize_or_zero`] computes it. Every query path, single
+/// rays included, scales `Ng` by it, so that they all agree bit for bit.
+#[inline(always)]
+fn unit_scale(x: f32, y: f32, z: f32) -> f32 {
+    let rcp = 1.0 / (x * x + y * y + z * z).sqrt();
+    // The factor `rcp.is_finite() && rcp > 0.0` would pick, in one comparison (the compiler
+    // turns that test into integer tests of the bits, lane by lane, off the vector registers):
+    // a sum of squares is never negative or -0, so `rcp` is +0 (a sum of +inf, where keeping
+    // it gives 0 too), positive, +inf or NaN, and `< inf` fails for the last two only.
+    if rcp < f32::INFINITY {
+        rcp
+    } else {
+        0.0
+    }
+}
+
+/// [`unit_scale`] per lane, in one loop over the arrays that the compiler vectorises, instead
+/// of a scalar square root per hit.
 #[inline(always)]
 fn unit_scales<const N: usize>(x: &[f32; N], y: &[f32; N], z: &[f32; N]) -> [f32; N] {
     let mut k = [0f32; N];
     for i in 0..N {
-        let rcp = 1.0 / (x[i] * x[i] + y[i] * y[i] + z[i] * z[i]).sqrt();
-        k[i] = if rcp.is_finite() && rcp > 0.0 {
-            rcp
-        } else {
-            0.0
-        };
+        k[i] = unit_scale(x[i], y[i], z[i]);
     }
     k
 }
@@ -601,5 +611,72 @@ impl CommittedScene {
     /// The device the scene lives on.
     pub fn device(&self) -> &Device {
         &self.device
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unit_scales;
+    use crate::mesh::procedural::SplitMix64;
+
+    /// The factor of `Vec3::normalize_or_zero`, written out.
+    fn reference(x: f32, y: f32, z: f32) -> f32 {
+        let rcp = 1.0 / (x * x + y * y + z * z).sqrt();
+        if rcp.is_finite() && rcp > 0.0 {
+            rcp
+        } else {
+            0.0
+        }
+    }
+
+    /// `unit_scales` (and so `unit_scale`) gives `normalize_or_zero`'s factor bit for bit: on
+    /// zero, subnormal, huge, infinite and NaN components, and on random bit patterns.
+    #[test]
+    fn unit_scales_match_normalize_or_zero() {
+        let special = [
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            1e-30,
+            -1e-40,
+            1e-45,
+            1.0,
+            -3.5,
+            1e19,
+            -2e19,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut cases: Vec<[f32; 3]> = Vec::new();
+        for &x in &special {
+            for &y in &special {
+                for &z in &special {
+                    cases.push([x, y, z]);
+                }
+            }
+        }
+        let mut rng = SplitMix64(11);
+        cases.extend((0..10_000).map(|_| {
+            let mut f = || f32::from_bits(rng.next_u64() as u32);
+            [f(), f(), f()]
+        }));
+        for chunk in cases.chunks(16) {
+            let mut xyz = [[0f32; 16]; 3];
+            for (i, c) in chunk.iter().enumerate() {
+                for a in 0..3 {
+                    xyz[a][i] = c[a];
+                }
+            }
+            let k = unit_scales(&xyz[0], &xyz[1], &xyz[2]);
+            for (i, c) in chunk.iter().enumerate() {
+                assert_eq!(
+                    k[i].to_bits(),
+                    reference(c[0], c[1], c[2]).to_bits(),
+                    "{c:?}"
+                );
+            }
+        }
     }
 }
