@@ -51,7 +51,8 @@ impl Replay {
         self.next.store(0, Ordering::Relaxed);
     }
 
-    /// The next recorded query, or `None` while recording.
+    /// Hands the next recorded query to `f`; `false` (and nothing recorded used) while
+    /// recording.
     fn replay(&self, f: impl FnOnce(&Recorded)) -> bool {
         if !self.replaying.load(Ordering::Relaxed) {
             return false;
