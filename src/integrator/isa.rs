@@ -36,6 +36,15 @@ impl Isa {
     pub fn detected() -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
+            // The bit-manipulation features the vector copies are compiled with too: a CPU
+            // (or a virtual machine) that hides them gets the baseline copy, and says so.
+            let bits = std::is_x86_feature_detected!("bmi1")
+                && std::is_x86_feature_detected!("bmi2")
+                && std::is_x86_feature_detected!("lzcnt")
+                && std::is_x86_feature_detected!("popcnt");
+            if !bits {
+                return Isa::Baseline;
+            }
             if std::is_x86_feature_detected!("avx512f")
                 && std::is_x86_feature_detected!("avx512vl")
                 && std::is_x86_feature_detected!("avx512bw")
@@ -80,7 +89,7 @@ impl Isa {
         Ok(asked.map_or(best, |a| a.min(best)))
     }
 
-    /// A description for reports, e.g. "avx512 (16 lanes per instruction)".
+    /// A description for reports, e.g. "avx512 (16 f32 lanes per instruction)".
     pub fn describe(self) -> String {
         let lanes = match self {
             Isa::Baseline => 4,

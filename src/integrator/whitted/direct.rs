@@ -244,13 +244,8 @@ impl TileIntegrator<'_> {
     }
 }
 
-/// [`Attenuation::factor`] per lane, bit for bit.
+/// [`Attenuation::factor`] per lane.
 #[inline(always)]
 fn lecture_factor(a: &Attenuation, d: F32s) -> F32s {
-    let f = 1.0 / (a.constant + d * (a.linear + d * a.quadratic));
-    if a.clamp {
-        f.map(|x| x.min(1.0))
-    } else {
-        f
-    }
+    d.map(|x| a.factor(x))
 }

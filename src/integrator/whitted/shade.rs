@@ -167,6 +167,8 @@ impl TileIntegrator<'_> {
         let materials = &self.scene.materials;
         let lit = fx.diffuse || fx.specular;
         let single = lit && self.precision == Precision::F32;
+        // Reflection and refraction rays only where some effect can spawn them.
+        let spawns = depth < self.max_depth && (fx.reflection || fx.refraction);
         contributions.clear();
         let mut origin = lanes.p;
         if single {
@@ -185,7 +187,7 @@ impl TileIntegrator<'_> {
             } else if lit {
                 self.direct_double(&lanes.surface(i), m, path, depth, o);
             }
-            if depth < self.max_depth {
+            if spawns {
                 self.spawn_secondary(&lanes.surface(i), m, path, o);
             }
         }

@@ -59,7 +59,7 @@ impl Wave {
     }
 }
 
-/// `PendingShadow::light` of area-light samples.
+/// `ShadowQueue::light` and `Contribution::light` of area-light samples.
 pub(super) const AREA: u32 = u32::MAX;
 
 /// Shadow rays queued by a wave, each with the radiance that reaches its pixel if the ray is
@@ -186,10 +186,10 @@ impl Default for SurfaceLanes {
 }
 
 /// One light's contribution at every lane of a [`SurfaceLanes`]: radiance where `lit`, and
-/// the shadow ray's direction to the light when it casts shadows.
+/// the light's point, the target of the shadow ray when it casts shadows.
 #[derive(Clone, Copy)]
 pub(super) struct Contribution {
-    /// The saturated radiance per lane.
+    /// The radiance per lane, before saturation (see `saturated`).
     pub(super) radiance: Vec3s,
     /// Lanes it reaches (subject to the shadow ray).
     pub(super) lit: Mask,
