@@ -99,14 +99,20 @@ impl Intersector for Replay {
         }
     }
 
-    fn occluded_packets(&self, rays: &[RayPacket], n: usize, out: &mut [LaneMask], c: Coherence) {
-        let packets = n.div_ceil(whitted::LANES);
+    fn occluded_packets(
+        &self,
+        rays: &[RayPacket],
+        active: &[LaneMask],
+        out: &mut [LaneMask],
+        c: Coherence,
+    ) {
+        let packets = active.len();
         let replayed = self.replay(|r| match r {
             Recorded::Masks(m) if m.len() == packets => out[..packets].copy_from_slice(m),
             _ => panic!("replay out of step"),
         });
         if !replayed {
-            self.inner.occluded_packets(rays, n, out, c);
+            self.inner.occluded_packets(rays, active, out, c);
             let masks = Recorded::Masks(out[..packets].to_vec());
             self.recorded.lock().unwrap().push(masks);
         }

@@ -57,6 +57,12 @@ impl F32s {
         Self(lanes(|i| f(self.0[i], o.0[i])))
     }
 
+    /// `f` of every triple of lanes.
+    #[inline(always)]
+    pub(crate) fn zip3(a: Self, b: Self, c: Self, f: impl Fn(f32, f32, f32) -> f32) -> Self {
+        Self(lanes(|i| f(a.0[i], b.0[i], c.0[i])))
+    }
+
     /// A condition per lane.
     #[inline(always)]
     pub(crate) fn test(self, f: impl Fn(f32) -> bool) -> Mask {

@@ -251,3 +251,14 @@ pub fn packets_for(n: usize) -> usize {
 pub fn lanes_in(k: usize, n: usize) -> usize {
     n.saturating_sub(k * LANES).min(LANES)
 }
+
+/// The lanes in use of each packet holding `n` rays one after another: every lane of the
+/// full packets, the first `n mod LANES` of the last.
+pub fn lane_masks(n: usize) -> Vec<LaneMask> {
+    (0..packets_for(n))
+        .map(|k| match lanes_in(k, n) {
+            LANES => LaneMask::MAX,
+            l => (1 << l) - 1,
+        })
+        .collect()
+}

@@ -5,7 +5,7 @@ mod common;
 
 use glam::Vec3;
 use rayon::prelude::*;
-use whitted::accel::{self, Backend, HitPacket, LaneMask, RayPacket, LANES};
+use whitted::accel::{self, lane_masks, Backend, HitPacket, LaneMask, RayPacket, LANES};
 use whitted::embree::{
     BuildQuality, Coherence, CommittedScene, Device, Error, ErrorCode, PacketWidth, SceneBuilder,
     SceneFlags,
@@ -565,7 +565,7 @@ fn check_packets_against_batches(s: &CommittedScene, rays: &[Ray], what: &str) {
             let mut occ = vec![false; n];
             s.occluded_batch_width(rays, &mut occ, PacketWidth::Sixteen, coherence);
             let mut masks: Vec<LaneMask> = vec![LaneMask::MAX; packets.len()];
-            s.occluded_packets(&packets, n, &mut masks, coherence);
+            s.occluded_packets(&packets, &lane_masks(n), &mut masks, coherence);
             for (i, &o) in occ.iter().enumerate() {
                 assert_eq!(
                     masks[i / LANES] >> (i % LANES) & 1 == 1,
@@ -580,6 +580,26 @@ fn check_packets_against_batches(s: &CommittedScene, rays: &[Ray], what: &str) {
                     0,
                     "{at}: packet {k} has bits set past its {used} lanes ({m:#06x})"
                 );
+            }
+
+            // Sparse packets: only the lanes each mask marks are traced, and answered.
+            let active: Vec<LaneMask> = (0..packets.len())
+                .map(|k| (0x9E37u32.wrapping_mul(k as u32 + 1) >> 3) as LaneMask & lane_masks(n)[k])
+                .collect();
+            let mut sparse: Vec<LaneMask> = vec![LaneMask::MAX; packets.len()];
+            s.occluded_packets(&packets, &active, &mut sparse, coherence);
+            for (k, (&a, &m)) in active.iter().zip(&sparse).enumerate() {
+                assert_eq!(m & !a, 0, "{at}: packet {k} answers lanes it was not given");
+                for i in 0..LANES {
+                    if a & (1 << i) != 0 {
+                        assert_eq!(
+                            m >> i & 1 == 1,
+                            occ[k * LANES + i],
+                            "{at}: sparse occlusion of ray {}",
+                            k * LANES + i
+                        );
+                    }
+                }
             }
         }
     }
@@ -641,7 +661,12 @@ fn the_backend_overrides_the_packet_queries() {
     let mut occ = vec![false; rays.len()];
     a.occluded_batch(&rays, &mut occ, Coherence::Incoherent);
     let mut masks = vec![0; packets.len()];
-    a.occluded_packets(&packets, rays.len(), &mut masks, Coherence::Incoherent);
+    a.occluded_packets(
+        &packets,
+        &lane_masks(rays.len()),
+        &mut masks,
+        Coherence::Incoherent,
+    );
     for (i, &o) in occ.iter().enumerate() {
         assert_eq!(masks[i / LANES] >> (i % LANES) & 1 == 1, o, "ray {i}");
     }
@@ -666,22 +691,27 @@ fn intersect_packets_panics_with_too_few_hit_packets() {
 }
 
 #[test]
-#[should_panic(expected = "occluded_packets: 17 rays need 2 packets, got 1 rays and 2 masks")]
+#[should_panic(expected = "occluded_packets: 2 packets of rays, got 1 ray packets and 2 masks")]
 fn occluded_packets_panics_with_too_few_ray_packets() {
     let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
     s.occluded_packets(
         &[RayPacket::default()],
-        17,
+        &lane_masks(17),
         &mut [0; 2],
         Coherence::Incoherent,
     );
 }
 
 #[test]
-#[should_panic(expected = "occluded_packets: 16 rays need 1 packets, got 1 rays and 0 masks")]
+#[should_panic(expected = "occluded_packets: 1 packets of rays, got 1 ray packets and 0 masks")]
 fn occluded_packets_panics_with_too_few_masks() {
     let s = sphere_scene(SceneFlags::default(), BuildQuality::Low);
-    s.occluded_packets(&[RayPacket::default()], 16, &mut [], Coherence::Incoherent);
+    s.occluded_packets(
+        &[RayPacket::default()],
+        &lane_masks(16),
+        &mut [],
+        Coherence::Incoherent,
+    );
 }
 
 #[test]

@@ -95,10 +95,11 @@ impl Intersector for EmbreeBackend {
     fn occluded_packets(
         &self,
         rays: &[RayPacket],
-        n: usize,
+        active: &[LaneMask],
         occluded: &mut [LaneMask],
         coherence: Coherence,
     ) {
-        self.scene.occluded_packets(rays, n, occluded, coherence);
+        self.scene
+            .occluded_packets(rays, active, occluded, coherence);
     }
 }

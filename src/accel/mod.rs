@@ -13,7 +13,7 @@ pub mod obvhs;
 pub mod watertight;
 
 pub use crate::mesh::Geometry;
-pub use crate::ray::{Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES};
+pub use crate::ray::{lane_masks, Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES};
 pub use backend::{Backend, BackendKind, EmbreeOptions, EmbreeQuality, ObvhsPreset};
 use glam::Vec3;
 use std::time::Duration;
@@ -140,36 +140,35 @@ pub trait Intersector: Send + Sync {
         }
     }
 
-    /// Occlusion of `n` rays held in packets, as [`Intersector::intersect_packets`] holds
-    /// them: bit `i % LANES` of `occluded[i / LANES]` is set when ray `i` is blocked. Bits of
-    /// lanes at or past `n` are zero. The default goes through [`Intersector::occluded`].
+    /// Occlusion of the rays held in packets: lane `i` of `rays[k]` holds a ray when bit `i`
+    /// of `active[k]` is set, and bit `i` of `occluded[k]` is then set when something blocks
+    /// it. Other bits are zero, and other lanes are not traced (their contents do not
+    /// matter). Packets need not be full, so that each can hold the shadow rays of 16
+    /// neighbouring surface points towards one light, some of which need none. For `n` rays
+    /// one after another, `active` is [`crate::ray::lane_masks`]`(n)`. The default goes
+    /// through [`Intersector::occluded`] per lane.
     ///
     /// # Panics
-    /// If `rays` or `occluded` holds fewer than `n.div_ceil(LANES)` entries.
+    /// If `rays` or `occluded` holds fewer packets than `active`.
     fn occluded_packets(
         &self,
         rays: &[RayPacket],
-        n: usize,
+        active: &[LaneMask],
         occluded: &mut [LaneMask],
         coherence: Coherence,
     ) {
         let _ = coherence;
-        let packets = crate::ray::packets_for(n);
+        let packets = active.len();
         assert!(
             rays.len() >= packets && occluded.len() >= packets,
-            "occluded_packets: {n} rays need {packets} packets, got {} rays and {} masks",
+            "occluded_packets: {packets} packets of rays, got {} ray packets and {} masks",
             rays.len(),
             occluded.len()
         );
-        for (k, (r, o)) in rays
-            .iter()
-            .zip(occluded.iter_mut())
-            .take(packets)
-            .enumerate()
-        {
+        for ((r, o), &a) in rays.iter().zip(occluded.iter_mut()).zip(active) {
             let mut mask: LaneMask = 0;
-            for i in 0..crate::ray::lanes_in(k, n) {
-                if self.occluded(&r.get(i)) {
+            for i in 0..crate::ray::LANES {
+                if a & (1 << i) != 0 && self.occluded(&r.get(i)) {
                     mask |= 1 << i;
                 }
             }

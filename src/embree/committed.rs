@@ -205,16 +205,6 @@ fn set_valid<const N: usize>(valid: &mut Valid<N>, lanes: usize) {
     }
 }
 
-/// The bits of the first `lanes` lanes of a packet.
-#[inline(always)]
-fn lane_bits(lanes: usize) -> LaneMask {
-    if lanes >= LANES {
-        LaneMask::MAX
-    } else {
-        (1 << lanes) - 1
-    }
-}
-
 // A lane that Embree reports no hit for is a miss in a `HitPacket` without translation.
 const _: () = assert!(HitPacket::MISS == sys::RTC_INVALID_GEOMETRY_ID);
 
@@ -465,25 +455,27 @@ impl CommittedScene {
         }
     }
 
-    /// Occlusion of `n` rays held in packets, as [`intersect_packets`](Self::intersect_packets)
-    /// holds them: bit `i % LANES` of `occluded[i / LANES]` is set when something blocks ray
-    /// `i`. Bits of lanes at or past `n` are zero. Each packet is one `rtcOccluded16` call;
-    /// the answers are those of [`occluded_batch_width`](Self::occluded_batch_width) with
-    /// [`PacketWidth::Sixteen`], on any CPU (see [`intersect_packets`](Self::intersect_packets)).
+    /// Occlusion of the rays in the lanes `active` marks, packet by packet, as
+    /// [`Intersector::occluded_packets`](crate::accel::Intersector::occluded_packets) takes
+    /// them: bit `i` of `occluded[k]` is set when something blocks lane `i` of `rays[k]`;
+    /// bits outside `active[k]` are zero. Each packet is one `rtcOccluded16` call whose valid
+    /// mask is `active[k]`; the answers are those of
+    /// [`occluded_batch_width`](Self::occluded_batch_width) with [`PacketWidth::Sixteen`], on
+    /// any CPU (see [`intersect_packets`](Self::intersect_packets)).
     ///
     /// # Panics
-    /// If `rays` or `occluded` holds fewer than `n.div_ceil(LANES)` entries.
+    /// If `rays` or `occluded` holds fewer packets than `active`.
     pub fn occluded_packets(
         &self,
         rays: &[RayPacket],
-        n: usize,
+        active: &[LaneMask],
         occluded: &mut [LaneMask],
         coherence: Coherence,
     ) {
-        let packets = packets_for(n);
+        let packets = active.len();
         assert!(
             rays.len() >= packets && occluded.len() >= packets,
-            "occluded_packets: {n} rays need {packets} packets, got {} rays and {} masks",
+            "occluded_packets: {packets} packets of rays, got {} ray packets and {} masks",
             rays.len(),
             occluded.len()
         );
@@ -494,14 +486,14 @@ impl CommittedScene {
             ..Default::default()
         };
         let mut valid = Valid::<LANES>([0; LANES]);
-        for (k, (p, out)) in rays
-            .iter()
-            .zip(occluded.iter_mut())
-            .take(packets)
-            .enumerate()
-        {
-            let lanes = lanes_in(k, n);
-            set_valid(&mut valid, lanes);
+        for ((p, out), &lanes) in rays.iter().zip(occluded.iter_mut()).zip(active) {
+            if lanes == 0 {
+                *out = 0;
+                continue;
+            }
+            for (i, v) in valid.0.iter_mut().enumerate() {
+                *v = if lanes & (1 << i) != 0 { -1 } else { 0 };
+            }
             ray.org_x = p.org_x;
             ray.org_y = p.org_y;
             ray.org_z = p.org_z;
@@ -513,13 +505,13 @@ impl CommittedScene {
             // SAFETY: as for `intersect_packets`, for the ray part of the packet; `args` is
             // initialised as the header's `rtcInitOccludedArguments` does.
             unsafe { sys::rtcOccluded16(valid.0.as_ptr(), self.scene.0, &mut ray, &mut args) };
-            // Embree sets tfar to -inf for occluded rays. A lane past `n` keeps the caller's
+            // Embree sets tfar to -inf for occluded rays. An inactive lane keeps the caller's
             // tmax, which may be anything (-inf too): its bit is cleared.
             let mut mask: LaneMask = 0;
             for (i, &t) in ray.tfar.iter().enumerate() {
                 mask |= LaneMask::from(t == f32::NEG_INFINITY) << i;
             }
-            *out = mask & lane_bits(lanes);
+            *out = mask & lanes;
         }
     }
 

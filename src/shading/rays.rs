@@ -37,11 +37,7 @@ pub fn offset_ray_origin(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
 #[inline(always)]
 pub(crate) fn offset_ray_origin_lanes(p: Vec3s, n: Vec3s, scale: F32s) -> Vec3s {
     let floor = p.abs_max_element().zip(scale, offset_floor);
-    let axis = |p: F32s, n: F32s| {
-        F32s(std::array::from_fn(|i| {
-            offset_axis(p.0[i], n.0[i], floor.0[i])
-        }))
-    };
+    let axis = |p: F32s, n: F32s| F32s::zip3(p, n, floor, offset_axis);
     Vec3s {
         x: axis(p.x, n.x),
         y: axis(p.y, n.y),
@@ -70,35 +66,34 @@ const INT_SCALE: f32 = 256.0;
 
 /// One coordinate `p` moved along normal coordinate `n`: by whichever moves farther, the
 /// per-coordinate offset or the `floor` along `n`.
+///
+/// Every candidate is computed and the result picked by selects, with no branch, so that the
+/// lane version ([`offset_ray_origin_lanes`]) compiles to vector instructions.
 #[inline(always)]
 fn offset_axis(p: f32, n: f32, floor: f32) -> f32 {
-    let per_coordinate = if p.abs() < ORIGIN {
-        p + FLOAT_SCALE * n
+    // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when p and
+    // n agree in sign, towards it otherwise.
+    let of = (INT_SCALE * n) as i32;
+    let bits = p.to_bits() as i32;
+    let moved = if p < 0.0 {
+        bits.wrapping_sub(of)
     } else {
-        let of = (INT_SCALE * n) as i32;
-        // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when
-        // p and n agree in sign, towards it otherwise.
-        let bits = p.to_bits() as i32;
-        let moved = if p < 0.0 {
-            bits.wrapping_sub(of)
-        } else {
-            bits.wrapping_add(of)
-        };
-        let q = f32::from_bits(moved as u32);
-        if q.is_finite() {
-            q
-        } else {
-            p
-        }
+        bits.wrapping_add(of)
     };
+    let q = f32::from_bits(moved as u32);
+    let in_ulps = if q.is_finite() { q } else { p };
+    let near_zero = p + FLOAT_SCALE * n;
+    let per_coordinate = if p.abs() < ORIGIN { near_zero } else { in_ulps };
     let floored = p + n * floor;
-    if !floored.is_finite() {
-        return per_coordinate;
-    }
-    if n > 0.0 {
+    let farther = if n > 0.0 {
         per_coordinate.max(floored)
     } else {
         per_coordinate.min(floored)
+    };
+    if floored.is_finite() {
+        farther
+    } else {
+        per_coordinate
     }
 }
 
@@ -166,6 +161,103 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The branching form `offset_axis` was written in first, kept as the reference for the
+    /// select form.
+    fn offset_axis_branching(p: f32, n: f32, floor: f32) -> f32 {
+        let per_coordinate = if p.abs() < ORIGIN {
+            p + FLOAT_SCALE * n
+        } else {
+            let of = (INT_SCALE * n) as i32;
+            let bits = p.to_bits() as i32;
+            let moved = if p < 0.0 {
+                bits.wrapping_sub(of)
+            } else {
+                bits.wrapping_add(of)
+            };
+            let q = f32::from_bits(moved as u32);
+            if q.is_finite() {
+                q
+            } else {
+                p
+            }
+        };
+        let floored = p + n * floor;
+        if !floored.is_finite() {
+            return per_coordinate;
+        }
+        if n > 0.0 {
+            per_coordinate.max(floored)
+        } else {
+            per_coordinate.min(floored)
+        }
+    }
+
+    #[test]
+    fn offset_in_selects_and_in_lanes_is_the_branching_offset_bit_for_bit() {
+        let values = [
+            0.0f32,
+            -0.0,
+            1e-30,
+            -1e-30,
+            0.01,
+            -0.03125,
+            0.03125,
+            0.7,
+            -0.3,
+            1.0,
+            559.0,
+            -1e4,
+            1e5,
+            3.4e38,
+            -3.4e38,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+        ];
+        let normals = [0.0f32, -0.0, 1.0, -1.0, 0.6, -0.8, 1e-7, f32::NAN, 1e9];
+        let floors = [0.0f32, 1e-5, 3e-4, 0.3, f32::INFINITY];
+        let mut cases = Vec::new();
+        for &p in &values {
+            for &n in &normals {
+                for &f in &floors {
+                    cases.push((p, n, f));
+                    assert_eq!(
+                        offset_axis(p, n, f).to_bits(),
+                        offset_axis_branching(p, n, f).to_bits(),
+                        "p {p} n {n} floor {f}"
+                    );
+                }
+            }
+        }
+        // The lane version against the scalar one, 16 points at a time.
+        let mut scalar = Vec::new();
+        let mut laned = Vec::new();
+        for chunk in cases.chunks(16) {
+            let lane = |f: fn(&(f32, f32, f32)) -> f32| {
+                F32s(std::array::from_fn(|i| chunk.get(i).map_or(1.0, f)))
+            };
+            let p = lane(|c| c.0);
+            let n = lane(|c| c.1);
+            let scale = lane(|c| c.2);
+            let ps = Vec3s {
+                x: p,
+                y: n,
+                z: scale,
+            };
+            let ns = Vec3s { x: n, y: p, z: n };
+            let out = offset_ray_origin_lanes(ps, ns, scale);
+            for (i, _) in chunk.iter().enumerate() {
+                let q = offset_ray_origin(ps.get(i), ns.get(i), scale.0[i]);
+                scalar.push([q.x.to_bits(), q.y.to_bits(), q.z.to_bits()]);
+                let o = out.get(i);
+                laned.push([o.x.to_bits(), o.y.to_bits(), o.z.to_bits()]);
+            }
+        }
+        assert_eq!(scalar, laned);
     }
 
     #[test]

@@ -1,14 +1,19 @@
 //! The first wave of a tile: camera rays in 4×4 pixel blocks, so that each 16-wide packet is
 //! coherent; blocks that no triangle covers are counted as culled instead of traced; each
-//! pixel gets `spp` jittered, stratified samples, or its centre without antialiasing. The
-//! film positions are drawn per sample, then turned into rays 16 at a time, straight into the
-//! packets the intersector takes.
+//! pixel gets `spp` jittered, stratified samples, or its centre without antialiasing.
+//!
+//! Two passes: the tile's traced pixels are listed in block order, then their samples are
+//! made 16 at a time in lanes (the sample hash, the jitter within its stratum, the film
+//! position and the ray), straight into the packets the intersector takes.
 
-use super::sampling::{hash, unit_floats};
-use super::wave::Scratch;
+use super::sampling::hash;
+use super::wave::{CameraPixel, Scratch};
 use super::{Tile, TileIntegrator};
 use crate::integrator::RayCounts;
-use crate::ray::{packets_for, RayPacket, LANES};
+use crate::ray::{RayPacket, LANES};
+
+/// `1 / 2^24`: a 24-bit field of a hash as a float in `[0, 1)`.
+const UNIT: f32 = 1.0 / (1u64 << 24) as f32;
 
 impl TileIntegrator<'_> {
     /// Replaces the wave of `s` by the camera rays of `tile`, and counts them (traced and
@@ -16,10 +21,78 @@ impl TileIntegrator<'_> {
     #[inline(always)]
     pub(super) fn push_camera_wave(&self, tile: Tile, s: &mut Scratch, counts: &mut RayCounts) {
         s.wave.clear();
-        s.film_x.clear();
-        s.film_y.clear();
-        // Blocks that cannot see geometry trace nothing (their pixels stay black).
+        self.list_camera_pixels(tile, s, counts);
+        let per_pixel = if self.effects.antialiasing {
+            self.effects.spp
+        } else {
+            1
+        };
+        let n = s.camera_pixels.len() * per_pixel as usize;
+        counts.camera = n as u64;
+        // The sample each lane makes: its pixel in the list and its index within the pixel,
+        // counted up across the lanes (no division per lane).
+        let (mut q, mut k) = (0usize, 0u32);
+        let mut start = 0;
+        while start < n {
+            let len = LANES.min(n - start);
+            let mut pixel = [0u32; LANES];
+            let mut cell = [[0.5f32; 2]; LANES];
+            let mut corner = [[0.0f32; 2]; LANES];
+            let mut id = [0u64; LANES];
+            for i in 0..len {
+                let c = &s.camera_pixels[q];
+                pixel[i] = c.pixel;
+                corner[i] = [c.x, c.y];
+                id[i] = c.id + k as u64;
+                if self.effects.antialiasing {
+                    cell[i] = self.strata_cells[k as usize];
+                }
+                k += 1;
+                if k == per_pixel {
+                    k = 0;
+                    q += 1;
+                }
+            }
+            // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
+            // The same hash is the path's key for its area-light samples.
+            let key: [u64; LANES] = std::array::from_fn(|i| hash(self.seed ^ id[i]));
+            let mut x = [0.0f32; LANES];
+            let mut y = [0.0f32; LANES];
+            if self.effects.antialiasing {
+                let (inv_x, inv_y) = (1.0 / self.strata.0 as f32, 1.0 / self.strata.1 as f32);
+                for i in 0..LANES {
+                    // Two disjoint 24-bit fields of the hash (bits 40..64 and 16..40), as
+                    // `sampling::unit_floats` takes them.
+                    let jx = ((key[i] >> 40) as u32) as f32 * UNIT;
+                    let jy = (((key[i] >> 16) & 0xFF_FFFF) as u32) as f32 * UNIT;
+                    x[i] = corner[i][0] + (cell[i][0] + jx) * inv_x;
+                    y[i] = corner[i][1] + (cell[i][1] + jy) * inv_y;
+                }
+            } else {
+                for i in 0..LANES {
+                    x[i] = corner[i][0] + cell[i][0];
+                    y[i] = corner[i][1] + cell[i][1];
+                }
+            }
+            // The last packet's unused lanes get rays too; they are never traced.
+            let mut packet = RayPacket::default();
+            self.frame.packet_unnormalized(&x, &y, &mut packet);
+            s.wave.rays.push(packet);
+            s.wave.pixel.extend_from_slice(&pixel[..len]);
+            s.wave.weight.extend_from_slice(&[1.0; LANES][..len]);
+            s.wave.key.extend_from_slice(&key[..len]);
+            start += len;
+        }
+    }
+
+    /// Lists the pixels of `tile` whose camera rays are traced, in 4×4 blocks, and counts
+    /// the samples of the others as culled: blocks that cannot see geometry trace nothing
+    /// (their pixels stay black).
+    #[inline(always)]
+    fn list_camera_pixels(&self, tile: Tile, s: &mut Scratch, counts: &mut RayCounts) {
+        s.camera_pixels.clear();
         let spp = self.effects.spp as u64;
+        let width = self.scene.camera.width as u64;
         for by in (0..tile.h).step_by(4) {
             for bx in (0..tile.w).step_by(4) {
                 let (bw, bh) = (4.min(tile.w - bx), 4.min(tile.h - by));
@@ -29,65 +102,20 @@ impl TileIntegrator<'_> {
                     .as_ref()
                     .is_some_and(|c| !c.covered(x, y, x + bw, y + bh))
                 {
-                    let pixels = (bw * bh) as u64;
-                    counts.camera_culled += pixels * spp;
+                    counts.camera_culled += (bw * bh) as u64 * spp;
                     continue;
                 }
-                for y in by..(by + 4).min(tile.h) {
-                    for x in bx..(bx + 4).min(tile.w) {
-                        self.push_camera_samples(tile.x0 + x, tile.y0 + y, y * tile.w + x, s);
+                for y in by..by + bh {
+                    for x in bx..bx + bw {
+                        let (px, py) = (tile.x0 + x, tile.y0 + y);
+                        s.camera_pixels.push(CameraPixel {
+                            x: px as f32,
+                            y: py as f32,
+                            id: (py as u64 * width + px as u64) * spp,
+                            pixel: y * tile.w + x,
+                        });
                     }
                 }
-            }
-        }
-        let n = s.wave.len();
-        counts.camera = n as u64;
-        // The last packet's unused lanes get the film origin: rays that are never traced.
-        s.film_x.resize(packets_for(n) * LANES, 0.0);
-        s.film_y.resize(packets_for(n) * LANES, 0.0);
-        s.wave.rays.resize(packets_for(n), RayPacket::default());
-        let film = s
-            .film_x
-            .chunks_exact(LANES)
-            .zip(s.film_y.chunks_exact(LANES));
-        for (packet, (x, y)) in s.wave.rays.iter_mut().zip(film) {
-            let (x, y) = (x.try_into().unwrap(), y.try_into().unwrap());
-            self.frame.packet_unnormalized(x, y, packet);
-        }
-    }
-
-    /// Queues the film positions and paths of the camera samples of pixel `(px, py)` (tile
-    /// pixel index `pixel`): `spp` jittered, stratified samples, or the pixel centre without
-    /// antialiasing. Directions are not normalised (the backends do not need it); shading
-    /// normalises at hits only.
-    #[inline(always)]
-    fn push_camera_samples(&self, px: u32, py: u32, pixel: u32, s: &mut Scratch) {
-        let n = self.effects.spp;
-        // One hash per sample of (seed, pixel, sample): the same jitter on every thread. The
-        // same hash is the path's key for its area-light samples.
-        let base = (py as u64 * self.scene.camera.width as u64 + px as u64) * n as u64;
-        let mut push = |x: f32, y: f32, key: u64| {
-            s.film_x.push(x);
-            s.film_y.push(y);
-            s.wave.pixel.push(pixel);
-            s.wave.weight.push(1.0);
-            s.wave.key.push(key);
-        };
-        if !self.effects.antialiasing {
-            push(px as f32 + 0.5, py as f32 + 0.5, hash(self.seed ^ base));
-            return;
-        }
-        let (sx, sy) = self.strata;
-        let (inv_x, inv_y) = (1.0 / sx as f32, 1.0 / sy as f32);
-        let mut k = 0u64;
-        for cy in 0..sy {
-            for cx in 0..sx {
-                let key = hash(self.seed ^ (base + k));
-                let (jx, jy) = unit_floats(key);
-                let x = px as f32 + (cx as f32 + jx) * inv_x;
-                let y = py as f32 + (cy as f32 + jy) * inv_y;
-                push(x, y, key);
-                k += 1;
             }
         }
     }

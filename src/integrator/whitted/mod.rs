@@ -32,13 +32,13 @@ use super::isa::Isa;
 use super::lights::AreaLight;
 use super::{Effects, RayCounts};
 use crate::accel::Intersector;
-use crate::ray::{lanes_in, packets_for, Coherence, HitPacket};
+use crate::ray::{packets_for, Coherence, HitPacket};
 use crate::scene::{AreaLightMode, CameraFrame, Precision, Scene, ShadingModel};
 use crate::shading::Terms;
 use direct::ActiveLight;
 use glam::Vec3;
 use multiversion::multiversion;
-use sampling::strata;
+use sampling::{strata, strata_cells};
 use std::time::{Duration, Instant};
 use wave::AREA;
 
@@ -110,6 +110,8 @@ pub struct TileIntegrator<'a> {
     seed: u64,
     /// Strata per axis: `√n × √n` for a square sample count `n`, otherwise `n × 1`.
     strata: (u32, u32),
+    /// Per camera sample index `k`: its stratum's cell `(k mod sx, k div sx)` as floats.
+    strata_cells: Vec<[f32; 2]>,
     /// Shading precision.
     precision: Precision,
     /// The point lights the plan keeps (`Effects::light_active`), in scene order.
@@ -187,6 +189,7 @@ impl<'a> TileIntegrator<'a> {
             min_weight: scene.render.min_weight,
             seed: scene.render.seed,
             strata: strata(effects.spp),
+            strata_cells: strata_cells(effects.spp),
             precision: scene.render.precision,
             point_lights,
             area_lights,
@@ -268,31 +271,52 @@ impl<'a> TileIntegrator<'a> {
     }
 
     /// Traces the wave's shadow rays in one call and adds the radiance of those that reach
-    /// their light.
+    /// their light, in the order they were committed.
     #[inline(always)]
     fn resolve_shadows(&self, s: &mut Scratch, out: &mut TileOutput) {
         let q = &mut s.shadows;
-        let m = q.len();
-        if m == 0 {
+        if q.len() == 0 {
             return;
         }
         q.size_masks();
+        let packets = q.rays.len();
         let t0 = Instant::now();
-        self.accel
-            .occluded_packets(&q.rays, m, &mut q.occluded, Coherence::Incoherent);
+        self.accel.occluded_packets(
+            &q.rays,
+            &q.active,
+            &mut q.occluded[..packets],
+            Coherence::Incoherent,
+        );
         out.trace_time += t0.elapsed();
-        for k in 0..packets_for(m) {
-            let blocked = q.occluded[k];
-            for i in 0..lanes_in(k, m) {
-                let j = k * crate::ray::LANES + i;
-                let light = q.light[j];
-                if light == AREA {
-                    out.counts.area_shadow += 1;
-                } else {
-                    out.counts.shadow[light as usize] += 1;
+        let mut add = |k: usize, i: usize| {
+            if q.active[k] & !q.occluded[k] & (1 << i) != 0 {
+                out.radiance[q.pixel[k][i] as usize] += q.radiance[k].get(i);
+            }
+        };
+        for g in &q.groups {
+            let packets = g.start as usize..(g.start + g.len) as usize;
+            if g.lane_major {
+                for i in 0..crate::ray::LANES {
+                    for k in packets.clone() {
+                        add(k, i);
+                    }
                 }
-                if blocked & (1 << i) == 0 {
-                    out.radiance[q.pixel[j] as usize] += q.radiance[j];
+            } else {
+                for k in packets {
+                    for i in 0..crate::ray::LANES {
+                        add(k, i);
+                    }
+                }
+            }
+        }
+        for (k, &active) in q.active.iter().enumerate() {
+            let mut lanes = active;
+            while lanes != 0 {
+                let i = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                match q.light[k][i] {
+                    AREA => out.counts.area_shadow += 1,
+                    light => out.counts.shadow[light as usize] += 1,
                 }
             }
         }

@@ -17,6 +17,15 @@ pub(super) fn strata(n: u32) -> (u32, u32) {
     }
 }
 
+/// The cell of each of `n` samples in the strata of [`strata`]: sample `k` lies in column
+/// `k mod sx` and row `k div sx`, as floats.
+pub(super) fn strata_cells(n: u32) -> Vec<[f32; 2]> {
+    let (sx, _) = strata(n);
+    (0..n.max(1))
+        .map(|k| [(k % sx) as f32, (k / sx) as f32])
+        .collect()
+}
+
 /// Two floats in `[0, 1)` from disjoint 24-bit fields of one hash (bits 40..64 and 16..40).
 #[inline]
 pub(super) fn unit_floats(h: u64) -> (f32, f32) {

@@ -27,14 +27,47 @@ pub(super) fn saturate(c: Vec3, counts: &mut RayCounts) -> Vec3 {
         return c;
     }
     counts.nonfinite += 1;
-    Vec3::select(
-        c.is_nan_mask(),
-        Vec3::ZERO,
-        c.clamp(
-            Vec3::splat(-MAX_CONTRIBUTION),
-            Vec3::splat(MAX_CONTRIBUTION),
-        ),
+    Vec3::new(
+        saturate_channel(c.x),
+        saturate_channel(c.y),
+        saturate_channel(c.z),
     )
+}
+
+/// [`saturate`] in the lanes `lanes` of `c` whose radiance needs it (`needs`, from
+/// [`needs_saturation_lanes`]), each counted in `counts.nonfinite`.
+#[inline(always)]
+fn saturate_lanes(c: Vec3s, needs: Mask, lanes: Mask, counts: &mut RayCounts) -> Vec3s {
+    let needs = needs & lanes;
+    if !needs.any() {
+        return c;
+    }
+    counts.nonfinite += needs.bits().count_ones() as u64;
+    let fixed = Vec3s {
+        x: c.x.map(saturate_channel),
+        y: c.y.map(saturate_channel),
+        z: c.z.map(saturate_channel),
+    };
+    Vec3s::select(needs, fixed, c)
+}
+
+/// One channel of a saturated contribution: 0 for NaN, otherwise clamped to
+/// `±MAX_CONTRIBUTION`.
+#[inline(always)]
+fn saturate_channel(x: f32) -> f32 {
+    if x.is_nan() {
+        return 0.0;
+    }
+    let x = if x > -MAX_CONTRIBUTION {
+        x
+    } else {
+        -MAX_CONTRIBUTION
+    };
+    if x < MAX_CONTRIBUTION {
+        x
+    } else {
+        MAX_CONTRIBUTION
+    }
 }
 
 /// Whether [`saturate`] changes `c`.
@@ -170,26 +203,57 @@ impl TileIntegrator<'_> {
         // Reflection and refraction rays only where some effect can spawn them.
         let spawns = depth < self.max_depth && (fx.reflection || fx.refraction);
         contributions.clear();
-        let mut origin = lanes.p;
         if single {
             let m = MaterialLanes::gather(lanes.n, |i| &materials[lanes.material[i] as usize]);
             self.direct_lanes(depth, lanes, &m, contributions);
-            if contributions.iter().any(|c| c.shadows) {
-                origin = offset_ray_origin_lanes(lanes.p, lanes.ng, lanes.scale);
-            }
+            self.queue_shadow_lanes(lanes, contributions, o);
+        }
+        // What is left is per lane: the light that needs no ray (added in the order the
+        // lanes come), the double-precision lights and the next wave.
+        let immediate = single && contributions.iter().any(|c| !c.shadows);
+        let per_lane = fx.ambient || fx.emission || immediate || (lit && !single) || spawns;
+        if !per_lane {
+            return;
         }
         for i in 0..lanes.n {
             let m = &materials[lanes.material[i] as usize];
             let path = lanes.path(i);
             self.add_emitted(m, path, o);
-            if single {
-                commit_lane(i, path.pixel, origin.get(i), contributions, o);
-            } else if lit {
+            if immediate {
+                add_unshadowed(i, path.pixel, contributions, o);
+            } else if lit && !single {
                 self.direct_double(&lanes.surface(i), m, path, depth, o);
             }
             if spawns {
                 self.spawn_secondary(&lanes.surface(i), m, path, o);
             }
+        }
+    }
+
+    /// Queues the shadow rays of the contributions that cast shadows, one packet per light
+    /// over the lanes it reaches, from the lanes' offset hit points towards the light.
+    #[inline(always)]
+    fn queue_shadow_lanes(
+        &self,
+        lanes: &SurfaceLanes,
+        contributions: &[super::wave::Contribution],
+        o: &mut Sink<'_>,
+    ) {
+        if !contributions.iter().any(|c| c.shadows && c.lit.any()) {
+            return;
+        }
+        let origin = offset_ray_origin_lanes(lanes.p, lanes.ng, lanes.scale);
+        o.shadows.begin_lanes();
+        for c in contributions.iter().filter(|c| c.shadows && c.lit.any()) {
+            let radiance = saturate_lanes(c.radiance, c.saturated, c.lit, o.counts);
+            o.shadows.push_lanes(
+                origin,
+                c.target - origin,
+                &lanes.pixel,
+                c.light,
+                radiance,
+                c.lit.bits(),
+            );
         }
     }
 
@@ -285,17 +349,15 @@ impl TileIntegrator<'_> {
     }
 }
 
-/// Commits lane `i`'s light contributions in light order: each one that reaches it is added
-/// to its pixel at once or queued behind a shadow ray from `origin`.
+/// Adds lane `i`'s light contributions that no shadow ray decides, in light order.
 #[inline(always)]
-fn commit_lane(
+fn add_unshadowed(
     i: usize,
     pixel: u32,
-    origin: Vec3,
     contributions: &[super::wave::Contribution],
     o: &mut Sink<'_>,
 ) {
-    for c in contributions {
+    for c in contributions.iter().filter(|c| !c.shadows) {
         if !c.lit.0[i] {
             continue;
         }
@@ -303,11 +365,6 @@ fn commit_lane(
         if c.saturated.0[i] {
             radiance = saturate(radiance, o.counts);
         }
-        if c.shadows {
-            let dir = c.target.get(i) - origin;
-            o.shadows.push(origin, dir, pixel, c.light, radiance);
-        } else {
-            o.radiance[pixel as usize] += radiance;
-        }
+        o.radiance[pixel as usize] += radiance;
     }
 }

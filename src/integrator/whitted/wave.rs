@@ -4,7 +4,7 @@
 //! tile, so per-ray work allocates nothing.
 
 use crate::lanes::{F32s, Mask, Vec3s};
-use crate::ray::{packets_for, HitPacket, LaneMask, Ray, RayPacket, LANES};
+use crate::ray::{HitPacket, LaneMask, Ray, RayPacket, LANES};
 use glam::Vec3;
 
 /// What a ray of a wave carries for the pixel it will contribute to.
@@ -63,61 +63,152 @@ impl Wave {
 pub(super) const AREA: u32 = u32::MAX;
 
 /// Shadow rays queued by a wave, each with the radiance that reaches its pixel if the ray is
-/// not occluded (arrays per field).
+/// not occluded, in packets (arrays per field) with the lanes in use marked.
+///
+/// Packets come in groups, each resolved in the order its contributions were committed: a
+/// group of lane packets holds one packet per light for 16 neighbouring surface points (lane
+/// `i` of every packet is point `i`), so that a point's lights are added in light order,
+/// point after point; a sequence holds rays queued one at a time, in that order.
 #[derive(Default)]
 pub(super) struct ShadowQueue {
     pub(super) rays: Vec<RayPacket>,
-    pub(super) pixel: Vec<u32>,
-    /// Index of the point light, or [`AREA`] for an area-light sample.
-    pub(super) light: Vec<u32>,
-    pub(super) radiance: Vec<Vec3>,
-    /// One bit per ray: occluded.
+    /// Per packet: the lanes that hold a ray.
+    pub(super) active: Vec<LaneMask>,
+    /// Per packet and lane: the pixel it lights.
+    pub(super) pixel: Vec<[u32; LANES]>,
+    /// Per packet and lane: the index of the point light, or [`AREA`].
+    pub(super) light: Vec<[u32; LANES]>,
+    /// Per packet and lane: the radiance it carries.
+    pub(super) radiance: Vec<Vec3s>,
+    /// Per packet: one bit per lane, occluded.
     pub(super) occluded: Vec<LaneMask>,
+    /// The groups, in commit order.
+    pub(super) groups: Vec<ShadowGroup>,
+    /// Rays queued.
+    rays_queued: usize,
+}
+
+/// Consecutive packets of a [`ShadowQueue`] resolved together.
+#[derive(Clone, Copy)]
+pub(super) struct ShadowGroup {
+    /// Its first packet.
+    pub(super) start: u32,
+    /// Its packets.
+    pub(super) len: u32,
+    /// Lane packets (lane-major order) or a sequence (packet-major order).
+    pub(super) lane_major: bool,
 }
 
 impl ShadowQueue {
     /// Rays queued.
     #[inline(always)]
     pub(super) fn len(&self) -> usize {
-        self.pixel.len()
+        self.rays_queued
     }
 
     /// Empties the queue, keeping its memory.
     #[inline(always)]
     pub(super) fn clear(&mut self) {
         self.rays.clear();
+        self.active.clear();
         self.pixel.clear();
         self.light.clear();
         self.radiance.clear();
+        self.groups.clear();
+        self.rays_queued = 0;
+    }
+
+    /// Starts a group of lane packets: those [`push_lanes`](Self::push_lanes) adds until the
+    /// next group starts.
+    #[inline(always)]
+    pub(super) fn begin_lanes(&mut self) {
+        self.groups.push(ShadowGroup {
+            start: self.rays.len() as u32,
+            len: 0,
+            lane_major: true,
+        });
+    }
+
+    /// Queues, in the lanes `active` marks, the shadow rays from `origin` along `dir` (to
+    /// their targets at `t = 1`, as [`Ray::shadow_to`]) towards `light`, carrying `radiance`
+    /// for `pixel`, as one packet of the current lane group.
+    #[inline(always)]
+    pub(super) fn push_lanes(
+        &mut self,
+        origin: Vec3s,
+        dir: Vec3s,
+        pixel: &[u32; LANES],
+        light: u32,
+        radiance: Vec3s,
+        active: LaneMask,
+    ) {
+        self.rays.push(RayPacket {
+            org_x: origin.x.0,
+            org_y: origin.y.0,
+            org_z: origin.z.0,
+            tmin: [0.0; LANES],
+            dir_x: dir.x.0,
+            dir_y: dir.y.0,
+            dir_z: dir.z.0,
+            tmax: [Ray::SHADOW_END; LANES],
+        });
+        self.active.push(active);
+        self.pixel.push(*pixel);
+        self.light.push([light; LANES]);
+        self.radiance.push(radiance);
+        self.rays_queued += active.count_ones() as usize;
+        if let Some(g) = self.groups.last_mut() {
+            g.len += 1;
+        }
     }
 
     /// Queues the shadow ray from `origin` along `dir` (to its target at `t = 1`, as
-    /// [`Ray::shadow_to`]) carrying `radiance` for `pixel`.
+    /// [`Ray::shadow_to`]) carrying `radiance` for `pixel`, after the rays queued before it.
     #[inline(always)]
     pub(super) fn push(&mut self, origin: Vec3, dir: Vec3, pixel: u32, light: u32, radiance: Vec3) {
-        let i = self.len();
-        if i % LANES == 0 {
+        let in_sequence = self.groups.last().is_some_and(|g| !g.lane_major);
+        let last = self.active.last().copied().unwrap_or(LaneMask::MAX);
+        if !in_sequence || last == LaneMask::MAX {
+            if !in_sequence {
+                self.groups.push(ShadowGroup {
+                    start: self.rays.len() as u32,
+                    len: 0,
+                    lane_major: false,
+                });
+            }
             self.rays.push(RayPacket {
                 tmax: [Ray::SHADOW_END; LANES],
                 ..RayPacket::default()
             });
+            self.active.push(0);
+            self.pixel.push([0; LANES]);
+            self.light.push([0; LANES]);
+            self.radiance.push(Vec3s::splat(Vec3::ZERO));
+            if let Some(g) = self.groups.last_mut() {
+                g.len += 1;
+            }
         }
-        let (p, l) = (&mut self.rays[i / LANES], i % LANES);
+        let k = self.rays.len() - 1;
+        // Sequences fill their lanes in order.
+        let l = self.active[k].count_ones() as usize;
+        let p = &mut self.rays[k];
         p.org_x[l] = origin.x;
         p.org_y[l] = origin.y;
         p.org_z[l] = origin.z;
         p.dir_x[l] = dir.x;
         p.dir_y[l] = dir.y;
         p.dir_z[l] = dir.z;
-        self.pixel.push(pixel);
-        self.light.push(light);
-        self.radiance.push(radiance);
+        self.active[k] |= 1 << l;
+        self.pixel[k][l] = pixel;
+        self.light[k][l] = light;
+        self.radiance[k].set(l, radiance);
+        self.rays_queued += 1;
     }
 
-    /// Sizes the occlusion masks for the queued rays.
+    /// Sizes the occlusion masks for the queued packets.
     #[inline(always)]
     pub(super) fn size_masks(&mut self) {
-        let n = packets_for(self.len());
+        let n = self.rays.len();
         if self.occluded.len() < n {
             self.occluded.resize(n, 0);
         }
@@ -203,6 +294,19 @@ pub(super) struct Contribution {
     pub(super) light: u32,
 }
 
+/// A pixel whose camera rays a tile traces.
+#[derive(Clone, Copy)]
+pub(super) struct CameraPixel {
+    /// Its top-left corner on the film, in pixels.
+    pub(super) x: f32,
+    pub(super) y: f32,
+    /// The identity of its first sample, `(row · width + column) · spp`: sample `k` hashes
+    /// `id + k`.
+    pub(super) id: u64,
+    /// Its index within the tile.
+    pub(super) pixel: u32,
+}
+
 /// Reusable per-thread buffers for tracing tiles.
 #[derive(Default)]
 pub struct Scratch {
@@ -210,9 +314,8 @@ pub struct Scratch {
     pub(super) next: Wave,
     pub(super) hits: Vec<HitPacket>,
     pub(super) shadows: ShadowQueue,
-    /// Film coordinates of the camera rays being generated.
-    pub(super) film_x: Vec<f32>,
-    pub(super) film_y: Vec<f32>,
+    /// The pixels whose camera rays the tile traces.
+    pub(super) camera_pixels: Vec<CameraPixel>,
     /// The lights' contributions at the lanes being shaded.
     pub(super) contributions: Vec<Contribution>,
     /// Wave indices of the rays that hit something.
