@@ -4,6 +4,9 @@
 //! `2^exposure`; `.exr` is linear 32-bit float RGB plus, when present, the layers
 //! `Z`, `normal.{X,Y,Z}` and `albedo.{R,G,B}`. Files are written to a temporary file beside the
 //! target and renamed over it, so a failed or interrupted write never leaves a broken image.
+//! A symbolic link is written through to its final target (as `cp` and image editors do: the
+//! link stays a link), and only a regular file is ever replaced: a device, FIFO, socket or
+//! folder at the path is refused, since a rename would put an image in its place.
 
 use glam::Vec3;
 use std::fs;
@@ -68,36 +71,104 @@ impl Format {
     }
 }
 
-/// Checks, before any rendering, that `path` has a known format and that its folder exists and
-/// accepts a new file (by creating and removing a probe file there).
+/// Checks, before any rendering, that `path` has a known format, that what it names (through
+/// symbolic links) is a regular file or nothing yet, and that the folder it lands in exists
+/// and accepts a new file (by creating and removing a probe file there).
 pub fn check_output_path(path: &Path) -> Result<Format, OutputError> {
     let format = Format::from_path(path)?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let target = resolve_target(path)?;
+    let dir = folder_of(&target);
     let not_writable = |reason: String| OutputError::NotWritable {
         path: path.to_path_buf(),
         reason,
     };
+    let through = |what: &str| {
+        if target == path {
+            what.to_string()
+        } else {
+            format!("{what} (the link leads to '{}')", target.display())
+        }
+    };
     if !dir.is_dir() {
-        return Err(not_writable(format!(
+        return Err(not_writable(through(&format!(
             "the folder '{}' does not exist",
             dir.display()
-        )));
+        ))));
     }
-    if path.is_dir() {
-        return Err(not_writable("it is a folder".into()));
-    }
-    let probe = temp_path(path, "probe");
-    fs::File::create(&probe).map_err(|e| {
-        not_writable(format!(
+    let probe = temp_path(&target, "probe");
+    new_file(&probe).map_err(|e| {
+        not_writable(through(&format!(
             "the folder '{}' is not writable ({e})",
             dir.display()
-        ))
+        )))
     })?;
     let _ = fs::remove_file(&probe);
     Ok(format)
+}
+
+/// Symbolic links followed at most, as Linux does (`ELOOP` past 40).
+const MAX_LINKS: usize = 40;
+
+/// The file an output path finally names: symbolic links followed to their target (a
+/// relative target is relative to the link's folder), which must be a regular file or not
+/// exist yet (a dangling link is written through, as `cp` does, when the target's folder
+/// exists). Anything else is refused with what it is: renaming over a device, FIFO, socket
+/// or folder would replace it by an image.
+fn resolve_target(path: &Path) -> Result<PathBuf, OutputError> {
+    let refuse = |reason: String| OutputError::NotWritable {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mut p = path.to_path_buf();
+    for _ in 0..=MAX_LINKS {
+        let meta = match fs::symlink_metadata(&p) {
+            Ok(m) => m,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(p),
+            Err(e) => return Err(refuse(format!("cannot inspect '{}': {e}", p.display()))),
+        };
+        if meta.file_type().is_symlink() {
+            let link = fs::read_link(&p)
+                .map_err(|e| refuse(format!("cannot read the link '{}': {e}", p.display())))?;
+            p = if link.is_absolute() {
+                link
+            } else {
+                folder_of(&p).join(link)
+            };
+            continue;
+        }
+        if meta.is_file() {
+            return Ok(p);
+        }
+        let what = crate::scene::kind_of(&meta.file_type());
+        return Err(refuse(if p == path {
+            format!("it is {what}; only a regular file is replaced by an image")
+        } else {
+            format!(
+                "it is a link to '{}', which is {what}; only a regular file is replaced by an image",
+                p.display()
+            )
+        }));
+    }
+    Err(refuse(format!(
+        "more than {MAX_LINKS} symbolic links in a row (a loop?)"
+    )))
+}
+
+/// The folder a file is in (`.` for a bare name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Creates `path`, failing if anything is there already: a temporary name that someone else
+/// took (a file, or a link planted to redirect the write) is never written through.
+fn new_file(path: &Path) -> std::io::Result<fs::File> {
+    fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
 }
 
 /// A temporary file beside `path`, unique per process and call. Its name does not grow with
@@ -175,16 +246,20 @@ impl Film {
     }
 
     /// Writes the film to `path` in the format of its extension (see the module docs), via a
-    /// temporary file and a rename.
+    /// temporary file and a rename; through symbolic links, and never over anything but a
+    /// regular file.
     pub fn write(&self, path: &Path, exposure: f32) -> Result<(), OutputError> {
         let format = Format::from_path(path)?;
-        let tmp = temp_path(path, "partial");
+        // The temporary goes beside the final target, so that the rename stays in one folder
+        // (atomic) and replaces the target, not the link.
+        let target = resolve_target(path)?;
+        let tmp = temp_path(&target, "partial");
         let fail = |reason: String| OutputError::Write {
             path: path.to_path_buf(),
             reason,
         };
         let result = (|| -> Result<(), String> {
-            let file = fs::File::create(&tmp).map_err(|e| e.to_string())?;
+            let file = new_file(&tmp).map_err(|e| e.to_string())?;
             let mut w = BufWriter::new(file);
             match format {
                 Format::Png => self.encode_png(&mut w, exposure)?,
@@ -192,7 +267,7 @@ impl Film {
             }
             let file = w.into_inner().map_err(|e| e.to_string())?;
             file.sync_all().map_err(|e| e.to_string())?;
-            fs::rename(&tmp, path).map_err(|e| e.to_string())
+            fs::rename(&tmp, &target).map_err(|e| e.to_string())
         })();
         if let Err(e) = result {
             let _ = fs::remove_file(&tmp);

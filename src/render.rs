@@ -54,6 +54,24 @@ pub enum RenderError {
 /// this many times the machine's hardware threads is refused ([`RenderError::TooManyThreads`]).
 pub const MAX_THREADS_PER_CORE: usize = 16;
 
+/// Refuses a thread count above [`MAX_THREADS_PER_CORE`] times the machine's hardware threads
+/// ([`RenderError::TooManyThreads`]). Every pool the renderer and its tools start (render,
+/// benchmark, tradeoff study) is checked here, before any thread starts, so that they all
+/// accept the same counts and refuse the rest with the same message.
+pub fn check_threads(threads: usize) -> Result<(), RenderError> {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let limit = cores.saturating_mul(MAX_THREADS_PER_CORE);
+    if threads > limit {
+        return Err(RenderError::TooManyThreads {
+            threads,
+            cores,
+            limit,
+            per_core: MAX_THREADS_PER_CORE,
+        });
+    }
+    Ok(())
+}
+
 /// How to run a render (the scene's own `[render]` settings say what to render).
 pub struct RenderOptions<'a> {
     /// Worker threads; `None` uses rayon's global pool (one per core).
@@ -160,16 +178,7 @@ pub fn render(
 ) -> Result<RenderOutput, RenderError> {
     match opts.threads {
         Some(n) => {
-            let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-            let limit = cores * MAX_THREADS_PER_CORE;
-            if n > limit {
-                return Err(RenderError::TooManyThreads {
-                    threads: n,
-                    cores,
-                    limit,
-                    per_core: MAX_THREADS_PER_CORE,
-                });
-            }
+            check_threads(n)?;
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()

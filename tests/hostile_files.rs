@@ -159,6 +159,6 @@ fn a_byte_order_mark_does_not_hide_the_first_line_of_an_mtl_or_a_scene_file() {
     assert_eq!(m.name, "red", "{:?}", loaded.warnings);
     assert_eq!(m.diffuse_color, glam::Vec3::X);
     // The same scene text in memory, mark and all.
-    let text = format!("\u{feff}{HEAD}");
+    let text = format!("\u{feff}{HEAD}\n[[meshes]]\nfile = \"m.obj\"\n");
     assert!(scene::load_str(&text, &dir, "mem.toml").is_ok());
 }

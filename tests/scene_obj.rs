@@ -287,12 +287,15 @@ fn an_object_of_only_degenerate_triangles_is_skipped() {
 }
 
 #[test]
-fn a_file_without_faces_warns() {
-    let l = load(QUAD, &[], "");
-    assert!(l.scene.meshes.is_empty());
+fn a_file_without_faces_is_refused_naming_it() {
+    let dir = fixture("no-faces", &[("m.obj", QUAD)]);
+    let e = load_obj_in(&dir, "m.obj", "").unwrap_err().to_string();
     assert_has(
-        &l.warnings.join("\n"),
-        &["t.toml:", "`m.obj` has no triangles"],
+        &e,
+        &[
+            "t.toml: the scene has nothing to render",
+            "meshes[0] `m.obj` (t.toml:11:8) gave no triangle: it has no face",
+        ],
     );
 }
 

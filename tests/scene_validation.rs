@@ -126,7 +126,14 @@ fn malformed_toml() {
 #[test]
 fn negative_image_size_is_a_type_error() {
     let e = err("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nwidth = -3\n");
-    assert_has(&e, &["t.toml:4:9", "camera.width", "expected u32"]);
+    assert_has(
+        &e,
+        &[
+            "t.toml:4:9",
+            "camera.width",
+            "expected a whole number of pixels from 1 to 4294967295",
+        ],
+    );
 }
 
 #[test]
@@ -437,7 +444,8 @@ fn every_render_key_is_read() {
         "spp = 9\nmax_depth = 2\nshading = \"blinn\"\nbackend = \"obvhs-cwbvh\"\n\
          embree_quality = \"high\"\nembree_robust = true\nobvhs_preset = \"very-slow\"\n\
          seed = 7\nexposure = -1\nmin_weight = 0.01\n\
-         [render.effects]\nshadows = false\nrefraction = false\n",
+         [render.effects]\nshadows = false\nrefraction = false\n\
+         [[meshes]]\nfile = \"tri.obj\"\n",
     ))
     .unwrap();
     let r = &loaded.scene.render;

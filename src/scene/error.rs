@@ -1,6 +1,7 @@
 //! Scene errors: every message names the file, the line where it is known, the key or
 //! element at fault, and what would have been accepted.
 
+use super::excerpt::{escape_controls, excerpt, name_text, path_text};
 use crate::mesh::MeshError;
 use std::fmt;
 use std::path::PathBuf;
@@ -45,7 +46,7 @@ impl Location {
 impl fmt::Display for Location {
     /// `file:line:column`, the form editors and terminals turn into links.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.file)?;
+        f.write_str(&escape_controls(&self.file))?;
         if let Some(line) = self.line {
             write!(f, ":{line}")?;
             if let Some(column) = self.column {
@@ -61,7 +62,10 @@ impl fmt::Display for Location {
 #[non_exhaustive]
 pub enum SceneError {
     /// The scene file itself cannot be read.
-    #[error("cannot read scene file '{}': {source}; expected a readable TOML file", path.display())]
+    #[error(
+        "cannot read scene file '{}': {source}; expected a readable TOML file",
+        path_text(path)
+    )]
     Read {
         /// The path given.
         path: PathBuf,
@@ -71,7 +75,7 @@ pub enum SceneError {
     },
 
     /// The TOML is malformed, a value has the wrong type, a key is unknown or missing.
-    #[error("{at}: {}{message}", key.as_deref().map(|k| format!("in `{k}`: ")).unwrap_or_default())]
+    #[error("{at}: {}{}", key.as_deref().map(|k| format!("in `{}`: ", name_text(k))).unwrap_or_default(), escape_controls(message))]
     Syntax {
         /// Where.
         at: Location,
@@ -97,7 +101,11 @@ pub enum SceneError {
     },
 
     /// A value has the right type but makes no sense (negative, NaN, out of range, ...).
-    #[error("{at}: `{key}` = {value} is not accepted; expected {expected}")]
+    #[error(
+        "{at}: `{}` = {} is not accepted; expected {expected}",
+        name_text(key),
+        name_text(value)
+    )]
     Invalid {
         /// Where.
         at: Location,
@@ -111,7 +119,7 @@ pub enum SceneError {
     },
 
     /// A file that the scene refers to cannot be read.
-    #[error("{at}: `{key}` = \"{}\": cannot read '{}': {source}; expected a path to a readable file, relative to the folder of the scene file", path.display(), resolved.display())]
+    #[error("{at}: `{}` = \"{}\": cannot read '{}': {source}; expected a path to a readable file, relative to the folder of the scene file", name_text(key), path_text(path), path_text(resolved))]
     MissingFile {
         /// Where the reference is.
         at: Location,
@@ -127,7 +135,7 @@ pub enum SceneError {
     },
 
     /// An OBJ file is malformed or refers to something that does not exist.
-    #[error("{at}: {problem}; expected {expected}")]
+    #[error("{at}: {}; expected {expected}", escape_controls(problem))]
     Obj {
         /// The OBJ file and line.
         at: Location,
@@ -139,7 +147,9 @@ pub enum SceneError {
 
     /// A material name that no material has.
     #[error(
-        "{at}: `{key}` = \"{name}\" names no known material; {}",
+        "{at}: `{}` = \"{}\" names no known material; {}",
+        name_text(key),
+        excerpt(name),
         known_materials(known)
     )]
     UnknownMaterial {
@@ -151,6 +161,17 @@ pub enum SceneError {
         name: String,
         /// The names that would be accepted.
         known: Vec<String>,
+    },
+
+    /// The scene file gives no triangle to render: no `[[meshes]]` entry, or every entry's
+    /// triangles were dropped. Refused while loading, so that every command (`info` as well
+    /// as `render`) says the same before any acceleration structure is built.
+    #[error("{at}: the scene has nothing to render: {reason}; expected at least one [[meshes]] entry whose OBJ file has a face of three or more corners and non-zero area")]
+    NothingToRender {
+        /// The scene file.
+        at: Location,
+        /// What each entry gave and why none of it is left.
+        reason: String,
     },
 
     /// A mesh fails the checks every backend relies on.
@@ -168,7 +189,10 @@ fn known_materials(known: &[String]) -> String {
     if known.is_empty() {
         "no materials are defined: add a `[materials.NAME]` table".to_string()
     } else {
-        let quoted: Vec<String> = known.iter().map(|k| format!("\"{k}\"")).collect();
+        let quoted: Vec<String> = known
+            .iter()
+            .map(|k| format!("\"{}\"", excerpt(k)))
+            .collect();
         format!("expected one of: {}", quoted.join(", "))
     }
 }
@@ -184,6 +208,7 @@ impl SceneError {
             | Self::Obj { at, .. }
             | Self::UnknownMaterial { at, .. }
             | Self::Mesh { at, .. }
+            | Self::NothingToRender { at, .. }
             | Self::Limit { at, .. } => Some(at),
         }
     }

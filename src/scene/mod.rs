@@ -11,6 +11,7 @@ mod bom;
 mod builtin;
 mod camera;
 mod error;
+mod excerpt;
 mod file;
 mod line_limit;
 mod mtl;
@@ -21,6 +22,8 @@ mod validate;
 pub use builtin::default_scene;
 pub use camera::{Camera, CameraFrame};
 pub use error::{Location, SceneError};
+pub use excerpt::{escape_controls, excerpt, MAX_EXCERPT_CHARS};
+pub(crate) use file::kind_of;
 pub use file::{LoadStats, LoadedScene};
 pub use transform::Transform;
 pub use validate::{Limits, MAX_DEPTH, MAX_PIXELS, MAX_SPP};
@@ -39,15 +42,17 @@ pub fn load_with_limits(path: &Path, limits: &Limits) -> Result<LoadedScene, Sce
     let disk = file::Disk {
         max_bytes: limits.max_file_bytes,
     };
-    let text = disk.read_scene(path).map_err(|source| SceneError::Read {
+    let bytes = disk.read_scene(path).map_err(|source| SceneError::Read {
         path: path.to_path_buf(),
         source,
     })?;
+    let label = path.display().to_string();
+    let text = file::scene_text(&label, bytes)?;
     let base_dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    file::load_with(&disk, &text, base_dir, &path.display().to_string(), limits)
+    file::load_with(&disk, &text, base_dir, &label, limits)
 }
 
 /// Loads a scene from TOML text; OBJ paths are relative to `base_dir`, and `label` names the

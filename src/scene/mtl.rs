@@ -15,6 +15,7 @@
 //! | `Ke` | emission |
 
 use super::error::Location;
+use super::excerpt::excerpt;
 use super::validate::{fmt_vec3, NON_NEGATIVE, RGB_NON_NEGATIVE, UNIT};
 use super::Material;
 use glam::Vec3;
@@ -107,7 +108,8 @@ fn check_line(
         k @ ("Ns" | "Ni" | "d") => {
             if !rest.first().is_some_and(|w| number(w)) {
                 return Err(format!(
-                    "{at}: `{trimmed}` has no number; expected `{k} VALUE`"
+                    "{at}: `{}` has no number; expected `{k} VALUE`",
+                    excerpt(trimmed)
                 ));
             }
             index.record(current, k, n);
@@ -115,7 +117,8 @@ fn check_line(
         "illum" => {
             if rest.first().is_none_or(|w| w.parse::<u8>().is_err()) {
                 return Err(format!(
-                    "{at}: `{trimmed}` is not an illumination model; expected `illum N` with N from 0 to 10"
+                    "{at}: `{}` is not an illumination model; expected `illum N` with N from 0 to 10",
+                    excerpt(trimmed)
                 ));
             }
             index.record(current, "illum", n);
@@ -145,7 +148,7 @@ fn check_colour(
     {
         return Err(format!(
             "{at}: `{k} {}` (spectral or CIE XYZ colour) is not supported; expected `{k} r g b` or `{k} r`",
-            rest[0]
+            excerpt(rest[0])
         ));
     }
     let ok = match rest.len() {
@@ -154,7 +157,8 @@ fn check_colour(
     };
     if !ok {
         return Err(format!(
-            "{at}: `{trimmed}` is not a colour; expected `{k} r g b` (or `{k} r` for grey) with numbers"
+            "{at}: `{}` is not a colour; expected `{k} r g b` (or `{k} r` for grey) with numbers",
+            excerpt(trimmed)
         ));
     }
     Ok(match rest {
@@ -205,9 +209,10 @@ impl Source<'_> {
     /// The warning for a value of `key` that is not accepted.
     fn bad(&self, key: &str, value: String, expected: &str) -> String {
         format!(
-            "{}: material '{}': `{key}` = {value} is not accepted; expected {expected}; using the default material instead",
+            "{}: material '{}': `{key}` = {} is not accepted; expected {expected}; using the default material instead",
             self.at(key),
-            self.name
+            excerpt(self.name),
+            excerpt(&value)
         )
     }
 }
@@ -293,7 +298,8 @@ pub(crate) fn map_material(
     let v = read_values(m, &src)?;
     let mut notes = Vec::new();
     let mut material = Material {
-        name: m.name.clone(),
+        // The name is shown (by `whitted info`, in messages), never matched after this.
+        name: excerpt(&m.name).into_owned(),
         ..Material::default()
     };
     diffuse_and_ambient(&mut material, &v, &src, &mut notes);
@@ -303,7 +309,7 @@ pub(crate) fn map_material(
         notes.push(format!(
             "{}: material '{}': illum {} is not an MTL illumination model (0 to 10); treated as 2",
             src.at("illum"),
-            src.name,
+            excerpt(src.name),
             v.illum
         ));
     }
@@ -317,7 +323,7 @@ fn diffuse_and_ambient(
     src: &Source<'_>,
     notes: &mut Vec<String>,
 ) {
-    let name = src.name;
+    let name = excerpt(src.name);
     // Diffuse: k_d carries the strength, O_d the hue, so k_d·O_d = Kd exactly.
     let kd = v.kd.max_element();
     let ka_max = v.ka.max_element();
@@ -407,7 +413,7 @@ fn transmission(
             Some(ni) => notes.push(format!(
                 "{}: material '{}' is transparent but Ni = {ni} is no index of refraction (expected a number > 0); using {}",
                 src.at("Ni"),
-                src.name,
+                excerpt(src.name),
                 material.ior
             )),
             None => {}

@@ -92,8 +92,10 @@ pub struct Overrides {
 }
 
 /// A whole number ≥ 0 for a count or a seed. Parsed here, not by clap's default, so that
-/// `-1` gets this message rather than advice to write `-- -1`.
-fn whole<T: std::str::FromStr>(s: &str) -> Result<T, String>
+/// `-1` gets this message rather than advice to write `-- -1` (the flag also needs
+/// `allow_negative_numbers = true`, or clap takes `-1` for a flag before this sees it).
+/// Every subcommand's counts use it.
+pub fn whole<T: std::str::FromStr>(s: &str) -> Result<T, String>
 where
     T::Err: std::fmt::Display,
 {
@@ -207,7 +209,7 @@ pub fn load_scene(
         Some(p) => {
             let loaded = whitted::scene::load_with_limits(p, &limits)?;
             for w in &loaded.warnings {
-                eprintln!("warning: {w}");
+                eprintln!("warning: {}", whitted::scene::escape_controls(w));
             }
             let name = p
                 .file_stem()

@@ -1,6 +1,7 @@
 //! `whitted bench`: the whole backend comparison in one process, printed as
 //! markdown and written as CSV, SVG charts and (with `--doc`) a section of a markdown file.
 
+use crate::args::whole;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -33,13 +34,13 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Repetitions of every throughput figure (interleaved; the median is reported).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub reps: usize,
     /// Repetitions of every build.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub build_reps: usize,
     /// Repetitions of every render; 0 skips the end-to-end renders.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub render_reps: usize,
     /// Configurations that render each scene's Whitted frame (all threads), comma-separated
     /// (default: embree low, medium, high, medium-robust, obvhs BVH2 and CWBVH medium).
@@ -51,20 +52,20 @@ pub struct BenchArgs {
     pub render_single_thread: Option<Vec<Subject>>,
     /// Renders are scaled down to at most this many pixels (aspect kept; depth, spp and
     /// effects stay the scene's); 0 renders at the scene's own resolution.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub render_pixels: usize,
     /// Thread counts for ray throughput, comma-separated (default: 1 and all).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub threads: Option<Vec<usize>>,
     /// Camera rays per scene at most (the scene's image is scaled down to fit).
-    #[arg(long, default_value_t = 256 * 512)]
+    #[arg(long, default_value_t = 256 * 512, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub rays: usize,
     /// Triangle counts of the procedural series, comma-separated (1e3 style allowed), or
     /// "none".
     #[arg(long, default_value = DEFAULT_SERIES)]
     pub series: String,
     /// Camera rays per size of the procedural series.
-    #[arg(long, default_value_t = 256 * 256)]
+    #[arg(long, default_value_t = 256 * 256, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub series_rays: usize,
     /// Configurations for the scenes, comma-separated labels such as embree-medium,
     /// embree-high-robust, raw-embree-medium, obvhs-cwbvh-fast (default: the full set).
@@ -173,6 +174,8 @@ fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Vec<usize>)> {
         opts.reps > 0 && opts.build_reps > 0,
         "--reps and --build-reps must be at least 1"
     );
+    // Thread counts are refused here, before anything is measured, as `render` refuses them.
+    opts.check()?;
     Ok((opts, series))
 }
 

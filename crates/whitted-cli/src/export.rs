@@ -29,7 +29,7 @@ pub struct ExportArgs {
     #[arg(short, long)]
     pub out: PathBuf,
     /// Samples per pixel (default: the scene's).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::args::whole::<u32>)]
     pub spp: Option<u32>,
 }
 

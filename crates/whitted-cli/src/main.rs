@@ -18,7 +18,9 @@ fn main() -> ExitCode {
     match args::run(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {}", message(&e));
+            // Messages quote input (paths, keys, OBJ lines): no control character of it may
+            // reach the terminal, whichever layer built the message.
+            eprintln!("error: {}", whitted::scene::escape_controls(&message(&e)));
             ExitCode::FAILURE
         }
     }

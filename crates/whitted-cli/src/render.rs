@@ -33,6 +33,10 @@ fn partial_path(output: &Path) -> PathBuf {
 /// `whitted render`: renders the scene to the output image and prints the summary; on Ctrl-C
 /// writes the finished tiles to a file marked partial and exits with [`INTERRUPTED`].
 pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
+    // Refused before the scene is loaded (the renderer would refuse it only after the build).
+    if let Some(n) = args.threads {
+        whitted::render::check_threads(n)?;
+    }
     let (mut scene, load_time, name) = load_scene(args.scene.as_deref(), &args.overrides)?;
     if let Some(e) = args.exposure {
         scene.render.exposure = e;

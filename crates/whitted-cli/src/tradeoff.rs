@@ -1,7 +1,7 @@
 //! `whitted tradeoff`: sweep the settings that trade accuracy for time, per scene, against a
 //! cached reference, and write CSV, tables, Pareto plots, error images and a markdown report.
 
-use crate::args::{load_scene, Overrides};
+use crate::args::{load_scene, whole, Overrides};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -22,26 +22,26 @@ pub struct TradeoffArgs {
     #[arg(long)]
     pub doc: Option<PathBuf>,
     /// The sweep image's larger side in pixels (the scene's aspect ratio is kept).
-    #[arg(long, default_value_t = SIZE)]
+    #[arg(long, default_value_t = SIZE, allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub size: u32,
     /// Timed renders per setting (the median is reported).
-    #[arg(long, default_value_t = default_runs())]
+    #[arg(long, default_value_t = default_runs(), allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub runs: usize,
     /// Fewer values per knob.
     #[arg(long)]
     pub quick: bool,
     /// Reference samples per pixel (at least; split over two independent halves, each
     /// rounded up to a perfect square: 1024 gives 2 × 529).
-    #[arg(long, default_value_t = default_reference_spp())]
+    #[arg(long, default_value_t = default_reference_spp(), allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub reference_spp: u32,
     /// Reference area-light samples per emitter.
-    #[arg(long, default_value_t = default_reference_area_samples())]
+    #[arg(long, default_value_t = default_reference_area_samples(), allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub reference_area_samples: u32,
     /// Where reference renders are cached.
     #[arg(long, default_value_os_t = default_cache_dir())]
     pub cache_dir: PathBuf,
     /// Render threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub threads: Option<usize>,
 }
 
@@ -77,6 +77,10 @@ fn machine() -> String {
 
 /// Sweeps every scene, writing its files, then the doc when asked for.
 pub fn run(args: TradeoffArgs) -> anyhow::Result<ExitCode> {
+    // Refused before any scene is loaded, as `render` refuses it.
+    if let Some(n) = args.threads {
+        whitted::render::check_threads(n)?;
+    }
     let mut sections = Vec::new();
     let mut summary = Vec::new();
     for path in &args.scenes {

@@ -4,10 +4,12 @@
 //! every mesh named uniquely.
 
 use super::super::error::SceneError;
+use super::super::excerpt::{escape_controls, excerpt, path_text};
 use super::super::obj::{self, ObjData, ObjModel};
 use super::super::transform::Transform;
 use super::super::validate::{self, fmt_vec3};
 use super::super::{Material, MaterialId, Mesh, Scene};
+use super::placement::{Dropped, PartSpans, Placement};
 use super::schema::{FileValue, MeshFile, TransformFile};
 use super::sources::Files;
 use super::spans::Spans;
@@ -29,6 +31,8 @@ pub(super) struct MeshEntry {
     material: Option<MaterialId>,
     transform: Transform,
     transform_span: Range<usize>,
+    /// Where the transform's parts are written.
+    parts: PartSpans,
 }
 
 /// The materials a `[[meshes]]` entry may name.
@@ -90,6 +94,14 @@ fn entry(
         ),
         None => (Transform::IDENTITY, m.file.span()),
     };
+    let parts = m.transform.as_ref().map_or_else(PartSpans::default, |t| {
+        let t = t.get_ref();
+        PartSpans {
+            translate: t.translate.as_ref().map(Spanned::span),
+            rotate: t.rotate.as_ref().map(Spanned::span),
+            scale: t.scale.as_ref().map(Spanned::span),
+        }
+    });
     Ok(MeshEntry {
         key,
         resolved: base_dir.join(&path),
@@ -98,6 +110,7 @@ fn entry(
         material,
         transform,
         transform_span,
+        parts,
     })
 }
 
@@ -170,7 +183,8 @@ fn transform_part<T: FileValue<Value = Vec3>>(
 
 /// Reads and parses every entry's OBJ in parallel, then places them into `scene` in file
 /// order, so that the first error, the mesh names and the shared materials do not depend on
-/// which file finished first.
+/// which file finished first. Returns, for each entry that gave no triangle, what it gave
+/// and where (for the error when no entry gave any).
 pub(super) fn add_meshes(
     files: &dyn Files,
     spans: &Spans<'_>,
@@ -178,19 +192,34 @@ pub(super) fn add_meshes(
     scene: &mut Scene,
     stats: &mut LoadStats,
     warnings: &mut Vec<String>,
-) -> Result<(), SceneError> {
+) -> Result<Vec<String>, SceneError> {
     let parsed: Vec<Result<ObjData, SceneError>> = entries
         .par_iter()
         .map(|e| read_obj(files, spans, e))
         .collect();
     let mut taken_names: HashMap<String, usize> = HashMap::new();
+    let mut empty = Vec::new();
     for (entry, data) in entries.iter().zip(parsed) {
         let data = data?;
         stats.obj_parse_time += data.parse_time;
         warnings.extend(data.warnings.iter().cloned());
-        add_obj(scene, spans, entry, data, &mut taken_names, stats, warnings)?;
+        let (added, dropped) =
+            add_obj(scene, spans, entry, data, &mut taken_names, stats, warnings)?;
+        if added == 0 {
+            empty.push(format!(
+                "{} `{}` ({}) gave no triangle: {}",
+                entry.key,
+                path_text(&entry.file),
+                spans.at(&entry.file_span),
+                if dropped > 0 {
+                    format!("all its {dropped} triangle(s) are degenerate (repeated vertex or zero area) and were dropped")
+                } else {
+                    "it has no face of three or more corners".to_string()
+                }
+            ));
+        }
     }
-    Ok(())
+    Ok(empty)
 }
 
 /// The material used where none is given: the file's `[materials.default]` if it has one,
@@ -239,6 +268,7 @@ fn read_obj(files: &dyn Files, spans: &Spans<'_>, e: &MeshEntry) -> Result<ObjDa
 }
 
 /// Places one OBJ's models into the scene: materials, transform, degenerate triangles, names.
+/// Returns how many meshes it added and how many degenerate triangles it dropped.
 fn add_obj(
     scene: &mut Scene,
     spans: &Spans<'_>,
@@ -247,7 +277,7 @@ fn add_obj(
     taken_names: &mut HashMap<String, usize>,
     stats: &mut LoadStats,
     warnings: &mut Vec<String>,
-) -> Result<(), SceneError> {
+) -> Result<(usize, usize), SceneError> {
     let label = entry.resolved.display().to_string();
     let file_name = entry
         .resolved
@@ -257,7 +287,7 @@ fn add_obj(
     let ids = share_materials(scene, &data.materials);
     let parts = part_counts(&data.models);
 
-    let mut dropped = 0;
+    let (mut dropped, mut by_transform) = (0, 0);
     let mut empty = Vec::new();
     let before = scene.meshes.len();
     for mut model in data.models {
@@ -268,12 +298,16 @@ fn add_obj(
                 None => default_material(scene),
             },
         };
-        dropped += transform_model(spans, entry, &label, &mut model)?;
+        let d = transform_model(spans, entry, &label, &mut model)?;
+        dropped += d.total;
+        by_transform += d.by_transform;
         if model.triangles.is_empty() {
-            empty.push(model.name);
+            empty.push(excerpt(&model.name).into_owned());
             continue;
         }
-        let mut name = format!("{file_name}/{}", model.name);
+        // Names are shown (`whitted info`, messages): a hostile object name must not reach
+        // the terminal as it is.
+        let mut name = format!("{}/{}", escape_controls(&file_name), excerpt(&model.name));
         // An object split by `usemtl` gets the material in its name.
         if parts.get(&model.name).copied().unwrap_or(0) > 1 {
             name = format!("{name}/{}", scene.materials[material as usize].name);
@@ -288,8 +322,11 @@ fn add_obj(
     }
     stats.degenerate_dropped += dropped;
     let added = scene.meshes.len() - before;
-    warnings.extend(obj_warnings(spans, entry, &label, dropped, &empty, added));
-    Ok(())
+    let dropped_by = (dropped, by_transform);
+    warnings.extend(obj_warnings(
+        spans, entry, &label, dropped_by, &empty, added,
+    ));
+    Ok((added, dropped))
 }
 
 /// The scene id of each MTL material, `None` where the MTL entry was broken. A material equal
@@ -319,30 +356,22 @@ fn part_counts(models: &[ObjModel]) -> HashMap<String, usize> {
     parts
 }
 
-/// Applies the entry's transform to a model, forgets normals it made unusable and drops the
-/// triangles it (or the file) made degenerate; returns how many were dropped.
+/// Applies the entry's transform to a model (refused when it overflowed or flattened it),
+/// forgets normals it made unusable and drops the triangles it (or the file) made
+/// degenerate.
 fn transform_model(
     spans: &Spans<'_>,
     entry: &MeshEntry,
     label: &str,
     model: &mut ObjModel,
-) -> Result<usize, SceneError> {
-    entry.transform.apply(
-        &mut model.positions,
-        model.normals.as_deref_mut(),
-        &mut model.triangles,
-    );
-    if let Some(p) = model.positions.iter().find(|p| !p.is_finite()) {
-        return Err(spans.invalid(
-            &entry.transform_span,
-            format!("{}.transform", entry.key),
-            fmt_vec3(*p),
-            format!(
-                "a transform that keeps the vertices of '{label}' finite (a vertex became {})",
-                fmt_vec3(*p)
-            ),
-        ));
-    }
+) -> Result<Dropped, SceneError> {
+    let placement = Placement {
+        key: &entry.key,
+        transform: &entry.transform,
+        span: &entry.transform_span,
+        parts: &entry.parts,
+    };
+    let dropped = placement.apply(spans, label, model)?;
     if model
         .normals
         .as_ref()
@@ -350,7 +379,7 @@ fn transform_model(
     {
         model.normals = None;
     }
-    Ok(obj::drop_degenerate(&model.positions, &mut model.triangles))
+    Ok(dropped)
 }
 
 /// `name`, or `name#n` for the `n`-th mesh of that name.
@@ -369,14 +398,22 @@ fn obj_warnings(
     spans: &Spans<'_>,
     entry: &MeshEntry,
     label: &str,
-    dropped: usize,
+    (dropped, by_transform): (usize, usize),
     empty: &[String],
     added: usize,
 ) -> Vec<String> {
     let mut warnings = Vec::new();
     if dropped > 0 {
         warnings.push(format!(
-            "{label}: dropped {dropped} degenerate triangle(s) (repeated vertex or zero area)"
+            "{label}: dropped {dropped} degenerate triangle(s) (repeated vertex or zero area){}",
+            if by_transform > 0 {
+                format!(
+                    ", {by_transform} of them made degenerate by `{}.transform` (f32 rounding after it brings their corners together)",
+                    entry.key
+                )
+            } else {
+                String::new()
+            }
         ));
     }
     if !empty.is_empty() && added > 0 {
@@ -389,7 +426,7 @@ fn obj_warnings(
         warnings.push(format!(
             "{}: `{}` has no triangles to render",
             spans.at(&entry.file_span),
-            entry.file.display()
+            path_text(&entry.file)
         ));
     }
     warnings

@@ -7,14 +7,17 @@
 //! rules themselves live once, in [`super::validate`].
 
 mod meshes;
+mod placement;
 mod schema;
 mod sources;
 mod spans;
+mod syntax;
 mod tables;
 
-pub(crate) use sources::{Disk, Embedded, InMemory};
+pub(crate) use sources::{kind_of, Disk, Embedded, InMemory};
 
 use super::error::{Location, SceneError};
+use super::excerpt::escape_controls;
 use super::validate::{self, Limits};
 use super::Scene;
 use schema::SceneFile;
@@ -55,6 +58,11 @@ pub struct LoadedScene {
     pub stats: LoadStats,
 }
 
+/// A scene file's bytes as text; TOML must be UTF-8, and an error says where it is not.
+pub(crate) fn scene_text(label: &str, bytes: Vec<u8>) -> Result<String, SceneError> {
+    String::from_utf8(bytes).map_err(|e| syntax::not_utf8(label, e.as_bytes(), &e.utf8_error()))
+}
+
 /// Parses and checks a scene file's text and loads every OBJ it names through `files`.
 pub(crate) fn load_with(
     files: &dyn Files,
@@ -88,8 +96,8 @@ pub(crate) fn load_with(
         obj_files: entries.len(),
         ..LoadStats::default()
     };
-    let mut warnings = Vec::new();
-    meshes::add_meshes(
+    let mut warnings: Vec<String> = Vec::new();
+    let empty = meshes::add_meshes(
         files,
         &spans,
         &entries,
@@ -97,7 +105,24 @@ pub(crate) fn load_with(
         &mut stats,
         &mut warnings,
     )?;
+    if scene.triangle_count() == 0 {
+        let reason = if empty.is_empty() {
+            "it has no [[meshes]] entries".to_string()
+        } else {
+            empty.join("; ")
+        };
+        return Err(SceneError::NothingToRender {
+            at: Location::file(label),
+            reason,
+        });
+    }
     warnings.extend(scene_warnings(&scene, label));
+    // Every warning quotes some input; whatever a message builder missed, no control
+    // character reaches the terminal.
+    let warnings = warnings
+        .into_iter()
+        .map(|w| escape_controls(&w).into_owned())
+        .collect();
     validate_whole(&scene, limits, label)?;
     stats.meshes = scene.meshes.len();
     stats.triangles = scene.triangle_count();
@@ -110,15 +135,10 @@ pub(crate) fn load_with(
     })
 }
 
-/// What the loaded scene as a whole has to say: nothing to see, nothing lighting it, or
+/// What the loaded scene as a whole has to say: nothing lighting it, or
 /// materials that return more light than reaches them.
 fn scene_warnings(scene: &Scene, label: &str) -> Vec<String> {
     let mut warnings = Vec::new();
-    if scene.meshes.is_empty() {
-        warnings.push(format!(
-            "{label}: the scene has no meshes; add [[meshes]] entries with OBJ files"
-        ));
-    }
     if scene.lights.is_empty() && !scene.emitters_light() {
         warnings.push(format!(
             "{label}: the scene has no [[lights]] (and no emissive mesh with render.area_lights on); only ambient light and emission will show"

@@ -31,12 +31,31 @@ impl Disk {
         )
     }
 
-    /// Opens `path` for reading at most one byte more than the cap. Refuses, before opening
-    /// it, anything that is not a regular file: opening a FIFO without a writer blocks
-    /// forever, and a device (`/dev/urandom`) reports size 0 and never ends. The read is
-    /// bounded too, for files whose size the metadata does not tell (`/proc`) or that grow.
+    /// Opens `path` for reading at most one byte more than the cap, refusing anything that is
+    /// not a regular file: opening a FIFO without a writer blocks forever, and a device
+    /// (`/dev/urandom`) reports size 0 and never ends. The path's metadata is checked first,
+    /// so that most such files are never opened (opening some devices acts on them); then the
+    /// file is opened without blocking and the *opened* file is checked again, since the path
+    /// can be replaced by a FIFO between the two. The read is bounded too, for files whose
+    /// size the metadata does not tell (`/proc`) or that grow.
     fn open(&self, path: &Path) -> std::io::Result<std::io::Take<std::fs::File>> {
-        let meta = std::fs::metadata(path)?;
+        self.check_meta(&std::fs::metadata(path)?)?;
+        let mut options = std::fs::OpenOptions::new();
+        options.read(true);
+        #[cfg(unix)]
+        {
+            // Without a writer, open(2) of a FIFO returns at once with O_NONBLOCK instead of
+            // waiting; reads of a regular file ignore the flag.
+            use std::os::unix::fs::OpenOptionsExt;
+            options.custom_flags(libc::O_NONBLOCK);
+        }
+        let file = options.open(path)?;
+        self.check_meta(&file.metadata()?)?;
+        Ok(file.take(self.max_bytes.saturating_add(1)))
+    }
+
+    /// Refuses what is not a regular file, or is over the size cap.
+    fn check_meta(&self, meta: &std::fs::Metadata) -> std::io::Result<()> {
         if !meta.is_file() {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::InvalidInput,
@@ -46,7 +65,7 @@ impl Disk {
         if meta.len() > self.max_bytes {
             return Err(self.too_large(meta.len()));
         }
-        Ok(std::fs::File::open(path)?.take(self.max_bytes.saturating_add(1)))
+        Ok(())
     }
 
     /// Fails when a bounded read reached one byte past the cap.
@@ -57,31 +76,39 @@ impl Disk {
         Ok(())
     }
 
-    /// A scene file's text (which, unlike OBJ comments, must be UTF-8, as TOML requires).
-    pub(crate) fn read_scene(&self, path: &Path) -> std::io::Result<String> {
-        let mut text = String::new();
-        self.open(path)?.read_to_string(&mut text)?;
-        self.check_read(text.len())?;
-        Ok(text)
+    /// A scene file's bytes (which, unlike OBJ comments, must be UTF-8, as TOML requires: the
+    /// caller checks that, to say where they are not).
+    pub(crate) fn read_scene(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        let mut bytes = Vec::new();
+        self.open(path)?.read_to_end(&mut bytes)?;
+        self.check_read(bytes.len())?;
+        Ok(bytes)
     }
 }
 
-/// What a file that is not a regular file is, for the message that refuses it.
-fn kind_of(t: &std::fs::FileType) -> &'static str {
-    use std::os::unix::fs::FileTypeExt;
+/// What a file that is not a regular file is, for the message that refuses it (also used
+/// for image outputs, which replace only regular files).
+pub(crate) fn kind_of(t: &std::fs::FileType) -> &'static str {
     if t.is_dir() {
-        "a folder"
-    } else if t.is_fifo() {
-        "a named pipe (FIFO)"
-    } else if t.is_char_device() {
-        "a character device"
-    } else if t.is_block_device() {
-        "a block device"
-    } else if t.is_socket() {
-        "a socket"
-    } else {
-        "a special file"
+        return "a folder";
     }
+    if t.is_symlink() {
+        return "a symbolic link";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a named pipe (FIFO)";
+        } else if t.is_char_device() {
+            return "a character device";
+        } else if t.is_block_device() {
+            return "a block device";
+        } else if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "a special file"
 }
 
 impl Files for Disk {

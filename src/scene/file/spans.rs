@@ -89,7 +89,8 @@ fn key_path_at(text: &str, offset: usize) -> Option<String> {
 
 /// A TOML or serde error of the file `label`, with its line, column and key where known.
 pub(super) fn syntax_error(text: &str, label: &str, e: toml::de::Error) -> SceneError {
-    let (at, key) = match e.span() {
+    let span = e.span();
+    let (at, key) = match span.clone() {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
             (
@@ -103,11 +104,9 @@ pub(super) fn syntax_error(text: &str, label: &str, e: toml::de::Error) -> Scene
         }
         None => (Location::file(label), None),
     };
-    SceneError::Syntax {
-        at,
-        key,
-        message: e.message().trim_end().to_string(),
-    }
+    let message =
+        super::syntax::message(text, span.as_ref(), key.as_deref(), e.message().trim_end());
+    SceneError::Syntax { at, key, message }
 }
 
 /// Records, for every checked `Scene` field, the file's key and the span to blame.

@@ -3,6 +3,7 @@
 //! documents. Every value a rule checks is recorded in [`Spans`] as it is read; the rules
 //! themselves run later, once, in `validate`.
 
+use super::super::excerpt::excerpt;
 use super::super::{
     Attenuation, Camera, EffectSwitches, Material, MaterialId, PointLight, RenderSettings,
 };
@@ -52,7 +53,10 @@ fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> PointLight 
         None => Attenuation::default(),
     };
     PointLight {
-        name: l.name.clone().unwrap_or_else(|| format!("light{i}")),
+        name: l
+            .name
+            .as_deref()
+            .map_or_else(|| format!("light{i}"), |n| excerpt(n).into_owned()),
         position: t.required("position", &l.position),
         intensity: t.required("intensity", &l.intensity),
         attenuation,
@@ -83,7 +87,9 @@ pub(super) fn materials(
     let mut ids = HashMap::new();
     for (i, (name, m)) in materials.iter().enumerate() {
         let material = material(spans, i, name.get_ref(), m);
-        ids.insert(material.name.clone(), i as MaterialId);
+        // Meshes name materials as the file writes them; the material keeps the name as it
+        // is shown.
+        ids.insert(name.get_ref().clone(), i as MaterialId);
         out.push(material);
     }
     (out, ids)
@@ -100,7 +106,7 @@ fn material(spans: &mut Spans<'_>, i: usize, name: &str, m: &Spanned<MaterialFil
     let m = m.get_ref();
     let d = Material::default();
     Material {
-        name: name.to_string(),
+        name: excerpt(name).into_owned(),
         ka: t.get("ka", &m.ka, d.ka),
         kd: t.get("kd", &m.kd, d.kd),
         ks: t.get("ks", &m.ks, d.ks),

@@ -12,6 +12,7 @@ mod mtllib;
 mod prescan;
 
 use super::error::{Location, SceneError};
+use super::excerpt::excerpt;
 use super::Material;
 use glam::{DVec3, Vec3};
 use mtllib::Libraries;
@@ -61,13 +62,7 @@ pub(crate) fn parse(
     let text = super::bom::without_bom(text);
     let scan = prescan(label, text)?;
     let mut warnings = Vec::new();
-    let text = hide_polylines(label, text, &scan, &mut warnings);
-    if scan.short_faces > 0 {
-        warnings.push(format!(
-            "{label}: {} face(s) with fewer than three vertices ignored",
-            scan.short_faces
-        ));
-    }
+    let text = hide_ignored(label, text, &scan, &mut warnings);
 
     let libraries = Libraries::new(label, &scan.mtllib, mtl);
     let options = tobj::LoadOptions {
@@ -100,23 +95,40 @@ pub(crate) fn parse(
     })
 }
 
-/// The text with its polyline (`l`) lines blanked, since tobj parses `l a b c` as a filled
-/// triangle; line numbers stay as they were.
-fn hide_polylines<'t>(
+/// The text with the lines that are ignored (with a warning) blanked: polylines (`l`), which
+/// tobj parses as filled polygons, and faces with fewer than three vertices, which tobj
+/// refuses without a line. Line numbers stay as they were.
+fn hide_ignored<'t>(
     label: &str,
     text: &'t str,
     scan: &Prescan,
     warnings: &mut Vec<String>,
 ) -> Cow<'t, str> {
-    if scan.polylines.is_empty() {
+    if let Some(&first) = scan.polylines.first() {
+        warnings.push(format!(
+            "{}: {} polyline (`l`) statement(s) ignored; only faces (`f`) are rendered",
+            Location::line(label, first),
+            scan.polylines.len()
+        ));
+    }
+    if let Some(&first) = scan.short_faces.first() {
+        warnings.push(format!(
+            "{}: {} face(s) with fewer than three vertices ignored (the first on this line); a face needs at least three corners",
+            Location::line(label, first),
+            scan.short_faces.len()
+        ));
+    }
+    if scan.polylines.is_empty() && scan.short_faces.is_empty() {
         return Cow::Borrowed(text);
     }
-    warnings.push(format!(
-        "{}: {} polyline (`l`) statement(s) ignored; only faces (`f`) are rendered",
-        Location::line(label, scan.polylines[0]),
-        scan.polylines.len()
-    ));
-    let mut lines = scan.polylines.iter().peekable();
+    let mut hidden: Vec<usize> = scan
+        .polylines
+        .iter()
+        .chain(&scan.short_faces)
+        .copied()
+        .collect();
+    hidden.sort_unstable();
+    let mut lines = hidden.iter().peekable();
     let filtered = text
         .lines()
         .enumerate()
@@ -188,7 +200,7 @@ fn convert_model(
             },
             problem: format!(
                 "vertex `{statement}` of object '{}' is not finite",
-                model.name
+                excerpt(&model.name)
             ),
             expected: "finite coordinates (no NaN or infinity, and within ±3.4e38)".into(),
         });
@@ -220,7 +232,7 @@ fn unit_normals(mesh: &tobj::Mesh, name: &str, dropped: &mut Vec<String>) -> Opt
         return None;
     }
     if mesh.normals.len() != mesh.positions.len() {
-        dropped.push(format!("'{name}' (some faces have none)"));
+        dropped.push(format!("'{}' (some faces have none)", excerpt(name)));
         return None;
     }
     let n: Vec<Vec3> = mesh
@@ -229,7 +241,7 @@ fn unit_normals(mesh: &tobj::Mesh, name: &str, dropped: &mut Vec<String>) -> Opt
         .map(|c| Vec3::new(c[0], c[1], c[2]).normalize_or_zero())
         .collect();
     if n.contains(&Vec3::ZERO) {
-        dropped.push(format!("'{name}' (a zero or non-finite normal)"));
+        dropped.push(format!("'{}' (a zero or non-finite normal)", excerpt(name)));
         None
     } else {
         Some(n)
@@ -241,25 +253,28 @@ fn unit_normals(mesh: &tobj::Mesh, name: &str, dropped: &mut Vec<String>) -> Opt
 /// vanishes or overflows in f32, which is what the backends compute). Returns how many went.
 pub(crate) fn drop_degenerate(positions: &[Vec3], triangles: &mut Vec<[u32; 3]>) -> usize {
     let before = triangles.len();
-    triangles.retain(|&[a, b, c]| {
-        if a == b || b == c || a == c {
-            return false;
-        }
-        let (Some(&pa), Some(&pb), Some(&pc)) = (
-            positions.get(a as usize),
-            positions.get(b as usize),
-            positions.get(c as usize),
-        ) else {
-            return false;
-        };
-        let n32 = (pb - pa).cross(pc - pa);
-        if !n32.is_finite() || n32 == Vec3::ZERO {
-            return false;
-        }
-        let (da, db, dc) = (pa.as_dvec3(), pb.as_dvec3(), pc.as_dvec3());
-        (db - da).cross(dc - da) != DVec3::ZERO
-    });
+    triangles.retain(|&t| kept(positions, t));
     before - triangles.len()
+}
+
+/// Whether [`drop_degenerate`] keeps the triangle `[a, b, c]`.
+pub(crate) fn kept(positions: &[Vec3], [a, b, c]: [u32; 3]) -> bool {
+    if a == b || b == c || a == c {
+        return false;
+    }
+    let (Some(&pa), Some(&pb), Some(&pc)) = (
+        positions.get(a as usize),
+        positions.get(b as usize),
+        positions.get(c as usize),
+    ) else {
+        return false;
+    };
+    let n32 = (pb - pa).cross(pc - pa);
+    if !n32.is_finite() || n32 == Vec3::ZERO {
+        return false;
+    }
+    let (da, db, dc) = (pa.as_dvec3(), pb.as_dvec3(), pc.as_dvec3());
+    (db - da).cross(dc - da) != DVec3::ZERO
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 //! names that match no loaded material are reported.
 
 use super::super::error::{Location, SceneError};
+use super::super::excerpt::excerpt;
 use super::super::line_limit;
 use super::super::mtl::{self, CheckedMtl};
 use super::super::Material;
@@ -93,7 +94,8 @@ impl<'a> Libraries<'a> {
             None => Location::file(self.label),
         };
         self.warnings.borrow_mut().push(format!(
-            "{at}: mtllib '{written}': {why}; its materials fall back to the default material"
+            "{at}: mtllib '{}': {why}; its materials fall back to the default material",
+            excerpt(written)
         ));
     }
 
@@ -173,11 +175,13 @@ pub(super) fn unknown_usemtl(
             let known_list = if known.is_empty() {
                 "no MTL material is loaded".to_string()
             } else {
-                format!("known: {}", known.join(", "))
+                let names: Vec<_> = known.iter().map(|k| excerpt(k)).collect();
+                format!("known: {}", names.join(", "))
             };
             warnings.push(format!(
-                "{}: usemtl '{name}' names no loaded material ({known_list}); those faces use the default material",
-                Location::line(label, *line)
+                "{}: usemtl '{}' names no loaded material ({known_list}); those faces use the default material",
+                Location::line(label, *line),
+                excerpt(name)
             ));
         }
     }

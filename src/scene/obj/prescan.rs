@@ -4,6 +4,7 @@
 //! finds the line behind one of tobj's errors, which carry none.
 
 use super::super::error::{Location, SceneError};
+use super::super::excerpt::excerpt;
 use super::super::line_limit;
 use glam::Vec3;
 
@@ -16,8 +17,9 @@ pub(super) struct Prescan {
     pub mtllib: Vec<(usize, String)>,
     /// Lines holding polylines (`l`), which tobj would turn into filled polygons.
     pub polylines: Vec<usize>,
-    /// Faces with fewer than three vertices.
-    pub short_faces: usize,
+    /// Lines holding faces with fewer than three vertices (a bare `f` among them), which
+    /// tobj refuses as an "invalid polygon" without a line.
+    pub short_faces: Vec<usize>,
 }
 
 /// The error for a face element's index `index` that refers to no existing `what`.
@@ -37,7 +39,8 @@ fn index_problem(
     SceneError::Obj {
         at: Location::line(label, line),
         problem: format!(
-            "face element `{element}` refers to {what} {index}, which does not exist ({defined} defined so far)"
+            "face element `{}` refers to {what} {index}, which does not exist ({defined} defined so far)",
+            excerpt(element)
         ),
         expected,
     }
@@ -64,7 +67,10 @@ fn check_face<'a>(
             let Ok(index) = part.parse::<isize>() else {
                 return Err(SceneError::Obj {
                     at: Location::line(label, line),
-                    problem: format!("face element `{element}` is not a vertex reference"),
+                    problem: format!(
+                        "face element `{}` is not a vertex reference",
+                        excerpt(element)
+                    ),
                     expected: "v, v/vt, v/vt/vn or v//vn with integer indices".into(),
                 });
             };
@@ -81,7 +87,10 @@ fn check_face<'a>(
         if parts.next().is_some() {
             return Err(SceneError::Obj {
                 at: Location::line(label, line),
-                problem: format!("face element `{element}` has more than three indices"),
+                problem: format!(
+                    "face element `{}` has more than three indices",
+                    excerpt(element)
+                ),
                 expected: "v, v/vt, v/vt/vn or v//vn".into(),
             });
         }
@@ -113,7 +122,7 @@ pub(super) fn prescan(label: &str, text: &str) -> Result<Prescan, SceneError> {
             Some("f") => {
                 let n = check_face(label, i + 1, words, counts)?;
                 if n < 3 {
-                    scan.short_faces += 1;
+                    scan.short_faces.push(i + 1);
                 }
             }
             Some("l") => scan.polylines.push(i + 1),
@@ -190,7 +199,7 @@ pub(super) fn diagnose(label: &str, text: &str, err: tobj::LoadError) -> SceneEr
         if let Some(problem) = problem {
             return SceneError::Obj {
                 at: Location::line(label, i + 1),
-                problem: format!("`{}`: {problem}", line.trim()),
+                problem: format!("`{}`: {problem}", excerpt(line.trim())),
                 expected: expected.into(),
             };
         }
@@ -210,7 +219,7 @@ pub(super) fn non_finite_vertex_line(text: &str) -> Option<(usize, String)> {
             .then(|| parse_v(&words[1..]).ok())
             .flatten()
             .filter(|p| !p.is_finite())
-            .map(|_| (i + 1, line.trim().to_string()))
+            .map(|_| (i + 1, excerpt(line.trim()).into_owned()))
     })
 }
 

@@ -43,6 +43,9 @@ pub enum BenchError {
         /// Why.
         reason: String,
     },
+    /// A thread count far above the machine's (`whitted::render::check_threads`).
+    #[error("--threads: {0}")]
+    TooManyThreads(#[source] RenderError),
     /// The scene's camera is degenerate.
     #[error("the camera of {scene} is degenerate")]
     Camera {

@@ -59,12 +59,16 @@ impl Default for BenchOptions {
 }
 
 impl BenchOptions {
-    /// Fails unless every repetition count that must be and every thread count is at least 1.
-    pub(super) fn check(&self) -> Result<(), BenchError> {
+    /// Fails unless every repetition count that must be and every thread count is at least 1,
+    /// and every thread count is one the renderer accepts ([`whitted::render::check_threads`]).
+    pub fn check(&self) -> Result<(), BenchError> {
         if self.reps == 0 || self.build_reps == 0 || self.threads.contains(&0) {
             return Err(BenchError::Option(
                 "reps, build reps and thread counts must be at least 1".into(),
             ));
+        }
+        for &n in &self.threads {
+            whitted::render::check_threads(n).map_err(BenchError::TooManyThreads)?;
         }
         Ok(())
     }

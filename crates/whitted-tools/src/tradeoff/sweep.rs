@@ -189,6 +189,10 @@ pub fn run(
     opts: &SweepOptions,
     progress: &dyn Fn(&str),
 ) -> Result<SweepResult, TradeoffError> {
+    // Refused before the reference render, as the renderer would refuse it at the first.
+    if let Some(n) = opts.threads {
+        whitted::render::check_threads(n)?;
+    }
     let mut scene = scene.clone();
     scene.camera.width = opts.width;
     scene.camera.height = opts.height;
