@@ -259,3 +259,86 @@ fn triangle_and_sample_caps_are_clear_errors() {
         .to_string();
     assert!(e.contains("--max-samples") && e.contains("640"), "{e}");
 }
+
+/// Whether a message is safe for a terminal: no control character at all.
+fn assert_printable(m: &str) {
+    assert!(
+        !m.chars().any(char::is_control),
+        "a control character got through: {m:?}"
+    );
+}
+
+#[test]
+fn terminal_control_sequences_in_obj_and_mtl_lines_are_escaped_and_cut() {
+    // A face element that retitles and clears a terminal, then a megabyte of garbage.
+    let evil = "\x1b]0;owned\x07\x1b[2J";
+    let text = format!(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 {evil}{}\n",
+        "x".repeat(1 << 19)
+    );
+    let e = load_obj_text("escape-face", text.as_bytes())
+        .unwrap_err()
+        .to_string();
+    assert_printable(&e);
+    assert!(
+        e.contains("m.obj:4") && e.contains("\\u{1b}]0;owned\\u{7}\\u{1b}[2J"),
+        "{e}"
+    );
+    assert!(
+        e.contains("more bytes)") && e.len() < 1000,
+        "{} bytes",
+        e.len()
+    );
+
+    // The same in an MTL line (a warning: the MTL costs its materials), in a usemtl name,
+    // and in an object name (which becomes the mesh's name).
+    let d = dir("escape-mtl");
+    std::fs::write(
+        d.join("m.obj"),
+        format!("mtllib m.mtl\no {evil}\nusemtl {evil}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+    )
+    .unwrap();
+    std::fs::write(d.join("m.mtl"), format!("newmtl a\nNs {evil}\n")).unwrap();
+    let l = load(&scene_for(&d, "m.obj")).unwrap();
+    l.warnings.iter().for_each(|w| assert_printable(w));
+    let w = l.warnings.join("\n");
+    assert!(
+        w.contains("m.mtl:2") && w.contains("`Ns \\u{1b}]0;owned"),
+        "{w}"
+    );
+    assert!(w.contains("usemtl '\\u{1b}]0;owned"), "{w}");
+    assert_printable(&l.scene.meshes[0].name);
+    assert!(
+        l.scene.meshes[0]
+            .name
+            .ends_with("/\\u{1b}]0;owned\\u{7}\\u{1b}[2J"),
+        "{}",
+        l.scene.meshes[0].name
+    );
+
+    // In the path of a file that does not exist.
+    let d = dir("escape-path");
+    let e = load(&scene_for(&d, "\\u001b[2J.obj"))
+        .unwrap_err()
+        .to_string();
+    assert_printable(&e);
+    assert!(e.contains("\\u{1b}[2J.obj"), "{e}");
+}
+
+#[test]
+fn a_bare_f_line_is_ignored_with_a_warning_naming_its_line() {
+    for (face, line) in [("f", 5), ("f 1 2", 5), ("f   ", 5)] {
+        let text = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n{face}\nf 3 2 1\n");
+        let l =
+            load_obj_text("bare-f", text.as_bytes()).unwrap_or_else(|e| panic!("{face:?}: {e}"));
+        assert_eq!(l.scene.triangle_count(), 2, "{face:?}");
+        let w = l.warnings.join("\n");
+        assert!(
+            w.contains(&format!(
+                "m.obj:{line}: 1 face(s) with fewer than three vertices ignored"
+            )),
+            "{face:?}: {w}"
+        );
+        assert!(!w.contains("invalid polygon"), "{w}");
+    }
+}

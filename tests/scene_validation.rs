@@ -519,12 +519,105 @@ fn non_finite_rotation() {
     );
 }
 
+/// A scene with the 12-triangle cube `cube.obj` under `transform`.
+fn cube_with(transform: &str) -> Result<scene::LoadedScene, SceneError> {
+    let cube =
+        "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
+                f 1 2 3 4\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    let dir = fixture("cube", &[("cube.obj", cube)]);
+    let toml = with_head(&format!(
+        "\n[[meshes]]\nfile = \"cube.obj\"\ntransform = {{ {transform} }}\n"
+    ));
+    scene::load_str(&toml, &dir, "t.toml")
+}
+
+#[test]
+fn a_scale_whose_triangles_overflow_f32_is_an_error_at_the_scale() {
+    // Every vertex stays finite (±1e38), but every edge's cross product is infinite: it used
+    // to be reported as 12 dropped degenerate triangles.
+    for scale in ["1e38", "[3e38, 1, 1e30]"] {
+        let e = cube_with(&format!("scale = {scale}"))
+            .unwrap_err()
+            .to_string();
+        assert_has(
+            &e,
+            &[
+                "t.toml:11:23",
+                "`meshes[0].transform.scale`",
+                "cube.obj",
+                "overflows",
+                "a scale under which",
+            ],
+        );
+        assert!(!e.contains("degenerate"), "{e}");
+    }
+}
+
+#[test]
+fn a_translation_that_flattens_the_mesh_is_an_error_at_the_translation() {
+    let e = cube_with("translate = [1e38, 0, 0]")
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "t.toml:11:27",
+            "`meshes[0].transform.translate`",
+            "cube.obj",
+            "2 across in x, to x = 1e38",
+            "collapses flat",
+        ],
+    );
+    // Overflow by translation names the translation, not the scale that precedes it.
+    let e = cube_with("scale = 1e37, translate = [3.4e38, 0, 0]")
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "`meshes[0].transform.translate`",
+            "overflows f32",
+            "to [inf",
+        ],
+    );
+    // A translation the mesh survives is accepted.
+    assert_eq!(
+        cube_with("translate = [1e3, 0, 0]")
+            .unwrap()
+            .scene
+            .triangle_count(),
+        12
+    );
+}
+
+#[test]
+fn triangles_only_rounding_made_degenerate_are_counted_with_the_transform() {
+    // A unit triangle and a sliver 1e-4 across: 1e4 away, f32 values are 1/1024 apart, so
+    // the sliver's corners meet while the mesh keeps its shape.
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0.5 0.5 0\nv 0.5001 0.5 0\nv 0.5 0.5001 0\nf 1 2 3\nf 4 5 6\n";
+    let dir = fixture("sliver", &[("s.obj", obj)]);
+    let toml =
+        with_head("\n[[meshes]]\nfile = \"s.obj\"\ntransform = { translate = [1e4, 1e4, 0] }\n");
+    let l = scene::load_str(&toml, &dir, "t.toml").unwrap();
+    assert_eq!(l.scene.triangle_count(), 1);
+    assert_has(
+        &l.warnings.join("\n"),
+        &[
+            "dropped 1 degenerate triangle(s)",
+            "1 of them made degenerate by `meshes[0].transform`",
+        ],
+    );
+}
+
 #[test]
 fn transform_that_overflows_the_vertices() {
     let e = err(&with_head(
         "\n[[meshes]]\nfile = \"tri.obj\"\ntransform = { scale = 1e38, translate = [3e38, 0, 0] }\n",
     ));
-    assert_has(&e, &["t.toml:11", "meshes[0].transform", "finite"]);
+    assert_has(
+        &e,
+        &["t.toml:11", "meshes[0].transform.translate", "finite"],
+    );
 }
 
 fn obj_err(obj: &str) -> String {
@@ -745,4 +838,126 @@ fn more_reflected_plus_refracted_than_arrives_is_a_warning() {
         .collect();
     assert_eq!(odd.len(), 1, "{:?}", loaded.warnings);
     assert_has(odd[0], &["material 'odd'", "1.3", "> 1", "energy"]);
+}
+
+// --- What the parser says ------------------------------------------------------------------
+
+#[test]
+fn a_duplicate_key_or_table_is_named_with_its_first_line() {
+    let e = err(&with_head("\n[render]\nspp = 4\nspp = 5\n"));
+    assert_has(
+        &e,
+        &[
+            "t.toml:11:1",
+            "duplicate key `spp` in `[render]`",
+            "first written at line 10",
+        ],
+    );
+    let e = err(&with_head("\n[render]\nspp = 4\n[render]\nmax_depth = 2\n"));
+    assert_has(
+        &e,
+        &[
+            "t.toml:11:2",
+            "the table `[render]` is written twice",
+            "first at line 9",
+        ],
+    );
+}
+
+#[test]
+fn an_integer_that_does_not_fit_says_what_the_key_accepts() {
+    for (key, value, accepted) in [
+        (
+            "spp",
+            "99999999999",
+            "a whole number of samples per pixel from 1 to 65536",
+        ),
+        (
+            "spp",
+            "99999999999999999999",
+            "a whole number of samples per pixel from 1 to 65536",
+        ),
+        ("max_depth", "-1", "a whole recursion depth from 0 to 64"),
+        (
+            "seed",
+            "-1",
+            "a whole number from 0 to 18446744073709551615",
+        ),
+        ("area_light_samples", "1.5", "from 1 to 4096"),
+    ] {
+        let e = err(&render(&format!("{key} = {value}")));
+        assert_has(&e, &[&format!("`render.{key}`"), value, accepted]);
+        assert!(!e.contains("i128") && !e.contains("expected u"), "{e}");
+    }
+}
+
+#[test]
+fn a_scene_file_that_is_not_utf8_names_line_column_and_byte_offset() {
+    let dir = fixture("latin1", &[]);
+    let path = dir.join("latin1.toml");
+    let mut bytes = HEAD.as_bytes().to_vec();
+    bytes.extend_from_slice(b"# caf\xe9\n");
+    std::fs::write(&path, &bytes).unwrap();
+    let e = scene::load(&path).unwrap_err().to_string();
+    let offset = HEAD.len() + "# caf".len();
+    assert_has(
+        &e,
+        &[
+            &format!("latin1.toml:{}:6", HEAD.lines().count() + 1),
+            &format!("the byte 0xE9 at byte offset {offset} is not valid UTF-8"),
+            "must be UTF-8",
+        ],
+    );
+}
+
+#[test]
+fn control_characters_in_keys_and_names_are_escaped() {
+    let e = err(&with_head("\n\"\\u001b]0;owned\\u0007\" = 1\n"));
+    assert!(!e.contains('\u{1b}') && !e.contains('\u{7}'), "{e:?}");
+    assert_has(&e, &["\\u{1b}]0;owned\\u{7}"]);
+    let e = err(&with_head(
+        "\n[[meshes]]\nfile = \"tri.obj\"\nmaterial = \"\\u001b[2J\"\n",
+    ));
+    assert!(!e.contains('\u{1b}'), "{e:?}");
+    assert_has(&e, &["`meshes[0].material` = \"\\u{1b}[2J\""]);
+    let long = "k".repeat(5000);
+    let e = err(&with_head(&format!("\n[render]\n{long} = 1\n")));
+    assert!(e.len() < 2000, "{} bytes", e.len());
+    assert_has(&e, &["more bytes)"]);
+}
+
+// --- Nothing to render ----------------------------------------------------------------------
+
+#[test]
+fn a_scene_with_no_meshes_is_refused_naming_the_file() {
+    let e = err(HEAD);
+    assert_has(
+        &e,
+        &[
+            "t.toml: the scene has nothing to render: it has no [[meshes]] entries",
+            "[[meshes]] entry",
+        ],
+    );
+}
+
+#[test]
+fn a_scene_whose_triangles_were_all_dropped_says_what_was_dropped_where() {
+    let dir = fixture(
+        "dropped",
+        &[
+            ("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n"),
+            ("none.obj", "v 0 0 0\n"),
+        ],
+    );
+    let toml = with_head("\n[[meshes]]\nfile = \"flat.obj\"\n\n[[meshes]]\nfile = \"none.obj\"\n");
+    let e = scene::load_str(&toml, &dir, "t.toml").unwrap_err();
+    assert!(matches!(e, SceneError::NothingToRender { .. }), "{e:?}");
+    assert_has(
+        &e.to_string(),
+        &[
+            "t.toml: the scene has nothing to render",
+            "meshes[0] `flat.obj` (t.toml:10:8) gave no triangle: all its 2 triangle(s) are degenerate",
+            "meshes[1] `none.obj` (t.toml:13:8) gave no triangle: it has no face",
+        ],
+    );
 }
