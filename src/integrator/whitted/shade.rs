@@ -149,17 +149,11 @@ impl TileIntegrator<'_> {
             shadows,
             contributions,
             hit_rays,
+            chunks,
             ..
         } = s;
         let n = wave.len();
         hit_rays.clear();
-        for (k, packet) in hits[..crate::ray::packets_for(n)].iter().enumerate() {
-            for i in 0..lanes_in(k, n) {
-                if packet.geom_id[i] != HitPacket::MISS {
-                    hit_rays.push((k * LANES + i) as u32);
-                }
-            }
-        }
         let mut lanes = SurfaceLanes::default();
         let mut o = Sink {
             radiance: &mut out.radiance,
@@ -167,8 +161,34 @@ impl TileIntegrator<'_> {
             shadows,
             next,
         };
+        // The hits in wave order, 16 at a time; a packet whose every ray hit is shaded as one
+        // chunk (its rays and hits are copied whole), so the chunk before it stops at its
+        // start. Chunking does not change the order lanes are committed in.
+        chunks.clear();
+        let mut start = 0;
+        for (k, packet) in hits[..crate::ray::packets_for(n)].iter().enumerate() {
+            let used = lanes_in(k, n);
+            let full = used == LANES && !packet.geom_id.contains(&HitPacket::MISS);
+            if full && start < hit_rays.len() {
+                chunks.push(start as u32..hit_rays.len() as u32);
+                start = hit_rays.len();
+            }
+            for i in 0..used {
+                if packet.geom_id[i] != HitPacket::MISS {
+                    hit_rays.push((k * LANES + i) as u32);
+                }
+            }
+            if hit_rays.len() - start >= LANES {
+                chunks.push(start as u32..(start + LANES) as u32);
+                start += LANES;
+            }
+        }
+        if start < hit_rays.len() {
+            chunks.push(start as u32..hit_rays.len() as u32);
+        }
         // One call site, so that the lane code is compiled once per instruction set.
-        for chunk in hit_rays.chunks(LANES) {
+        for chunk in chunks.iter() {
+            let chunk = &hit_rays[chunk.start as usize..chunk.end as usize];
             lanes.n = chunk.len();
             lanes.ray[..chunk.len()].copy_from_slice(chunk);
             self.shade_lanes(depth, wave, hits, &mut lanes, contributions, &mut o);
@@ -263,9 +283,8 @@ impl TileIntegrator<'_> {
         let zero = Vec3s::splat(Vec3::ZERO);
         let (mut a, mut b, mut c) = (zero, zero, zero);
         let (mut na, mut nb, mut nc) = (zero, zero, zero);
-        let (mut hit_n, mut dir) = (zero, zero);
-        let (mut u, mut v) = (F32s::splat(0.0), F32s::splat(0.0));
         let mut smooth = Mask::splat(false);
+        // The triangles, one lane at a time (a mesh lookup and three vertex fetches each).
         for i in 0..lanes.n {
             let r = lanes.ray[i] as usize;
             let (h, l) = (&hits[r / LANES], r % LANES);
@@ -283,14 +302,42 @@ impl TileIntegrator<'_> {
                 nb.set(i, nrm[tri[1] as usize]);
                 nc.set(i, nrm[tri[2] as usize]);
             }
-            u.0[i] = h.u[l];
-            v.0[i] = h.v[l];
-            hit_n.set(i, Vec3::new(h.ng_x[l], h.ng_y[l], h.ng_z[l]));
-            let ray = &wave.rays[r / LANES];
-            dir.set(i, Vec3::new(ray.dir_x[l], ray.dir_y[l], ray.dir_z[l]));
-            lanes.pixel[i] = wave.pixel[r];
-            lanes.weight.0[i] = wave.weight[r];
-            lanes.key[i] = wave.key[r];
+        }
+        // The hits and their rays: a whole packet at once when every ray of it hit (the
+        // common case for camera rays), otherwise lane by lane.
+        let (mut hit_n, mut dir) = (zero, zero);
+        let (mut u, mut v) = (F32s::splat(0.0), F32s::splat(0.0));
+        let first = lanes.ray[0] as usize;
+        if lanes.n == LANES && first % LANES == 0 && lanes.ray[LANES - 1] as usize == first + 15 {
+            let (h, ray) = (&hits[first / LANES], &wave.rays[first / LANES]);
+            (u, v) = (F32s(h.u), F32s(h.v));
+            hit_n = Vec3s {
+                x: F32s(h.ng_x),
+                y: F32s(h.ng_y),
+                z: F32s(h.ng_z),
+            };
+            dir = Vec3s {
+                x: F32s(ray.dir_x),
+                y: F32s(ray.dir_y),
+                z: F32s(ray.dir_z),
+            };
+            let span = first..first + LANES;
+            lanes.pixel.copy_from_slice(&wave.pixel[span.clone()]);
+            lanes.weight.0.copy_from_slice(&wave.weight[span.clone()]);
+            lanes.key.copy_from_slice(&wave.key[span]);
+        } else {
+            for i in 0..lanes.n {
+                let r = lanes.ray[i] as usize;
+                let (h, l) = (&hits[r / LANES], r % LANES);
+                u.0[i] = h.u[l];
+                v.0[i] = h.v[l];
+                hit_n.set(i, Vec3::new(h.ng_x[l], h.ng_y[l], h.ng_z[l]));
+                let ray = &wave.rays[r / LANES];
+                dir.set(i, Vec3::new(ray.dir_x[l], ray.dir_y[l], ray.dir_z[l]));
+                lanes.pixel[i] = wave.pixel[r];
+                lanes.weight.0[i] = wave.weight[r];
+                lanes.key[i] = wave.key[r];
+            }
         }
         lanes.live = Mask::first(lanes.n);
         // Barycentric reconstruction: error of a few ulps of the vertices, not of t.
@@ -302,6 +349,10 @@ impl TileIntegrator<'_> {
         lanes.front = hit_n.dot(dir).test(|d| d < 0.0);
         lanes.ng = Vec3s::select(lanes.front, hit_n, -hit_n);
         lanes.v = -dir;
+        if !smooth.any() {
+            lanes.ns = lanes.ng;
+            return;
+        }
         // Shading normal: interpolated if the mesh has normals, turned to the viewer's side;
         // if it still faces away from the viewer (interpolation bent it below the surface),
         // the geometric normal is used instead (no black speckles, no light from behind).

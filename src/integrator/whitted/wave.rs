@@ -320,4 +320,6 @@ pub struct Scratch {
     pub(super) contributions: Vec<Contribution>,
     /// Wave indices of the rays that hit something.
     pub(super) hit_rays: Vec<u32>,
+    /// The chunks of `hit_rays` shaded together, up to 16 lanes each.
+    pub(super) chunks: Vec<std::ops::Range<u32>>,
 }
