@@ -116,6 +116,18 @@ pub(crate) struct MaterialLanes {
 }
 
 impl MaterialLanes {
+    /// `m` in every lane.
+    #[inline(always)]
+    pub(crate) fn splat(m: &Material) -> Self {
+        Self {
+            kd: F32s::splat(m.kd),
+            ks: F32s::splat(m.ks),
+            shininess: F32s::splat(m.shininess),
+            diffuse_color: Vec3s::splat(m.diffuse_color),
+            specular_color: Vec3s::splat(m.specular_color),
+        }
+    }
+
     /// The materials `m(i)` of lanes `0..n` (later lanes get zeros).
     #[inline(always)]
     pub(crate) fn gather<'m>(n: usize, m: impl Fn(usize) -> &'m Material) -> Self {

@@ -55,7 +55,10 @@ impl TileIntegrator<'_> {
             }
             // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
             // The same hash is the path's key for its area-light samples.
-            let key: [u64; LANES] = std::array::from_fn(|i| hash(self.seed ^ id[i]));
+            let mut key = [0u64; LANES];
+            for (k, &id) in key.iter_mut().zip(&id) {
+                *k = hash(self.seed ^ id);
+            }
             let mut x = [0.0f32; LANES];
             let mut y = [0.0f32; LANES];
             if self.effects.antialiasing {

@@ -288,6 +288,26 @@ impl<'a> TileIntegrator<'a> {
             Coherence::Incoherent,
         );
         out.trace_time += t0.elapsed();
+        let counts = &mut out.counts;
+        let mut count = |light: u32, rays: u32| match light {
+            AREA => counts.area_shadow += rays as u64,
+            light => counts.shadow[light as usize] += rays as u64,
+        };
+        for g in &q.groups {
+            let packets = g.start as usize..(g.start + g.len) as usize;
+            if g.lane_major {
+                // One light per packet.
+                for k in packets.clone() {
+                    count(q.light[k][0], q.active[k].count_ones());
+                }
+            } else {
+                for k in packets.clone() {
+                    for i in 0..q.active[k].count_ones() as usize {
+                        count(q.light[k][i], 1);
+                    }
+                }
+            }
+        }
         let mut add = |k: usize, i: usize| {
             if q.active[k] & !q.occluded[k] & (1 << i) != 0 {
                 out.radiance[q.pixel[k][i] as usize] += q.radiance[k].get(i);
@@ -306,17 +326,6 @@ impl<'a> TileIntegrator<'a> {
                     for i in 0..crate::ray::LANES {
                         add(k, i);
                     }
-                }
-            }
-        }
-        for (k, &active) in q.active.iter().enumerate() {
-            let mut lanes = active;
-            while lanes != 0 {
-                let i = lanes.trailing_zeros() as usize;
-                lanes &= lanes - 1;
-                match q.light[k][i] {
-                    AREA => out.counts.area_shadow += 1,
-                    light => out.counts.shadow[light as usize] += 1,
                 }
             }
         }

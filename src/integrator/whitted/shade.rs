@@ -224,7 +224,11 @@ impl TileIntegrator<'_> {
         let spawns = depth < self.max_depth && (fx.reflection || fx.refraction);
         contributions.clear();
         if single {
-            let m = MaterialLanes::gather(lanes.n, |i| &materials[lanes.material[i] as usize]);
+            let m = if lanes.one_material {
+                MaterialLanes::splat(&materials[lanes.material[0] as usize])
+            } else {
+                MaterialLanes::gather(lanes.n, |i| &materials[lanes.material[i] as usize])
+            };
             self.direct_lanes(depth, lanes, &m, contributions);
             self.queue_shadow_lanes(lanes, contributions, o);
         }
@@ -284,14 +288,24 @@ impl TileIntegrator<'_> {
         let (mut a, mut b, mut c) = (zero, zero, zero);
         let (mut na, mut nb, mut nc) = (zero, zero, zero);
         let mut smooth = Mask::splat(false);
-        // The triangles, one lane at a time (a mesh lookup and three vertex fetches each).
+        // The triangles, one lane at a time: three vertex fetches each, and a mesh lookup
+        // unless every lane hit the same mesh (16 neighbouring hits mostly do).
         for i in 0..lanes.n {
             let r = lanes.ray[i] as usize;
             let (h, l) = (&hits[r / LANES], r % LANES);
-            let mesh = &self.scene.meshes[h.geom_id[l] as usize];
-            let tri = mesh.triangles[h.prim_id[l] as usize];
-            lanes.tri[i] = tri;
             lanes.mesh[i] = h.geom_id[l];
+            lanes.prim[i] = h.prim_id[l];
+        }
+        let one_mesh = lanes.mesh[..lanes.n].iter().all(|&g| g == lanes.mesh[0]);
+        for i in 0..lanes.n {
+            let g = if one_mesh {
+                lanes.mesh[0]
+            } else {
+                lanes.mesh[i]
+            };
+            let mesh = &self.scene.meshes[g as usize];
+            let tri = mesh.triangles[lanes.prim[i] as usize];
+            lanes.tri[i] = tri;
             lanes.material[i] = mesh.material;
             a.set(i, mesh.positions[tri[0] as usize]);
             b.set(i, mesh.positions[tri[1] as usize]);
@@ -303,6 +317,9 @@ impl TileIntegrator<'_> {
                 nc.set(i, nrm[tri[2] as usize]);
             }
         }
+        lanes.one_material = lanes.material[..lanes.n]
+            .iter()
+            .all(|&m| m == lanes.material[0]);
         // The hits and their rays: a whole packet at once when every ray of it hit (the
         // common case for camera rays), otherwise lane by lane.
         let (mut hit_n, mut dir) = (zero, zero);

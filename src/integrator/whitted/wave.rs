@@ -242,8 +242,12 @@ pub(super) struct SurfaceLanes {
     pub(super) tri: [[u32; 3]; LANES],
     /// The hit mesh.
     pub(super) mesh: [u32; LANES],
+    /// The hit triangle's index in its mesh.
+    pub(super) prim: [u32; LANES],
     /// Its material.
     pub(super) material: [u32; LANES],
+    /// Whether every lane in use has the same material.
+    pub(super) one_material: bool,
     /// The paths' weights.
     pub(super) weight: F32s,
     /// The paths' pixels.
@@ -268,7 +272,9 @@ impl Default for SurfaceLanes {
             b: [F32s::splat(0.0); 3],
             tri: [[0; 3]; LANES],
             mesh: [0; LANES],
+            prim: [0; LANES],
             material: [0; LANES],
+            one_material: false,
             weight: F32s::splat(0.0),
             pixel: [0; LANES],
             key: [0; LANES],
