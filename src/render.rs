@@ -207,6 +207,7 @@ fn render_in_pool(
         isa: opts.isa,
         aovs: opts.aovs,
         cull: opts.cull,
+        ..Settings::default()
     };
     let integrator =
         TileIntegrator::new(scene, accel, &effects, settings).map_err(|e| match e {
@@ -251,7 +252,9 @@ fn trace_tiles(
             }
             let t0 = Instant::now();
             let mut out = TileOutput::default();
-            integrator.trace_tile(tile, scratch, &mut out);
+            if !integrator.trace_tile(tile, scratch, &mut out, opts.cancel) {
+                return None;
+            }
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = opts.progress {
                 p(n, total);

@@ -41,6 +41,14 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
     let fx = Effects::analyse(&scene);
     println!("effects (traced spp {}):", fx.spp);
     print!("{}", fx.report());
+    let tree = fx.ray_tree(&scene);
+    println!(
+        "ray tree: each camera ray becomes at most {} reflection/refraction ray(s) (itself included)",
+        format_rays(tree.rays_per_camera_ray)
+    );
+    if tree.is_huge() {
+        eprintln!("warning: {}", tree.warning(&scene));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -130,5 +138,14 @@ fn print_lights(scene: &Scene) {
             if a.clamp { " clamped" } else { "" },
             if l.shadows { "on" } else { "off" }
         );
+    }
+}
+
+/// A ray count exactly while it is small, in scientific notation when it is not.
+fn format_rays(n: f64) -> String {
+    if n < 1e6 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.3e}")
     }
 }

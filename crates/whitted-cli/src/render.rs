@@ -42,6 +42,10 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
         scene.render.exposure = e;
     }
     let output = output_path(&args, &name)?;
+    let tree = whitted::integrator::Effects::analyse(&scene).ray_tree(&scene);
+    if tree.is_huge() {
+        eprintln!("warning: {}", tree.warning(&scene));
+    }
 
     let t_build = Instant::now();
     let accel =

@@ -16,23 +16,37 @@ use crate::ray::{RayPacket, LANES};
 const UNIT: f32 = 1.0 / (1u64 << 24) as f32;
 
 impl TileIntegrator<'_> {
-    /// Replaces the wave of `s` by the camera rays of `tile`, and counts them (traced and
-    /// culled) in `counts`.
+    /// Camera samples per listed pixel: `spp`, or 1 (the centre) without antialiasing.
     #[inline(always)]
-    pub(super) fn push_camera_wave(&self, tile: Tile, s: &mut Scratch, counts: &mut RayCounts) {
-        s.wave.clear();
-        self.list_camera_pixels(tile, s, counts);
-        let per_pixel = if self.effects.antialiasing {
+    pub(super) fn samples_per_pixel(&self) -> u32 {
+        if self.effects.antialiasing {
             self.effects.spp
         } else {
             1
-        };
-        let n = s.camera_pixels.len() * per_pixel as usize;
-        counts.camera = n as u64;
+        }
+    }
+
+    /// Replaces the wave of `s` by the camera rays of samples `start..start + count` of the
+    /// pixels `list_camera_pixels` listed (sample `j` is sample `j mod spp` of pixel
+    /// `j div spp`), and counts them in `counts`.
+    #[inline(always)]
+    pub(super) fn push_camera_wave(
+        &self,
+        start: usize,
+        count: usize,
+        s: &mut Scratch,
+        counts: &mut RayCounts,
+    ) {
+        s.wave.clear();
+        let per_pixel = self.samples_per_pixel();
+        counts.camera += count as u64;
         // The sample each lane makes: its pixel in the list and its index within the pixel,
         // counted up across the lanes (no division per lane).
-        let (mut q, mut k) = (0usize, 0u32);
-        let mut start = 0;
+        let (mut q, mut k) = (
+            start / per_pixel as usize,
+            (start % per_pixel as usize) as u32,
+        );
+        let (n, mut start) = (count, 0);
         while start < n {
             let len = LANES.min(n - start);
             let mut pixel = [0u32; LANES];
@@ -92,7 +106,7 @@ impl TileIntegrator<'_> {
     /// the samples of the others as culled: blocks that cannot see geometry trace nothing
     /// (their pixels stay black).
     #[inline(always)]
-    fn list_camera_pixels(&self, tile: Tile, s: &mut Scratch, counts: &mut RayCounts) {
+    pub(super) fn list_camera_pixels(&self, tile: Tile, s: &mut Scratch, counts: &mut RayCounts) {
         s.camera_pixels.clear();
         let spp = self.effects.spp as u64;
         let width = self.scene.camera.width as u64;

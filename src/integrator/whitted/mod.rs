@@ -26,6 +26,7 @@ mod shade;
 mod wave;
 
 pub use wave::Scratch;
+pub use wave::{MAX_SHADOW_PACKETS, MAX_WAVE};
 
 use super::coverage::Coverage;
 use super::isa::Isa;
@@ -39,8 +40,9 @@ use direct::ActiveLight;
 use glam::Vec3;
 use multiversion::multiversion;
 use sampling::{strata, strata_cells};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use wave::AREA;
+use wave::{ShadowQueue, Wave, AREA, SPARE_WAVES};
 
 /// A rectangle of pixels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,6 +72,11 @@ pub struct TileOutput {
     pub counts: RayCounts,
     /// Time spent inside intersector calls.
     pub trace_time: Duration,
+    /// The most rays a wave part held (at most [`Settings::max_wave`], or a pixel's camera
+    /// samples when they are more).
+    pub peak_wave: usize,
+    /// The most rays of wave parts waiting their turn at once.
+    pub peak_pending: usize,
 }
 
 /// How a [`TileIntegrator`] traces, beyond what the scene and the effects plan say. The
@@ -85,6 +92,11 @@ pub struct Settings {
     /// (only when the plan is gated); `false` traces every camera ray, for measuring what
     /// the culling saves. The image is the same either way.
     pub cull: bool,
+    /// The most rays a wave part holds ([`MAX_WAVE`] by default; at least 1).
+    pub max_wave: usize,
+    /// The most packets the shadow queue holds before it is traced ([`MAX_SHADOW_PACKETS`]
+    /// by default).
+    pub max_shadow_packets: usize,
 }
 
 impl Default for Settings {
@@ -93,6 +105,8 @@ impl Default for Settings {
             isa: None,
             aovs: false,
             cull: true,
+            max_wave: MAX_WAVE,
+            max_shadow_packets: MAX_SHADOW_PACKETS,
         }
     }
 }
@@ -133,6 +147,10 @@ pub struct TileIntegrator<'a> {
     aovs: bool,
     /// The instruction set the tiles are shaded with.
     isa: Isa,
+    /// [`Settings::max_wave`].
+    max_wave: usize,
+    /// [`Settings::max_shadow_packets`].
+    max_shadow_packets: usize,
 }
 
 impl<'a> TileIntegrator<'a> {
@@ -198,6 +216,8 @@ impl<'a> TileIntegrator<'a> {
             area_strata: strata(area_samples),
             aovs: settings.aovs,
             isa,
+            max_wave: settings.max_wave.max(1),
+            max_shadow_packets: settings.max_shadow_packets,
         })
     }
 
@@ -207,29 +227,124 @@ impl<'a> TileIntegrator<'a> {
     }
 
     /// Traces one tile into `out` (resized and cleared here), using `scratch`'s buffers.
-    pub fn trace_tile(&self, tile: Tile, scratch: &mut Scratch, out: &mut TileOutput) {
+    /// Returns `false`, with `out` unfinished, when `cancel` is set before the tile is done:
+    /// it is checked between wave parts, so that however deep a tile's ray tree goes, a
+    /// cancelled render stops within one part.
+    ///
+    /// Memory: a wave part holds at most [`MAX_WAVE`] rays, the shadow queue at most
+    /// [`MAX_SHADOW_PACKETS`] packets, and the parts waiting their turn at most
+    /// `2 · MAX_WAVE` rays per depth level, whatever the scene's depth and branching.
+    pub fn trace_tile(
+        &self,
+        tile: Tile,
+        scratch: &mut Scratch,
+        out: &mut TileOutput,
+        cancel: Option<&AtomicBool>,
+    ) -> bool {
         match self.isa {
-            Isa::Avx512 => trace_avx512(self, tile, scratch, out),
-            Isa::Avx2 => trace_avx2(self, tile, scratch, out),
-            Isa::Baseline => self.trace_tile_body(tile, scratch, out),
+            Isa::Avx512 => trace_avx512(self, tile, scratch, out, cancel),
+            Isa::Avx2 => trace_avx2(self, tile, scratch, out, cancel),
+            Isa::Baseline => self.trace_tile_body(tile, scratch, out, cancel),
         }
     }
 
-    /// The wave loop, inlined into each instruction set's copy.
+    /// The wave loop, inlined into each instruction set's copy: the camera samples in parts
+    /// of whole pixels, each traced depth first through its waves, each wave that outgrows
+    /// [`MAX_WAVE`] split at pixel boundaries into parts traced one after another. A pixel's
+    /// rays stay in one part as long as they fit, so its sums come out in the order of one
+    /// wave per depth.
     #[inline(always)]
-    fn trace_tile_body(&self, tile: Tile, s: &mut Scratch, out: &mut TileOutput) {
+    fn trace_tile_body(
+        &self,
+        tile: Tile,
+        s: &mut Scratch,
+        out: &mut TileOutput,
+        cancel: Option<&AtomicBool>,
+    ) -> bool {
         self.reset(tile, out);
-        self.push_camera_wave(tile, s, &mut out.counts);
-        let mut depth = 0;
-        while s.wave.len() > 0 {
-            self.intersect_wave(depth, s, out);
-            s.next.clear();
-            s.shadows.clear();
-            self.shade_wave(depth, s, out);
-            self.resolve_shadows(s, out);
-            std::mem::swap(&mut s.wave, &mut s.next);
-            depth += 1;
+        s.camera_pixels.clear();
+        self.list_camera_pixels(tile, s, &mut out.counts);
+        let per_pixel = self.samples_per_pixel() as usize;
+        let samples = s.camera_pixels.len() * per_pixel;
+        // Whole pixels per part while a pixel's samples fit in one.
+        let part = if per_pixel <= self.max_wave {
+            (self.max_wave / per_pixel) * per_pixel
+        } else {
+            self.max_wave
+        };
+        let mut first = 0;
+        while first < samples {
+            let count = part.min(samples - first);
+            self.push_camera_wave(first, count, s, &mut out.counts);
+            first += count;
+            let camera = std::mem::take(&mut s.wave);
+            self.queue_parts(0, camera, s, out);
+            while let Some((depth, wave)) = s.pending.pop() {
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    s.pending.clear();
+                    return false;
+                }
+                out.peak_wave = out.peak_wave.max(wave.len());
+                let spent = std::mem::replace(&mut s.wave, wave);
+                if s.spare.len() < SPARE_WAVES {
+                    s.spare.push(spent);
+                }
+                self.intersect_wave(depth, s, out);
+                s.next.clear();
+                s.shadows.clear();
+                self.shade_wave(depth, s, out);
+                let o = &mut *out;
+                resolve_shadows(
+                    self.accel,
+                    &mut s.shadows,
+                    &mut o.radiance,
+                    &mut o.counts,
+                    &mut o.trace_time,
+                );
+                if s.next.len() > 0 {
+                    let next = std::mem::replace(&mut s.next, s.spare.pop().unwrap_or_default());
+                    self.queue_parts(depth + 1, next, s, out);
+                }
+            }
         }
+        true
+    }
+
+    /// Queues `wave` (of depth `depth`) in parts of at most [`MAX_WAVE`] rays, the first to
+    /// be traced first.
+    #[inline(always)]
+    fn queue_parts(&self, depth: u32, wave: Wave, s: &mut Scratch, out: &mut TileOutput) {
+        if wave.len() > self.max_wave {
+            self.split_parts(depth, wave, s);
+        } else {
+            s.pending.push((depth, wave));
+        }
+        let pending = s.pending.iter().map(|(_, w)| w.len()).sum();
+        out.peak_pending = out.peak_pending.max(pending);
+    }
+
+    /// Queues `wave`, longer than a part, in parts, the first on top.
+    #[inline(never)]
+    fn split_parts(&self, depth: u32, mut wave: Wave, s: &mut Scratch) {
+        let mut ends = Vec::new();
+        let mut start = 0;
+        while start < wave.len() {
+            let end = wave.part_end(start, self.max_wave);
+            ends.push(end);
+            start = end;
+        }
+        // Peel the parts off the back, so that the first ends up on top of the stack.
+        let mut parts = Vec::with_capacity(ends.len());
+        for w in ends.windows(2).rev() {
+            let mut tail = Wave::default();
+            wave.split_off_into(w[0], &mut tail);
+            parts.push(tail);
+        }
+        wave.shrink_to(ends[0]);
+        for part in parts {
+            s.pending.push((depth, part));
+        }
+        s.pending.push((depth, wave));
     }
 
     /// Sizes `out` for `tile` with every sum and counter at zero.
@@ -248,6 +363,8 @@ impl<'a> TileIntegrator<'a> {
         }
         out.counts = RayCounts::new(self.scene.lights.len());
         out.trace_time = Duration::ZERO;
+        out.peak_wave = 0;
+        out.peak_pending = 0;
     }
 
     /// Intersects the wave's rays into `s.hits` in one call (camera rays as coherent
@@ -270,73 +387,80 @@ impl<'a> TileIntegrator<'a> {
         out.trace_time += t0.elapsed();
     }
 
-    /// Traces the wave's shadow rays in one call and adds the radiance of those that reach
-    /// their light, in the order they were committed.
-    #[inline(always)]
-    fn resolve_shadows(&self, s: &mut Scratch, out: &mut TileOutput) {
-        let q = &mut s.shadows;
-        if q.len() == 0 {
-            return;
-        }
-        q.size_masks();
-        let packets = q.rays.len();
-        let t0 = Instant::now();
-        self.accel.occluded_packets(
-            &q.rays,
-            &q.active,
-            &mut q.occluded[..packets],
-            Coherence::Incoherent,
-        );
-        out.trace_time += t0.elapsed();
-        let counts = &mut out.counts;
-        let mut count = |light: u32, rays: u32| match light {
-            AREA => counts.area_shadow += rays as u64,
-            light => counts.shadow[light as usize] += rays as u64,
-        };
-        for g in &q.groups {
-            let packets = g.start as usize..(g.start + g.len) as usize;
-            if g.lane_major {
-                // One light per packet.
-                for k in packets.clone() {
-                    count(q.light[k][0], q.active[k].count_ones());
-                }
-            } else {
-                for k in packets.clone() {
-                    for i in 0..q.active[k].count_ones() as usize {
-                        count(q.light[k][i], 1);
-                    }
-                }
-            }
-        }
-        let mut add = |k: usize, i: usize| {
-            if q.active[k] & !q.occluded[k] & (1 << i) != 0 {
-                out.radiance[q.pixel[k][i] as usize] += q.radiance[k].get(i);
-            }
-        };
-        for g in &q.groups {
-            let packets = g.start as usize..(g.start + g.len) as usize;
-            if g.lane_major {
-                for i in 0..crate::ray::LANES {
-                    for k in packets.clone() {
-                        add(k, i);
-                    }
-                }
-            } else {
-                for k in packets {
-                    for i in 0..crate::ray::LANES {
-                        add(k, i);
-                    }
-                }
-            }
-        }
-    }
-
     /// Whether the plan is [`Effects::ungated`]: rays are spawned even where they cannot
     /// contribute.
     #[inline]
     fn is_ungated(&self) -> bool {
         !self.effects.gated
     }
+}
+
+/// Traces the queued shadow rays in one call, adds the radiance of those that reach their
+/// light to `radiance` in the order they were committed, counts them, and empties the queue.
+/// Scalar work around one intersector call: compiled once, not per instruction set.
+#[inline(never)]
+fn resolve_shadows(
+    accel: &dyn Intersector,
+    q: &mut ShadowQueue,
+    radiance: &mut [Vec3],
+    counts: &mut RayCounts,
+    trace_time: &mut Duration,
+) {
+    if q.len() == 0 {
+        q.clear();
+        return;
+    }
+    q.size_masks();
+    let packets = q.rays.len();
+    let t0 = Instant::now();
+    accel.occluded_packets(
+        &q.rays,
+        &q.active,
+        &mut q.occluded[..packets],
+        Coherence::Incoherent,
+    );
+    *trace_time += t0.elapsed();
+    let mut count = |light: u32, rays: u32| match light {
+        AREA => counts.area_shadow += rays as u64,
+        light => counts.shadow[light as usize] += rays as u64,
+    };
+    for g in &q.groups {
+        let packets = g.start as usize..(g.start + g.len) as usize;
+        if g.lane_major {
+            // One light per packet.
+            for k in packets.clone() {
+                count(q.light[k][0], q.active[k].count_ones());
+            }
+        } else {
+            for k in packets.clone() {
+                for i in 0..q.active[k].count_ones() as usize {
+                    count(q.light[k][i], 1);
+                }
+            }
+        }
+    }
+    let mut add = |k: usize, i: usize| {
+        if q.active[k] & !q.occluded[k] & (1 << i) != 0 {
+            radiance[q.pixel[k][i] as usize] += q.radiance[k].get(i);
+        }
+    };
+    for g in &q.groups {
+        let packets = g.start as usize..(g.start + g.len) as usize;
+        if g.lane_major {
+            for i in 0..crate::ray::LANES {
+                for k in packets.clone() {
+                    add(k, i);
+                }
+            }
+        } else {
+            for k in packets {
+                for i in 0..crate::ray::LANES {
+                    add(k, i);
+                }
+            }
+        }
+    }
+    q.clear();
 }
 
 /// Why a [`TileIntegrator`] cannot be made.
@@ -358,11 +482,23 @@ pub enum IntegratorError {
 #[multiversion(targets(
     "x86_64+avx512f+avx512vl+avx512bw+avx512dq+avx2+fma+bmi1+bmi2+lzcnt+popcnt"
 ))]
-fn trace_avx512(it: &TileIntegrator<'_>, tile: Tile, s: &mut Scratch, out: &mut TileOutput) {
-    it.trace_tile_body(tile, s, out)
+fn trace_avx512(
+    it: &TileIntegrator<'_>,
+    tile: Tile,
+    s: &mut Scratch,
+    out: &mut TileOutput,
+    cancel: Option<&AtomicBool>,
+) -> bool {
+    it.trace_tile_body(tile, s, out, cancel)
 }
 
 #[multiversion(targets("x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn trace_avx2(it: &TileIntegrator<'_>, tile: Tile, s: &mut Scratch, out: &mut TileOutput) {
-    it.trace_tile_body(tile, s, out)
+fn trace_avx2(
+    it: &TileIntegrator<'_>,
+    tile: Tile,
+    s: &mut Scratch,
+    out: &mut TileOutput,
+    cancel: Option<&AtomicBool>,
+) -> bool {
+    it.trace_tile_body(tile, s, out, cancel)
 }

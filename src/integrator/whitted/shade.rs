@@ -135,6 +135,8 @@ pub(super) struct Sink<'b> {
     pub(super) counts: &'b mut RayCounts,
     pub(super) shadows: &'b mut ShadowQueue,
     pub(super) next: &'b mut Wave,
+    /// Time inside the intersector, for shadow rays traced in rounds.
+    pub(super) trace_time: &'b mut std::time::Duration,
 }
 
 impl TileIntegrator<'_> {
@@ -160,6 +162,7 @@ impl TileIntegrator<'_> {
             counts: &mut out.counts,
             shadows,
             next,
+            trace_time: &mut out.trace_time,
         };
         // The hits in wave order, 16 at a time; a packet whose every ray hit is shaded as one
         // chunk (its rays and hits are copied whole), so the chunk before it stops at its
@@ -188,6 +191,11 @@ impl TileIntegrator<'_> {
         }
         // One call site, so that the lane code is compiled once per instruction set.
         for chunk in chunks.iter() {
+            // A chunk queues at most one packet per light (one more for rays queued one at a
+            // time): trace the queue first if it could outgrow its bound.
+            if o.shadows.rays.len() + self.light_jobs.len() + 1 > self.max_shadow_packets {
+                super::resolve_shadows(self.accel, o.shadows, o.radiance, o.counts, o.trace_time);
+            }
             let chunk = &hit_rays[chunk.start as usize..chunk.end as usize];
             lanes.n = chunk.len();
             lanes.ray[..chunk.len()].copy_from_slice(chunk);

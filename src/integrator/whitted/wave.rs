@@ -45,6 +45,47 @@ impl Wave {
         self.key.clear();
     }
 
+    /// Moves the rays from index `at` on into `tail` (emptied first), keeping their order.
+    pub(super) fn split_off_into(&mut self, at: usize, tail: &mut Wave) {
+        tail.clear();
+        for j in at..self.len() {
+            let ray = self.rays[j / LANES].get(j % LANES);
+            let path = Path {
+                pixel: self.pixel[j],
+                weight: self.weight[j],
+                key: self.key[j],
+            };
+            tail.push(&ray, path);
+        }
+        self.rays.truncate(at.div_ceil(LANES));
+        self.pixel.truncate(at);
+        self.weight.truncate(at);
+        self.key.truncate(at);
+    }
+
+    /// Releases the memory beyond `rays` rays.
+    pub(super) fn shrink_to(&mut self, rays: usize) {
+        self.rays.shrink_to(rays.div_ceil(LANES));
+        self.pixel.shrink_to(rays);
+        self.weight.shrink_to(rays);
+        self.key.shrink_to(rays);
+    }
+
+    /// Where the part of the wave starting at `start` ends: after at most `max` rays, at the
+    /// last boundary between two pixels' rays within them (so that a pixel's rays are traced
+    /// together, and its sums come out in the same order as without the bound), or after
+    /// `max` rays if one pixel has more.
+    pub(super) fn part_end(&self, start: usize, max: usize) -> usize {
+        let end = (start + max).min(self.len());
+        if end == self.len() {
+            return end;
+        }
+        (start + 1..=end)
+            .rev()
+            .find(|&e| self.pixel[e] != self.pixel[e - 1])
+            .unwrap_or(end)
+    }
+
     /// Appends a ray with its path.
     #[inline(always)]
     pub(super) fn push(&mut self, ray: &Ray, path: Path) {
@@ -58,6 +99,19 @@ impl Wave {
         self.key.push(path.key);
     }
 }
+
+/// The most rays a wave part holds: a wave that grows past it (by branching into reflection
+/// and refraction, or a pixel's camera samples) is split into parts traced one after
+/// another, depth first, so that the memory of a tile is bounded whatever the depth and the
+/// branching.
+pub const MAX_WAVE: usize = 2048;
+
+/// The most packets the shadow queue holds before it is traced: a wave with many lights or
+/// area-light samples traces its shadow rays in rounds.
+pub const MAX_SHADOW_PACKETS: usize = 4096;
+
+/// Emptied waves kept for reuse.
+pub(super) const SPARE_WAVES: usize = 4;
 
 /// `ShadowQueue::light` and `Contribution::light` of area-light samples.
 pub(super) const AREA: u32 = u32::MAX;
@@ -328,4 +382,8 @@ pub struct Scratch {
     pub(super) hit_rays: Vec<u32>,
     /// The chunks of `hit_rays` shaded together, up to 16 lanes each.
     pub(super) chunks: Vec<std::ops::Range<u32>>,
+    /// Parts of waves still to trace, with their depth: the next one to trace last.
+    pub(super) pending: Vec<(u32, Wave)>,
+    /// Emptied waves kept for reuse (at most [`SPARE_WAVES`]).
+    pub(super) spare: Vec<Wave>,
 }
