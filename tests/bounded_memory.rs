@@ -104,6 +104,15 @@ fn bits(out: &TileOutput) -> Vec<[u32; 3]> {
         .collect()
 }
 
+/// Settings that trace each depth as one wave and the shadow queue in one round.
+fn unbounded_parts() -> Settings {
+    Settings {
+        max_wave: usize::MAX,
+        max_shadow_packets: usize::MAX,
+        ..Settings::default()
+    }
+}
+
 /// Backends whose answer for a ray does not depend on the other rays of its packet: Embree's
 /// default path switches between packet and single-ray traversal by how many lanes are
 /// active, and its non-watertight test can then answer an edge case differently, so that
@@ -127,15 +136,7 @@ fn a_branching_tree_stays_within_its_bound_and_renders_the_same_image() {
     // waves far past MAX_WAVE.
     let s = block(0.5, 0.5, 10, 0.0, 8, 6, 1);
     for backend in packet_independent() {
-        let unbounded = trace(
-            &s,
-            backend,
-            Settings {
-                max_wave: usize::MAX,
-                max_shadow_packets: usize::MAX,
-                ..Settings::default()
-            },
-        );
+        let unbounded = trace(&s, backend, unbounded_parts());
         assert!(
             unbounded.peak_wave > 4 * MAX_WAVE,
             "the scene should outgrow a part: {} rays",
@@ -165,15 +166,7 @@ fn parts_smaller_than_a_pixel_change_the_order_of_its_terms_only() {
     // shows).
     let s = block(0.5, 0.5, 12, 0.0, 8, 6, 4);
     for backend in packet_independent() {
-        let unbounded = trace(
-            &s,
-            backend,
-            Settings {
-                max_wave: usize::MAX,
-                max_shadow_packets: usize::MAX,
-                ..Settings::default()
-            },
-        );
+        let unbounded = trace(&s, backend, unbounded_parts());
         for settings in [
             Settings::default(),
             Settings {
