@@ -162,15 +162,12 @@ impl TileIntegrator<'_> {
                 // intensity L_e |cos θ_l| A / N (the Monte Carlo estimator of the reflection
                 // equation over the emitter).
                 let n = self.area_samples;
-                let (sx, sy) = self.area_strata;
-                let sample = hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64);
-                let (mut j0, mut j1) = (F32s::splat(0.0), F32s::splat(0.0));
+                let sample = area_sample_hash(depth, e, k);
+                let (mut su, mut sv) = (F32s::splat(0.0), F32s::splat(0.0));
                 for i in 0..LANES {
-                    (j0.0[i], j1.0[i]) = unit_floats(hash(s.key[i] ^ sample));
+                    (su.0[i], sv.0[i]) = self.area_sample_uv(s.key[i], sample, k);
                 }
-                // Jittered strata: √N × √N cells of (u, v) when N is a square.
-                let (cx, cy) = ((k % sx) as f32, (k / sx) as f32);
-                let (q, nl) = al.sample_lanes((cx + j0) / sx as f32, (cy + j1) / sy as f32);
+                let (q, nl) = al.sample_lanes(su, sv);
                 let to = s.p - q;
                 let len = to.length();
                 let cos_l = (nl.dot(to) / len).abs();
@@ -241,6 +238,25 @@ impl TileIntegrator<'_> {
             shadows: l.shadows,
             light: l.light,
         }
+    }
+}
+
+/// The hash shared by sample `k` of area light `e` at `depth`, mixed with each path's key.
+#[inline(always)]
+pub(super) fn area_sample_hash(depth: u32, e: usize, k: u32) -> u64 {
+    hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64)
+}
+
+impl TileIntegrator<'_> {
+    /// Where sample `k` (of hash `sample`, [`area_sample_hash`]) of an area light falls for
+    /// the path `key`, in the emitter's `(u, v)`: jittered strata, `√N × √N` cells when `N` is
+    /// a square.
+    #[inline(always)]
+    pub(super) fn area_sample_uv(&self, key: u64, sample: u64, k: u32) -> (f32, f32) {
+        let (sx, sy) = self.area_strata;
+        let (j0, j1) = unit_floats(hash(key ^ sample));
+        let (cx, cy) = ((k % sx) as f32, (k / sx) as f32);
+        ((cx + j0) / sx as f32, (cy + j1) / sy as f32)
     }
 }
 

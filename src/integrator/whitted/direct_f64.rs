@@ -3,13 +3,12 @@
 //! light and every area light evaluated in f64, and the contributions rounded to f32 only
 //! when they are added or queued. The same model as the single-precision lanes of `direct`.
 
-use super::direct::Falloff;
-use super::sampling::{hash, unit_floats};
+use super::direct::{area_sample_hash, Falloff, LightJob};
 use super::shade::{saturate, Sink, Surface};
 use super::wave::{Path, AREA};
 use super::TileIntegrator;
 use crate::ray::Ray;
-use crate::scene::{AreaLightMode, Material};
+use crate::scene::Material;
 use crate::shading::{double as phong, offset_ray_origin};
 use glam::{DVec3, Vec3};
 
@@ -32,7 +31,8 @@ struct PointF64 {
 }
 
 impl TileIntegrator<'_> {
-    /// Direct lighting at `s` (material `m`) in double precision, reached by `path`.
+    /// Direct lighting at `s` (material `m`) in double precision, reached by `path`: every
+    /// light of `light_jobs`, in their order.
     pub(super) fn direct_double(
         &self,
         s: &Surface,
@@ -43,75 +43,78 @@ impl TileIntegrator<'_> {
     ) {
         let at = self.point_f64(s);
         let mut origin = None;
-        for l in &self.point_lights {
-            let light = LightF64 {
-                position: l.position.as_dvec3(),
-                intensity: l.intensity.as_dvec3(),
-                falloff: l.falloff,
-                shadows: l.shadows,
-                light: l.index,
-            };
-            self.light_f64(s, &at, m, path, &light, &mut origin, o);
-        }
-        for (e, al) in self.area_lights.iter().enumerate() {
-            if al.mesh == s.mesh as usize {
-                // An emitter does not light itself (its own points lie in its plane).
-                continue;
-            }
-            let le = al.emission.as_dvec3();
-            let shadows = self.effects.area_shadows;
-            match self.area_mode {
-                AreaLightMode::Point => {
-                    // The far field, as in single precision (see `direct`).
-                    let c = al.centroid.as_dvec3();
-                    let to = at.p - c;
-                    let len = to.length();
-                    if len.is_nan() || len <= 0.0 {
-                        continue;
-                    }
-                    let mut shown: f64 = 0.0;
-                    for (nk, ak) in &al.lobes {
-                        shown += (nk.as_dvec3().dot(to) / len).abs() * *ak as f64;
-                    }
-                    let light = LightF64 {
-                        position: c,
-                        intensity: le * shown,
-                        falloff: Falloff::InverseSquare,
-                        shadows,
-                        light: AREA,
-                    };
-                    self.light_f64(s, &at, m, path, &light, &mut origin, o);
-                }
-                _ => {
-                    let n = self.area_samples;
-                    let (sx, sy) = self.area_strata;
-                    for k in 0..n {
-                        let h = hash(
-                            path.key ^ hash(((depth as u64) << 48) | ((e as u64) << 32) | k as u64),
-                        );
-                        let (j0, j1) = unit_floats(h);
-                        let (cx, cy) = (k % sx, k / sx);
-                        let (q, nl) =
-                            al.sample((cx as f32 + j0) / sx as f32, (cy as f32 + j1) / sy as f32);
-                        let q = q.as_dvec3();
-                        let to = at.p - q;
-                        let len = to.length();
-                        if len.is_nan() || len <= 0.0 {
-                            continue;
-                        }
-                        let cos_l = (nl.as_dvec3().dot(to) / len).abs();
-                        let light = LightF64 {
-                            position: q,
-                            intensity: le * (cos_l * al.area as f64 / n as f64),
-                            falloff: Falloff::InverseSquare,
-                            shadows,
-                            light: AREA,
-                        };
-                        self.light_f64(s, &at, m, path, &light, &mut origin, o);
-                    }
-                }
+        for &job in &self.light_jobs {
+            if let Some(light) = self.light_f64_for(job, s, &at, path, depth) {
+                self.light_f64(s, &at, m, path, &light, &mut origin, o);
             }
         }
+    }
+
+    /// What `job` is at the point `at` of `s`, in f64; `None` when it cannot light it.
+    fn light_f64_for(
+        &self,
+        job: LightJob,
+        s: &Surface,
+        at: &PointF64,
+        path: Path,
+        depth: u32,
+    ) -> Option<LightF64<'_>> {
+        let e = match job {
+            LightJob::Point(i) => {
+                let l = &self.point_lights[i];
+                return Some(LightF64 {
+                    position: l.position.as_dvec3(),
+                    intensity: l.intensity.as_dvec3(),
+                    falloff: l.falloff,
+                    shadows: l.shadows,
+                    light: l.index,
+                });
+            }
+            LightJob::AreaPoint(e) | LightJob::AreaSample(e, _) => e,
+        };
+        let al = &self.area_lights[e];
+        if al.mesh == s.mesh as usize {
+            // An emitter does not light itself (its own points lie in its plane).
+            return None;
+        }
+        let le = al.emission.as_dvec3();
+        let (position, intensity) = match job {
+            LightJob::AreaSample(_, k) => {
+                // As in single precision (see `direct`).
+                let (u, v) = self.area_sample_uv(path.key, area_sample_hash(depth, e, k), k);
+                let (q, nl) = al.sample(u, v);
+                let q = q.as_dvec3();
+                let to = at.p - q;
+                let len = to.length();
+                if len.is_nan() || len <= 0.0 {
+                    return None;
+                }
+                let cos_l = (nl.as_dvec3().dot(to) / len).abs();
+                let n = self.area_samples as f64;
+                (q, le * (cos_l * al.area as f64 / n))
+            }
+            _ => {
+                // The far field, as in single precision (see `direct`).
+                let c = al.centroid.as_dvec3();
+                let to = at.p - c;
+                let len = to.length();
+                if len.is_nan() || len <= 0.0 {
+                    return None;
+                }
+                let mut shown: f64 = 0.0;
+                for (nk, ak) in &al.lobes {
+                    shown += (nk.as_dvec3().dot(to) / len).abs() * *ak as f64;
+                }
+                (c, le * shown)
+            }
+        };
+        Some(LightF64 {
+            position,
+            intensity,
+            falloff: Falloff::InverseSquare,
+            shadows: self.effects.area_shadows,
+            light: AREA,
+        })
     }
 
     /// The hit point and normals of `s`, rebuilt from the mesh in f64.

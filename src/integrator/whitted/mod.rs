@@ -132,8 +132,6 @@ pub struct TileIntegrator<'a> {
     point_lights: Vec<ActiveLight<'a>>,
     /// Emissive meshes, when they light the scene.
     area_lights: Vec<AreaLight>,
-    /// How they light it.
-    area_mode: AreaLightMode,
     /// Samples per area light and shading point (1 for the point approximation).
     area_samples: u32,
     /// Their strata: `√N × √N` for a square `N`, otherwise `N × 1`.
@@ -211,7 +209,6 @@ impl<'a> TileIntegrator<'a> {
             precision: scene.render.precision,
             point_lights,
             area_lights,
-            area_mode: scene.render.area_lights,
             area_samples,
             area_strata: strata(area_samples),
             aovs: settings.aovs,
