@@ -8,4 +8,6 @@ pub use phong::single::{local_brdf_term, specular_lobe};
 pub use phong::{double, single, Terms};
 pub(crate) use phong::{local_brdf_term_lanes, MaterialLanes};
 pub use rays::{offset_ray_origin, reflect, refract, triangle_scale};
-pub(crate) use rays::{offset_ray_origin_lanes, triangle_scale_lanes};
+pub(crate) use rays::{
+    offset_ray_origin_lanes, reflect_lanes, refract_lanes, triangle_scale_lanes,
+};

@@ -139,6 +139,24 @@ pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
     Some((eta * d + (eta * cos_i - cos_t) * n).normalize())
 }
 
+/// [`reflect`] in 16 lanes, bit for bit.
+#[inline(always)]
+pub(crate) fn reflect_lanes(d: Vec3s, n: Vec3s) -> Vec3s {
+    d - n * (d.dot(n) * 2.0)
+}
+
+/// [`refract`] in 16 lanes, bit for bit: the direction, and the lanes where there is one
+/// (no total internal reflection; other lanes hold unspecified values).
+#[inline(always)]
+pub(crate) fn refract_lanes(d: Vec3s, n: Vec3s, eta: F32s) -> (Vec3s, crate::lanes::Mask) {
+    let cos_i = (-d.dot(n)).map(|c| c.clamp(0.0, 1.0));
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * (cos_i * cos_i);
+    let some = cos2_t.test(|c| !(c <= 0.0));
+    let cos_t = cos2_t.sqrt();
+    let t = (d * eta + n * (eta * cos_i - cos_t)).normalize();
+    (t, some)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,6 +276,52 @@ mod tests {
             }
         }
         assert_eq!(scalar, laned);
+    }
+
+    #[test]
+    fn reflection_and_refraction_in_lanes_are_the_scalar_ones_bit_for_bit() {
+        let mut rng = crate::rng::SplitMix64(7);
+        let mut unit = |rng: &mut crate::rng::SplitMix64| {
+            Vec3::new(
+                rng.next_f32() - 0.5,
+                rng.next_f32() - 0.5,
+                rng.next_f32() - 0.5,
+            )
+            .normalize()
+        };
+        for _ in 0..64 {
+            let (mut d, mut n, mut eta) = (
+                Vec3s::splat(Vec3::ZERO),
+                Vec3s::splat(Vec3::ZERO),
+                F32s::splat(0.0),
+            );
+            for i in 0..16 {
+                let (a, b) = (unit(&mut rng), unit(&mut rng));
+                // Towards the surface, as the integrator calls it; grazing and head-on too.
+                let b = if a.dot(b) > 0.0 { -b } else { b };
+                let b = match i {
+                    0 => -a,
+                    1 => (b - a * a.dot(b)).normalize(),
+                    _ => b,
+                };
+                d.set(i, a);
+                n.set(i, b);
+                eta.0[i] = [1.0, 1.0 / 1.5, 1.5, 1.33, 2.4][i % 5];
+            }
+            let r = reflect_lanes(d, n);
+            let (t, some) = refract_lanes(d, n, eta);
+            for i in 0..16 {
+                let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                assert_eq!(bits(r.get(i)), bits(reflect(d.get(i), n.get(i))));
+                match refract(d.get(i), n.get(i), eta.0[i]) {
+                    Some(s) => {
+                        assert!(some.0[i]);
+                        assert_eq!(bits(t.get(i)), bits(s));
+                    }
+                    None => assert!(!some.0[i]),
+                }
+            }
+        }
     }
 
     #[test]

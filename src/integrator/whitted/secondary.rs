@@ -4,34 +4,83 @@
 
 use super::sampling::hash;
 use super::shade::Sink;
-use super::shade::Surface;
-use super::wave::Path;
+use super::wave::{Path, SurfaceLanes};
 use super::TileIntegrator;
 use crate::integrator::RayCounts;
+use crate::lanes::{F32s, Mask, Vec3s};
 use crate::ray::Ray;
 use crate::scene::Material;
-use crate::shading::{offset_ray_origin, reflect, refract};
-use glam::Vec3;
+use crate::shading::{offset_ray_origin_lanes, reflect_lanes, refract_lanes};
+
+/// The reflection and refraction rays of 16 surface points, computed in lanes; each lane
+/// then spawns what its material and weight call for.
+pub(super) struct SecondaryLanes {
+    /// The mirror direction (about the shading normal, or the geometric one where the
+    /// shading normal would send it into the surface), unit length.
+    reflected: Vec3s,
+    /// The hit point offset to the side the ray came from.
+    outside: Vec3s,
+    /// The refracted direction where there is one (about the shading normal, else the
+    /// geometric one), unit length.
+    refracted: Vec3s,
+    /// Lanes with a refracted ray (the others reflect it totally).
+    refracts: Mask,
+    /// The hit point offset through the surface.
+    inside: Vec3s,
+}
 
 impl TileIntegrator<'_> {
-    /// Queues the reflection and refraction rays of a hit on `s` (material `m`) reached by
-    /// `path`.
-    #[inline]
-    pub(super) fn spawn_secondary(&self, s: &Surface, m: &Material, path: Path, o: &mut Sink<'_>) {
-        let fx = self.effects;
+    /// The reflection and refraction rays at the points of `s`.
+    #[inline(always)]
+    pub(super) fn secondary_lanes(&self, s: &SurfaceLanes) -> SecondaryLanes {
         let dir = -s.v;
+        let materials = &self.scene.materials;
+        let r = reflect_lanes(dir, s.ns);
+        let r = Vec3s::select(r.dot(s.ng).test(|d| d <= 0.0), reflect_lanes(dir, s.ng), r);
+        // Inside or outside is decided by the geometric normal: entering when the ray meets
+        // the front (winding) side.
+        let ior = F32s(std::array::from_fn(|i| {
+            materials[s.material[if s.one_material { 0 } else { i }] as usize].ior
+        }));
+        let eta = F32s::select(s.front, 1.0 / ior, ior);
+        let into = |t: Vec3s| t.dot(s.ng).test(|d| d < 0.0);
+        let (t, ok) = refract_lanes(dir, s.ns, eta);
+        let ok = ok & into(t);
+        let (tg, okg) = refract_lanes(dir, s.ng, eta);
+        let okg = okg & into(tg);
+        SecondaryLanes {
+            reflected: r.normalize(),
+            outside: offset_ray_origin_lanes(s.p, s.ng, s.scale),
+            refracted: Vec3s::select(ok, t, tg),
+            refracts: ok | okg,
+            inside: offset_ray_origin_lanes(s.p, -s.ng, s.scale),
+        }
+    }
+
+    /// Queues the reflection and refraction rays of lane `i` of `rays` (material `m`)
+    /// reached by `path`.
+    #[inline(always)]
+    pub(super) fn spawn_secondary(
+        &self,
+        rays: &SecondaryLanes,
+        i: usize,
+        m: &Material,
+        path: Path,
+        o: &mut Sink<'_>,
+    ) {
+        let fx = self.effects;
         if let Some(wr) = self.spawned_weight(fx.reflection, m.kr, path.weight, o.counts) {
-            self.push_reflection(s, dir, Path { weight: wr, ..path }, o);
+            self.push_reflection(rays, i, Path { weight: wr, ..path }, o);
         }
         if let Some(wt) = self.spawned_weight(fx.refraction, m.kt, path.weight, o.counts) {
-            self.push_refraction(s, m, dir, Path { weight: wt, ..path }, o);
+            self.push_refraction(rays, i, Path { weight: wt, ..path }, o);
         }
     }
 
     /// The weight `w · k` of a spawned ray, or `None` when none is spawned: the effect is
     /// off, `k` is zero, or the weight is below the cutoff (counted). The ungated plan spawns
     /// every ray of a switched-on effect.
-    #[inline]
+    #[inline(always)]
     fn spawned_weight(&self, on: bool, k: f32, w: f32, counts: &mut RayCounts) -> Option<f32> {
         if !(on && (k > 0.0 || self.is_ungated())) {
             return None;
@@ -45,17 +94,11 @@ impl TileIntegrator<'_> {
         }
     }
 
-    /// Queues the mirror ray of `dir` at the surface point for the next wave, carrying `path`'s
-    /// weight.
-    #[inline]
-    fn push_reflection(&self, s: &Surface, dir: Vec3, path: Path, o: &mut Sink<'_>) {
-        let mut r = reflect(dir, s.ns);
-        if r.dot(s.ng) <= 0.0 {
-            // The shading normal would send the ray into the surface.
-            r = reflect(dir, s.ng);
-        }
+    /// Queues lane `i`'s mirror ray for the next wave, carrying `path`'s weight.
+    #[inline(always)]
+    fn push_reflection(&self, rays: &SecondaryLanes, i: usize, path: Path, o: &mut Sink<'_>) {
         o.next.push(
-            &Ray::new(offset_ray_origin(s.p, s.ng, s.scale), r.normalize()),
+            &Ray::new(rays.outside.get(i), rays.reflected.get(i)),
             Path {
                 key: hash(path.key ^ 0x7265_666c),
                 ..path
@@ -64,32 +107,23 @@ impl TileIntegrator<'_> {
         o.counts.reflection += 1;
     }
 
-    /// Queues the refracted ray of `dir` through the surface for the next wave, carrying
-    /// `path`'s weight; beyond the critical angle, the mirror ray instead.
-    #[inline]
-    fn push_refraction(&self, s: &Surface, m: &Material, dir: Vec3, path: Path, o: &mut Sink<'_>) {
-        // Inside or outside is decided by the geometric normal: entering when the ray meets
-        // the front (winding) side.
-        let eta = if s.front { 1.0 / m.ior } else { m.ior };
-        let t = refract(dir, s.ns, eta)
-            .filter(|t| t.dot(s.ng) < 0.0)
-            .or_else(|| refract(dir, s.ng, eta).filter(|t| t.dot(s.ng) < 0.0));
-        match t {
-            Some(t) => {
-                o.next.push(
-                    &Ray::new(offset_ray_origin(s.p, -s.ng, s.scale), t),
-                    Path {
-                        key: hash(path.key ^ 0x7472_616e),
-                        ..path
-                    },
-                );
-                o.counts.refraction += 1;
-            }
-            None => {
-                // Total internal reflection: the transmitted energy is reflected.
-                o.counts.total_internal_reflections += 1;
-                self.push_reflection(s, dir, path, o);
-            }
+    /// Queues lane `i`'s refracted ray for the next wave, carrying `path`'s weight; beyond
+    /// the critical angle, its mirror ray instead.
+    #[inline(always)]
+    fn push_refraction(&self, rays: &SecondaryLanes, i: usize, path: Path, o: &mut Sink<'_>) {
+        if rays.refracts.0[i] {
+            o.next.push(
+                &Ray::new(rays.inside.get(i), rays.refracted.get(i)),
+                Path {
+                    key: hash(path.key ^ 0x7472_616e),
+                    ..path
+                },
+            );
+            o.counts.refraction += 1;
+        } else {
+            // Total internal reflection: the transmitted energy is reflected.
+            o.counts.total_internal_reflections += 1;
+            self.push_reflection(rays, i, path, o);
         }
     }
 }

@@ -83,16 +83,13 @@ pub(super) fn needs_saturation_lanes(c: Vec3s) -> Mask {
     !(c.is_finite() & max.test(|m| m <= MAX_CONTRIBUTION))
 }
 
-/// One lane of a [`SurfaceLanes`] as the reflection and double-precision code take it.
+/// One lane of a [`SurfaceLanes`] as the double-precision code takes it.
 pub(super) struct Surface {
-    pub(super) p: Vec3,
     /// Geometric normal on the side the ray came from.
     pub(super) ng: Vec3,
     pub(super) ns: Vec3,
     /// Unit direction towards the viewer (the negated ray direction).
     pub(super) v: Vec3,
-    /// Whether the ray met the front (winding) side: it enters a refractive object there.
-    pub(super) front: bool,
     pub(super) b: (f32, f32, f32),
     pub(super) tri: [u32; 3],
     pub(super) mesh: u32,
@@ -105,11 +102,9 @@ impl SurfaceLanes {
     #[inline(always)]
     pub(super) fn surface(&self, i: usize) -> Surface {
         Surface {
-            p: self.p.get(i),
             ng: self.ng.get(i),
             ns: self.ns.get(i),
             v: self.v.get(i),
-            front: self.front.0[i],
             b: (self.b[0].0[i], self.b[1].0[i], self.b[2].0[i]),
             tri: self.tri[i],
             mesh: self.mesh[i],
@@ -247,6 +242,7 @@ impl TileIntegrator<'_> {
         if !per_lane {
             return;
         }
+        let secondary = spawns.then(|| self.secondary_lanes(lanes));
         for i in 0..lanes.n {
             let m = &materials[lanes.material[i] as usize];
             let path = lanes.path(i);
@@ -256,8 +252,8 @@ impl TileIntegrator<'_> {
             } else if lit && !single {
                 self.direct_double(&lanes.surface(i), m, path, depth, o);
             }
-            if spawns {
-                self.spawn_secondary(&lanes.surface(i), m, path, o);
+            if let Some(rays) = &secondary {
+                self.spawn_secondary(rays, i, m, path, o);
             }
         }
     }
