@@ -151,7 +151,8 @@ pub(crate) fn reflect_lanes(d: Vec3s, n: Vec3s) -> Vec3s {
 pub(crate) fn refract_lanes(d: Vec3s, n: Vec3s, eta: F32s) -> (Vec3s, crate::lanes::Mask) {
     let cos_i = (-d.dot(n)).map(|c| c.clamp(0.0, 1.0));
     let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * (cos_i * cos_i);
-    let some = cos2_t.test(|c| !(c <= 0.0));
+    // As `refract`'s `cos2_t <= 0.0` test: a NaN passes.
+    let some = cos2_t.test(|c| c > 0.0 || c.is_nan());
     let cos_t = cos2_t.sqrt();
     let t = (d * eta + n * (eta * cos_i - cos_t)).normalize();
     (t, some)
@@ -281,7 +282,7 @@ mod tests {
     #[test]
     fn reflection_and_refraction_in_lanes_are_the_scalar_ones_bit_for_bit() {
         let mut rng = crate::rng::SplitMix64(7);
-        let mut unit = |rng: &mut crate::rng::SplitMix64| {
+        let unit = |rng: &mut crate::rng::SplitMix64| {
             Vec3::new(
                 rng.next_f32() - 0.5,
                 rng.next_f32() - 0.5,
