@@ -455,9 +455,8 @@ impl CommittedScene {
         }
     }
 
-    /// Occlusion of the rays in the lanes `active` marks, packet by packet, as
-    /// [`Intersector::occluded_packets`](crate::accel::Intersector::occluded_packets) takes
-    /// them: bit `i` of `occluded[k]` is set when something blocks lane `i` of `rays[k]`;
+    /// Occlusion of the rays in the lanes `active` marks, packet by packet (packets need not
+    /// be full): bit `i` of `occluded[k]` is set when something blocks lane `i` of `rays[k]`;
     /// bits outside `active[k]` are zero. Each packet is one `rtcOccluded16` call whose valid
     /// mask is `active[k]`; the answers are those of
     /// [`occluded_batch_width`](Self::occluded_batch_width) with [`PacketWidth::Sixteen`], on

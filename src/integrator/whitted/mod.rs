@@ -259,7 +259,6 @@ impl<'a> TileIntegrator<'a> {
         cancel: Option<&AtomicBool>,
     ) -> bool {
         self.reset(tile, out);
-        s.camera_pixels.clear();
         self.list_camera_pixels(tile, s, &mut out.counts);
         let per_pixel = self.samples_per_pixel() as usize;
         let samples = s.camera_pixels.len() * per_pixel;
