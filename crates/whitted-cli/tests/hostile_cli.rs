@@ -58,6 +58,18 @@ fn names(dir: &Path) -> Vec<String> {
     n
 }
 
+/// The output path is still a symbolic link: the image went to its target.
+fn assert_still_a_link(link: &Path) {
+    assert!(
+        std::fs::symlink_metadata(link)
+            .unwrap()
+            .file_type()
+            .is_symlink(),
+        "{} was replaced",
+        link.display()
+    );
+}
+
 #[test]
 fn a_symbolic_link_is_written_through_to_its_target_and_stays_a_link() {
     let d = tmp("link");
@@ -70,10 +82,7 @@ fn a_symbolic_link_is_written_through_to_its_target_and_stays_a_link() {
     std::os::unix::fs::symlink("images/real.png", &link).unwrap();
     let o = render_to(&scene, &link);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(std::fs::symlink_metadata(&link)
-        .unwrap()
-        .file_type()
-        .is_symlink());
+    assert_still_a_link(&link);
     assert_eq!(
         std::fs::read_link(&link).unwrap(),
         Path::new("images/real.png")
@@ -100,10 +109,7 @@ fn a_dangling_link_is_written_through_when_the_target_folder_exists() {
     std::os::unix::fs::symlink("new.png", &link).unwrap();
     let o = render_to(&scene, &link);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(std::fs::symlink_metadata(&link)
-        .unwrap()
-        .file_type()
-        .is_symlink());
+    assert_still_a_link(&link);
     assert!(image::open(d.join("new.png")).is_ok());
     // Into a folder that does not exist: refused before rendering, naming both.
     let nowhere = d.join("nowhere.png");
