@@ -57,12 +57,6 @@ impl F32s {
         Self(lanes(|i| f(self.0[i], o.0[i])))
     }
 
-    /// `f` of every triple of lanes.
-    #[inline(always)]
-    pub(crate) fn zip3(a: Self, b: Self, c: Self, f: impl Fn(f32, f32, f32) -> f32) -> Self {
-        Self(lanes(|i| f(a.0[i], b.0[i], c.0[i])))
-    }
-
     /// A condition per lane.
     #[inline(always)]
     pub(crate) fn test(self, f: impl Fn(f32) -> bool) -> Mask {
@@ -85,6 +79,12 @@ impl F32s {
     #[inline(always)]
     pub(crate) fn max_gt(self, o: Self) -> Self {
         self.zip(o, |a, b| if a > b { a } else { b })
+    }
+
+    /// `a < b ? a : b` per lane: glam's `min` order.
+    #[inline(always)]
+    pub(crate) fn min_lt(self, o: Self) -> Self {
+        self.zip(o, |a, b| if a < b { a } else { b })
     }
 
     /// `m ? a : b` per lane.
@@ -240,7 +240,43 @@ impl Vec3s {
     /// glam's `abs().max_element()`.
     #[inline(always)]
     pub(crate) fn abs_max_element(self) -> F32s {
-        self.x.abs().max_gt(self.y.abs()).max_gt(self.z.abs())
+        self.abs().max_element()
+    }
+
+    /// glam's `max_element`.
+    #[inline(always)]
+    pub(crate) fn max_element(self) -> F32s {
+        self.x.max_gt(self.y).max_gt(self.z)
+    }
+
+    /// glam's `abs`.
+    #[inline(always)]
+    pub(crate) fn abs(self) -> Self {
+        Self {
+            x: self.x.abs(),
+            y: self.y.abs(),
+            z: self.z.abs(),
+        }
+    }
+
+    /// glam's `min`, per coordinate.
+    #[inline(always)]
+    pub(crate) fn min(self, o: Self) -> Self {
+        Self {
+            x: self.x.min_lt(o.x),
+            y: self.y.min_lt(o.y),
+            z: self.z.min_lt(o.z),
+        }
+    }
+
+    /// glam's `max`, per coordinate.
+    #[inline(always)]
+    pub(crate) fn max(self, o: Self) -> Self {
+        Self {
+            x: self.x.max_gt(o.x),
+            y: self.y.max_gt(o.y),
+            z: self.z.max_gt(o.z),
+        }
     }
 
     /// `m ? a : b` per lane.

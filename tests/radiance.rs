@@ -254,9 +254,10 @@ fn mirror_shows_the_plane_times_kr() {
             let want = 0.7 * wall_radiance(q);
             let got = out.film.get(x, y);
             // Two ray segments of f32 geometry: 1e-4 relative; plus the reflected ray's
-            // origin offset, up to 256 ulps of the mirror's largest coordinate (10) above it
-            // (`offset_ray_origin`), which moves the wall point up by as much.
-            let lift = 10.0 * 256.0 * f32::EPSILON;
+            // origin offset above it (`shading::offset_distance`: at most 9 ulps of the
+            // mirror's coordinates, below 15, plus 2^-14 of its extent, 20), which moves the
+            // wall point up by as much.
+            let lift = 15.0 * 9.0 * f32::EPSILON + 20.0 / 16384.0;
             let moved = (0.7 * wall_radiance(q + Vec3::Z * lift) - want).abs();
             assert!(
                 (got - want).abs().max_element() <= 1e-4 * want.max_element() + moved.max_element(),
@@ -328,9 +329,10 @@ fn glass_slab_shifts_the_ray_as_snell_says() {
     };
     let want = floor_radiance(p);
     // f32 rounding: 1e-4 relative; plus the two spawned refraction rays' origin offsets, each
-    // up to 256 ulps of the slab's largest coordinate (10) along the normal, which move the
-    // floor point along the path by that times tan θ_t and tan θ_i.
-    let offset = 10.0 * 256.0 * f32::EPSILON;
+    // up to `shading::offset_distance` along the normal (9 ulps of the slab's coordinates,
+    // below 15, plus 2^-14 of its extent, 20), which move the floor point along the path by
+    // that times tan θ_t and tan θ_i.
+    let offset = 15.0 * 9.0 * f32::EPSILON + 20.0 / 16384.0;
     let moved = (floor_radiance(p + along * (offset * (tan_t + tan_i))) - want).abs();
     let out = render_with(&s, BackendKind::Embree);
     let got = out.film.get(0, 0);

@@ -1,17 +1,98 @@
 //! The Embree backend: one Embree geometry per mesh in a committed scene, queried through the
 //! safe wrapper, with batches going through Embree's widest native packets and ray packets
 //! through 16-wide ones.
+//!
+//! Slivers: Embree's default (non-robust) triangle test builds the normal and the edge
+//! functions from the two edges at the triangle's first vertex. When the angle there is tiny
+//! (the tip of a needle) those edges are nearly parallel and their cross product cancels: a
+//! needle 1e6 long and 2 wide listed tip first loses 1001 of 2439 interior pixel centres,
+//! and listed in either other order none (tests/stability/slivers.rs). So the backend hands
+//! Embree each such triangle rotated (the same winding) so that its first vertex is the
+//! corner whose angle is closest to a right angle, and maps the barycentrics of its hits
+//! back to the scene's vertex order. Triangles whose first angle is not small are left as
+//! they are, and a scene with no such triangle pays nothing at query time; with the robust
+//! flag nothing is rotated (its test does not cancel there). The price: a needle's first
+//! vertex is then a corner of its short edge, so one of its long edges is the edge Embree's
+//! test derives from the other two, and rays aimed exactly at a long edge two needles share
+//! miss both a little more often (79 of 250 against 39, tests/stability/degenerate.rs).
 
 use super::{
     AccelError, BuildStats, Coherence, EmbreeOptions, Geometry, Hit, HitPacket, Intersector,
     LaneMask, Ray, RayPacket,
 };
 use crate::embree::{CommittedScene, Device, SceneBuilder, SceneFlags};
+use glam::Vec3;
 
 /// An Embree scene behind the [`Intersector`] trait.
 pub struct EmbreeBackend {
     scene: CommittedScene,
     name: String,
+    /// Per mesh, the rotation of each triangle given to Embree (0, 1 or 2 places), or
+    /// `None` when none is rotated.
+    rotations: Vec<Option<Vec<u8>>>,
+    /// Whether any triangle is rotated (hits need mapping back).
+    rotated: bool,
+}
+
+/// A first-vertex angle whose sine is below this is rotated away from: the cross product of
+/// the edges there loses about `log2(1 / sin)` bits, at most 6 bits (a factor of 64) left
+/// as they are.
+const THIN_CORNER: f32 = 1.0 / 64.0;
+
+/// The sine of the angle at `a` between the edges to `b` and to `c` (0 when degenerate).
+fn corner_sine(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    let (e1, e2) = ((b - a).as_dvec3(), (c - a).as_dvec3());
+    let s = e1.cross(e2).length() / (e1.length() * e2.length());
+    if s.is_finite() {
+        s as f32
+    } else {
+        0.0
+    }
+}
+
+/// How many places to rotate `t` (to `[t[k], t[k+1], t[k+2]]`, the same winding) so that
+/// its first vertex has the corner closest to a right angle, when its first corner is thin;
+/// 0 otherwise.
+fn rotation(positions: &[Vec3], t: [u32; 3]) -> u8 {
+    let [a, b, c] = t.map(|i| positions[i as usize]);
+    let first = corner_sine(a, b, c);
+    if first >= THIN_CORNER {
+        return 0;
+    }
+    let sines = [first, corner_sine(b, c, a), corner_sine(c, a, b)];
+    let best = (0..3).fold(0, |k, i| if sines[i] > sines[k] { i } else { k });
+    best as u8
+}
+
+/// The triangles of one mesh as Embree gets them, with their rotations, when any is rotated.
+fn rotated_triangles(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+) -> Option<(Vec<[u32; 3]>, Vec<u8>)> {
+    let rot: Vec<u8> = triangles.iter().map(|&t| rotation(positions, t)).collect();
+    if rot.iter().all(|&r| r == 0) {
+        return None;
+    }
+    let tris = triangles
+        .iter()
+        .zip(&rot)
+        .map(|(&t, &k)| {
+            let k = k as usize;
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    Some((tris, rot))
+}
+
+/// The scene-order barycentrics `(u, v)` of a hit at `(u', v')` on a triangle rotated `k`
+/// places (Embree saw the vertices `t[k], t[k+1], t[k+2]`).
+#[inline]
+fn unrotate(k: u8, u: f32, v: f32) -> (f32, f32) {
+    match k {
+        1 => (1.0 - u - v, u),
+        2 => (v, 1.0 - u - v),
+        _ => (u, v),
+    }
 }
 
 impl EmbreeBackend {
@@ -27,9 +108,29 @@ impl EmbreeBackend {
         meshes: &[Geometry<'_>],
     ) -> Result<Self, AccelError> {
         let mut b = SceneBuilder::new(device)?;
+        let mut rotations = Vec::with_capacity(meshes.len());
         for m in meshes {
-            b.attach_triangle_mesh(m.name, m.positions, m.triangles)?;
+            // Out-of-range indices are the wrapper's to refuse, with its message.
+            let in_range = m
+                .triangles
+                .iter()
+                .all(|t| t.iter().all(|&i| (i as usize) < m.positions.len()));
+            // The robust test is Plücker's, accurate at a needle's tip: nothing to rotate.
+            match (in_range && !options.robust)
+                .then(|| rotated_triangles(m.positions, m.triangles))
+                .flatten()
+            {
+                Some((tris, rot)) => {
+                    b.attach_triangle_mesh(m.name, m.positions, &tris)?;
+                    rotations.push(Some(rot));
+                }
+                None => {
+                    b.attach_triangle_mesh(m.name, m.positions, m.triangles)?;
+                    rotations.push(None);
+                }
+            }
         }
+        let rotated = rotations.iter().any(Option::is_some);
         b.set_build_quality(options.quality).set_flags(SceneFlags {
             robust: options.robust,
             compact: false,
@@ -40,7 +141,21 @@ impl EmbreeBackend {
         } else {
             "embree".into()
         };
-        Ok(Self { scene, name })
+        Ok(Self {
+            scene,
+            name,
+            rotations,
+            rotated,
+        })
+    }
+
+    /// Maps a hit on a rotated triangle back to the scene's vertex order.
+    #[inline]
+    fn unrotate_hit(&self, h: &mut Hit) {
+        if let Some(Some(rot)) = self.rotations.get(h.geom_id as usize) {
+            let k = rot.get(h.prim_id as usize).copied().unwrap_or(0);
+            (h.u, h.v) = unrotate(k, h.u, h.v);
+        }
     }
 
     /// The committed scene, for callers that want the wrapper's extra controls.
@@ -64,7 +179,13 @@ impl Intersector for EmbreeBackend {
 
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.scene.intersect(ray)
+        let mut hit = self.scene.intersect(ray);
+        if self.rotated {
+            if let Some(h) = &mut hit {
+                self.unrotate_hit(h);
+            }
+        }
+        hit
     }
 
     #[inline]
@@ -74,6 +195,11 @@ impl Intersector for EmbreeBackend {
 
     fn intersect_batch(&self, rays: &[Ray], out: &mut [Option<Hit>], coherence: Coherence) {
         self.scene.intersect_batch(rays, out, coherence);
+        if self.rotated {
+            for h in out.iter_mut().flatten() {
+                self.unrotate_hit(h);
+            }
+        }
     }
 
     fn occluded_batch(&self, rays: &[Ray], out: &mut [bool], coherence: Coherence) {
@@ -89,6 +215,17 @@ impl Intersector for EmbreeBackend {
         coherence: Coherence,
     ) {
         self.scene.intersect_packets(rays, n, hits, coherence);
+        if self.rotated {
+            for p in hits.iter_mut().take(n.div_ceil(crate::ray::LANES)) {
+                for l in 0..crate::ray::LANES {
+                    let Some(Some(rot)) = self.rotations.get(p.geom_id[l] as usize) else {
+                        continue;
+                    };
+                    let k = rot.get(p.prim_id[l] as usize).copied().unwrap_or(0);
+                    (p.u[l], p.v[l]) = unrotate(k, p.u[l], p.v[l]);
+                }
+            }
+        }
     }
 
     /// One `rtcOccluded16` per packet ([`CommittedScene::occluded_packets`]).

@@ -16,6 +16,7 @@ mod file;
 mod line_limit;
 mod mtl;
 mod obj;
+mod recentre;
 mod transform;
 mod validate;
 
@@ -25,6 +26,7 @@ pub use error::{Location, SceneError};
 pub use excerpt::{escape_controls, excerpt, MAX_EXCERPT_CHARS};
 pub(crate) use file::kind_of;
 pub use file::{LoadStats, LoadedScene};
+pub use recentre::recentring_shift;
 pub use transform::Transform;
 pub use validate::{Limits, MAX_DEPTH, MAX_PIXELS, MAX_SPP};
 

@@ -7,7 +7,7 @@ mod rays;
 pub use phong::single::{local_brdf_term, specular_lobe};
 pub use phong::{double, single, Terms};
 pub(crate) use phong::{local_brdf_term_lanes, MaterialLanes};
-pub use rays::{offset_ray_origin, reflect, refract, triangle_scale};
+pub use rays::{offset_distance, offset_ray_origin, reflect, refract};
 pub(crate) use rays::{
-    offset_ray_origin_lanes, reflect_lanes, refract_lanes, triangle_scale_lanes,
+    offset_distance_lanes, offset_ray_origin_lanes, reflect_lanes, refract_lanes,
 };

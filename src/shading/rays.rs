@@ -5,115 +5,80 @@
 use crate::lanes::{F32s, Vec3s};
 use glam::Vec3;
 
-/// Moves a point off a surface along `n` by an amount that scales with the magnitudes
-/// involved (Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection",
-/// Ray Tracing Gems ch. 6): per coordinate, 256·n ulps away from the surface, or `n / 65536`
-/// absolute for coordinates within 1/32 of zero, where ulps are too small to help; and in
-/// every coordinate at least `n` times 256 ulps of `scale`, the largest coordinate magnitude
-/// of the triangle the point lies on (see [`triangle_scale`]).
+/// Moves a point off a surface: `p + distance · n`, or `p` where that is not finite.
 ///
-/// Why the floor: Wächter and Binder's per-coordinate offset assumes each coordinate's error
-/// is proportional to that coordinate. The error of the next intersection test is not: a
-/// watertight test translates the vertices to the ray origin and shears them, and its
-/// rounding is a few ulps of the *largest* coordinates involved. A wall in the plane x = 0
-/// with y and z up to 559 (the Cornell box's) got an origin 1.5e-5 off the wall, less than an
-/// ulp of 559, so its shadow rays hit the wall itself at t = 0 in the watertight backends
-/// (tests/stability/self_intersection.rs, "coordinate plane"). The barycentric hit point's own
-/// error is likewise a few ulps of the vertices, not of the point.
-///
-/// `n` is the geometric normal on the side the new ray leaves towards. `p` should be the hit
-/// point reconstructed from barycentrics (`origin + t·dir` has error proportional to `t`).
+/// `n` is the unit geometric normal on the side the new ray leaves towards, and `distance`
+/// the bound [`offset_distance`] gives for the hit point `p`. `p` should be the hit point
+/// reconstructed from barycentrics (`origin + t·dir` has an error proportional to `t`).
 #[inline]
-pub fn offset_ray_origin(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
-    let floor = offset_floor(p.abs().max_element(), scale);
-    Vec3::new(
-        offset_axis(p.x, n.x, floor),
-        offset_axis(p.y, n.y, floor),
-        offset_axis(p.z, n.z, floor),
-    )
+pub fn offset_ray_origin(p: Vec3, n: Vec3, distance: f32) -> Vec3 {
+    let q = p + n * distance;
+    if q.is_finite() {
+        q
+    } else {
+        p
+    }
 }
 
 /// [`offset_ray_origin`] in 16 lanes, bit for bit.
 #[inline(always)]
-pub(crate) fn offset_ray_origin_lanes(p: Vec3s, n: Vec3s, scale: F32s) -> Vec3s {
-    let floor = p.abs_max_element().zip(scale, offset_floor);
-    let axis = |p: F32s, n: F32s| F32s::zip3(p, n, floor, offset_axis);
-    Vec3s {
-        x: axis(p.x, n.x),
-        y: axis(p.y, n.y),
-        z: axis(p.z, n.z),
-    }
+pub(crate) fn offset_ray_origin_lanes(p: Vec3s, n: Vec3s, distance: F32s) -> Vec3s {
+    let q = p + n * distance;
+    Vec3s::select(q.is_finite(), q, p)
 }
 
-/// The floor of the offset for a point of largest magnitude `m` on a triangle of `scale`:
-/// 256 ulps of the larger (within a factor 2: ulp(x) ∈ (x·2^-24, x·2^-23]).
-#[inline(always)]
-fn offset_floor(m: f32, scale: f32) -> f32 {
-    let m = m.max(scale);
-    if m.is_finite() {
-        m * (INT_SCALE * f32::EPSILON)
-    } else {
-        0.0
-    }
-}
-
-/// Offsets per coordinate below this magnitude are absolute, not in ulps.
-const ORIGIN: f32 = 1.0 / 32.0;
-/// The absolute offset near the origin, per unit of normal.
-const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-/// The offset in ulps, per unit of normal.
-const INT_SCALE: f32 = 256.0;
-
-/// One coordinate `p` moved along normal coordinate `n`: by whichever moves farther, the
-/// per-coordinate offset or the `floor` along `n`.
+/// How far along its unit normal `n` a spawned ray's origin must start from the hit point
+/// `p = b₀·v₀ + b₁·v₁ + b₂·v₂` of the triangle `v` so that the next intersection test cannot
+/// find the surface it leaves. The sum of two error bounds, neither a fixed multiple of the
+/// coordinates' magnitude:
 ///
-/// Every candidate is computed and the result picked by selects, with no branch, so that the
-/// lane version ([`offset_ray_origin_lanes`]) compiles to vector instructions.
-#[inline(always)]
-fn offset_axis(p: f32, n: f32, floor: f32) -> f32 {
-    // Moving the bit pattern by `of` moves the value by `of` ulps, away from zero when p and
-    // n agree in sign, towards it otherwise.
-    let of = (INT_SCALE * n) as i32;
-    let bits = p.to_bits() as i32;
-    let moved = if p < 0.0 {
-        bits.wrapping_sub(of)
-    } else {
-        bits.wrapping_add(of)
-    };
-    let q = f32::from_bits(moved as u32);
-    let in_ulps = if q.is_finite() { q } else { p };
-    let near_zero = p + FLOAT_SCALE * n;
-    let per_coordinate = if p.abs() < ORIGIN { near_zero } else { in_ulps };
-    let floored = p + n * floor;
-    let farther = if n > 0.0 {
-        per_coordinate.max(floored)
-    } else {
-        per_coordinate.min(floored)
-    };
-    if floored.is_finite() {
-        farther
-    } else {
-        per_coordinate
-    }
-}
-
-/// The largest coordinate magnitude of a triangle: the `scale` of [`offset_ray_origin`].
+/// - **The hit point's own error** (pbrt-v4, "Robust spawned ray origins"): reconstructing
+///   `p` from barycentrics in f32, with `b₀ = 1 − b₁ − b₂` rounded, is off the triangle's
+///   plane by at most `γ₇ · Σ |bᵢ|·|vᵢ|` per coordinate, where `γₙ = n·u / (1 − n·u)` and
+///   `u = 2⁻²⁴`. Two more units of `u` cover the rounding of `p + distance · n` itself, so
+///   the bound is `γ₉ · (|n| · Σ |bᵢ|·|vᵢ|)`. This part grows with the distance from the
+///   origin: about 9 ulps of the hit point's coordinates along the normal.
+/// - **The intersector's own error.** Every backend's test starts by translating the
+///   triangle to the ray origin (`vᵢ − o`; exact between coordinates within a factor 2 of
+///   each other) and computes `t` from the translated vertices, whose magnitude is the
+///   triangle's extent (its bounding box's largest side), not its position. Its rounding is
+///   some ulps of that extent, more for thin triangles and grazing rays (their edge
+///   functions and normals cancel); the origin must be farther off the plane than that:
+///   `2⁻¹⁴ · extent`. Measured on the shipped scenes' shadow rays towards lights above the
+///   surface (2.0 million rays, every pixel centre of kitchen, dragon, buddha and bunny, on
+///   Embree and the watertight test): at 2⁻¹⁸ · extent 2 rays of the kitchen hit their own
+///   triangle in the watertight test (12 at 2⁻²⁰), at 2⁻¹⁶ none; 2⁻¹⁴ is 4 times that.
+///
+/// Both parts move with the scene's scale, and only the first with its position: a unit
+/// triangle 1e4 from the origin gets about 1e-3 + 6e-5, where the earlier rule, 256 ulps of
+/// the largest coordinate, moved the origin 0.25, through the contact shadows and thin walls
+/// of the scene. A scene loaded from a file is moved next to the origin first (see
+/// `scene::recentring_shift`), so that the first part stays small too.
 #[inline]
-pub fn triangle_scale(a: Vec3, b: Vec3, c: Vec3) -> f32 {
-    a.abs().max(b.abs()).max(c.abs()).max_element()
+pub fn offset_distance(v: [Vec3; 3], b: [f32; 3], n: Vec3) -> f32 {
+    let magnitude = v[0].abs() * b[0].abs() + v[1].abs() * b[1].abs() + v[2].abs() * b[2].abs();
+    let lo = v[0].min(v[1]).min(v[2]);
+    let hi = v[0].max(v[1]).max(v[2]);
+    let extent = (hi - lo).max_element();
+    POINT_ERROR * n.abs().dot(magnitude) + TEST_ERROR * extent
 }
 
-/// [`triangle_scale`] in 16 lanes, bit for bit.
+/// [`offset_distance`] in 16 lanes, bit for bit (a NaN may come out with another sign).
 #[inline(always)]
-pub(crate) fn triangle_scale_lanes(a: Vec3s, b: Vec3s, c: Vec3s) -> F32s {
-    let axis = |a: F32s, b: F32s, c: F32s| a.abs().max_gt(b.abs()).max_gt(c.abs());
-    let m = Vec3s {
-        x: axis(a.x, b.x, c.x),
-        y: axis(a.y, b.y, c.y),
-        z: axis(a.z, b.z, c.z),
-    };
-    m.x.max_gt(m.y).max_gt(m.z)
+pub(crate) fn offset_distance_lanes(v: [Vec3s; 3], b: [F32s; 3], n: Vec3s) -> F32s {
+    let magnitude = v[0].abs() * b[0].abs() + v[1].abs() * b[1].abs() + v[2].abs() * b[2].abs();
+    let lo = v[0].min(v[1]).min(v[2]);
+    let hi = v[0].max(v[1]).max(v[2]);
+    let extent = (hi - lo).max_element();
+    POINT_ERROR * n.abs().dot(magnitude) + TEST_ERROR * extent
 }
+
+/// The unit roundoff of f32.
+const U: f32 = f32::EPSILON / 2.0;
+/// `γ₉`: the hit point's error bound, per unit of `Σ |bᵢ|·|vᵢ|`.
+const POINT_ERROR: f32 = 9.0 * U / (1.0 - 9.0 * U);
+/// The intersection tests' error, per unit of the triangle's extent: 2⁻¹⁴.
+const TEST_ERROR: f32 = 1.0 / 16384.0;
 
 /// The mirror direction of `d` about the unit normal `n` (either side).
 #[inline]
@@ -162,121 +127,104 @@ pub(crate) fn refract_lanes(d: Vec3s, n: Vec3s, eta: F32s) -> (Vec3s, crate::lan
 mod tests {
     use super::*;
 
+    /// Random triangles of extent 1e-3 … 1e3 placed 1 … 1e7 from the origin, hit points from
+    /// random barycentrics reconstructed as the integrator does: the offset origin lies on the
+    /// normal's side of the triangle's exact plane (f64 from the f32 vertices) every time, and
+    /// no farther off it than the bound says, so its size is known at every distance.
     #[test]
-    fn offset_moves_to_the_right_side_at_every_scale() {
-        for scale in [1e-3f32, 1.0, 1e2, 1e4, 1e6, 1e9] {
-            for n in [
-                Vec3::X,
-                -Vec3::Y,
-                Vec3::new(0.6, -0.8, 0.0),
-                Vec3::new(0.0, 0.0, -1.0),
-            ] {
-                let p = Vec3::new(0.7, -0.3, 0.2) * scale;
-                let q = offset_ray_origin(p, n, 0.0);
-                assert!((q - p).dot(n) > 0.0, "scale {scale} n {n}: {p} -> {q}");
-                // ... and by a small amount relative to the magnitude (at most ~256 ulps).
-                assert!(
-                    (q - p).length() <= p.abs().max_element() * 256.0 * f32::EPSILON * 2.0 + 1e-4
-                );
+    fn offset_origins_leave_the_exact_plane_on_the_normal_side_at_every_distance() {
+        let mut rng = crate::rng::SplitMix64(11);
+        let mut r = move || rng.next_f32() * 2.0 - 1.0;
+        for far in [1.0f32, 1e2, 1e4, 1e5, 1e6, 1e7] {
+            for size in [1e-3f32, 1.0, 1e3] {
+                for _ in 0..2000 {
+                    let at = Vec3::new(r(), r(), r()) * far;
+                    let v = [0; 3].map(|_| at + Vec3::new(r(), r(), r()) * size);
+                    let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+                    if n == Vec3::ZERO {
+                        continue;
+                    }
+                    let (u, w) = (r().abs(), r().abs());
+                    let (u, w) = if u + w > 1.0 {
+                        (1.0 - u, 1.0 - w)
+                    } else {
+                        (u, w)
+                    };
+                    let b = [1.0 - u - w, u, w];
+                    let p = v[0] * b[0] + v[1] * b[1] + v[2] * b[2];
+                    let d = offset_distance(v, b, n);
+                    let d64 = |q: Vec3| {
+                        let (a, e1, e2) = (v[0].as_dvec3(), v[1].as_dvec3(), v[2].as_dvec3());
+                        let m = (e1 - a).cross(e2 - a).normalize();
+                        (q.as_dvec3() - a).dot(m)
+                    };
+                    for side in [n, -n] {
+                        let q = offset_ray_origin(p, side, d);
+                        let off = d64(q) * side.as_dvec3().dot(n.as_dvec3()).signum();
+                        assert!(off > 0.0, "far {far} size {size}: {p} -> {q}, {off}");
+                        assert!(off <= 2.0 * d as f64, "far {far} size {size}: {off} > {d}");
+                    }
+                    // About 9 ulps of the position along the normal, plus 2^-14 of the extent
+                    // (at most twice the size).
+                    let bound = far * 3f32.sqrt() * 2.0 * 9.0 * f32::EPSILON + size * 1.3e-4;
+                    assert!(d <= bound, "far {far} size {size}: {d} > {bound}");
+                }
             }
         }
     }
 
-    /// The branching form `offset_axis` was written in first, kept as the reference for the
-    /// select form.
-    fn offset_axis_branching(p: f32, n: f32, floor: f32) -> f32 {
-        let per_coordinate = if p.abs() < ORIGIN {
-            p + FLOAT_SCALE * n
-        } else {
-            let of = (INT_SCALE * n) as i32;
-            let bits = p.to_bits() as i32;
-            let moved = if p < 0.0 {
-                bits.wrapping_sub(of)
-            } else {
-                bits.wrapping_add(of)
-            };
-            let q = f32::from_bits(moved as u32);
-            if q.is_finite() {
-                q
-            } else {
-                p
-            }
-        };
-        let floored = p + n * floor;
-        if !floored.is_finite() {
-            return per_coordinate;
-        }
-        if n > 0.0 {
-            per_coordinate.max(floored)
-        } else {
-            per_coordinate.min(floored)
-        }
-    }
-
     #[test]
-    fn offset_in_selects_and_in_lanes_is_the_branching_offset_bit_for_bit() {
+    fn offsets_in_lanes_are_the_scalar_ones_bit_for_bit() {
         let values = [
             0.0f32,
             -0.0,
             1e-30,
-            -1e-30,
-            0.01,
-            -0.03125,
-            0.03125,
             0.7,
             -0.3,
-            1.0,
             559.0,
             -1e4,
             1e5,
             3.4e38,
-            -3.4e38,
-            f32::MAX,
             f32::INFINITY,
-            f32::NEG_INFINITY,
             f32::NAN,
-            f32::MIN_POSITIVE,
         ];
-        let normals = [0.0f32, -0.0, 1.0, -1.0, 0.6, -0.8, 1e-7, f32::NAN, 1e9];
-        let floors = [0.0f32, 1e-5, 3e-4, 0.3, f32::INFINITY];
-        let mut cases = Vec::new();
-        for &p in &values {
-            for &n in &normals {
-                for &f in &floors {
-                    cases.push((p, n, f));
-                    assert_eq!(
-                        offset_axis(p, n, f).to_bits(),
-                        offset_axis_branching(p, n, f).to_bits(),
-                        "p {p} n {n} floor {f}"
-                    );
+        let mut rng = crate::rng::SplitMix64(5);
+        for _ in 0..64 {
+            let mut pick = || values[(rng.next_u64() % values.len() as u64) as usize];
+            let mut lanes = [Vec3s::splat(Vec3::ZERO); 5];
+            let mut b = [F32s::splat(0.0); 3];
+            for i in 0..16 {
+                for l in lanes.iter_mut() {
+                    l.set(i, Vec3::new(pick(), pick(), pick()));
+                }
+                for bk in b.iter_mut() {
+                    bk.0[i] = pick();
                 }
             }
-        }
-        // The lane version against the scalar one, 16 points at a time.
-        let mut scalar = Vec::new();
-        let mut laned = Vec::new();
-        for chunk in cases.chunks(16) {
-            let lane = |f: fn(&(f32, f32, f32)) -> f32| {
-                F32s(std::array::from_fn(|i| chunk.get(i).map_or(1.0, f)))
+            let [v0, v1, v2, p, n] = lanes;
+            let d = offset_distance_lanes([v0, v1, v2], b, n);
+            let q = offset_ray_origin_lanes(p, n, d);
+            // Bit for bit, except that a NaN is any NaN: which operand's NaN an addition
+            // passes on depends on the order the compiler puts commutative operands in.
+            let bits = |x: f32| {
+                if x.is_nan() {
+                    f32::NAN.to_bits()
+                } else {
+                    x.to_bits()
+                }
             };
-            let p = lane(|c| c.0);
-            let n = lane(|c| c.1);
-            let scale = lane(|c| c.2);
-            let ps = Vec3s {
-                x: p,
-                y: n,
-                z: scale,
-            };
-            let ns = Vec3s { x: n, y: p, z: n };
-            let out = offset_ray_origin_lanes(ps, ns, scale);
-            for (i, _) in chunk.iter().enumerate() {
-                let q = offset_ray_origin(ps.get(i), ns.get(i), scale.0[i]);
-                scalar.push([q.x.to_bits(), q.y.to_bits(), q.z.to_bits()]);
-                let o = out.get(i);
-                laned.push([o.x.to_bits(), o.y.to_bits(), o.z.to_bits()]);
+            for i in 0..16 {
+                let vbits = |v: Vec3| v.to_array().map(bits);
+                let di = offset_distance(
+                    [v0.get(i), v1.get(i), v2.get(i)],
+                    [b[0].0[i], b[1].0[i], b[2].0[i]],
+                    n.get(i),
+                );
+                assert_eq!(bits(d.0[i]), bits(di));
+                let qi = offset_ray_origin(p.get(i), n.get(i), di);
+                assert_eq!(vbits(q.get(i)), vbits(qi));
             }
         }
-        assert_eq!(scalar, laned);
     }
 
     #[test]

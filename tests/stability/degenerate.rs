@@ -390,9 +390,12 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
             if b.watertight() {
                 assert_eq!(vs_brute, 0, "{} at {s:e}", b.label);
             }
-            // Measured worst: 39 of 257 (Embree), 13 (ours); bound a fifth of the rays.
+            // Measured worst: 79 of 250 (Embree's default path, where the needles are rotated
+            // so that the tip is not the first vertex: that removes the interior misses of
+            // case 10 but makes one long edge the one Embree's test derives, 39 before), 14
+            // (ours); bound a third of the rays.
             assert!(
-                misses <= rays.len() / 5,
+                misses <= rays.len() / 3,
                 "{} at {s:e}: {misses} misses",
                 b.label
             );

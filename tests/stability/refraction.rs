@@ -266,12 +266,12 @@ fn ior_one_does_not_bend_rays() {
     let mut through = bare.clone();
     through.materials.push(glass(1.0, 1.0, 0.0));
     through.meshes.extend([slab(1.5, true), slab(1.0, false)]);
-    // Each interface offsets the ray's origin by at most 256 ulps of the slab's largest
-    // coordinate (10: 3e-4, `offset_ray_origin`'s floor) and ior 1 bends nothing, so the
-    // floor point moves by at most 2 · 3e-4 · tan θ (tan θ ≤ 0.82 at the corners of this
-    // 60° view): 5e-4, where the radiance changes by at most 3/d ≈ 6 per unit length
-    // (d ≥ 0.5 from the light): 3e-3; measured about 1e-3.
-    const TOLERANCE: f32 = 3e-3;
+    // Each interface offsets the ray's origin by at most 1.3e-3 (`shading::offset_distance`
+    // for the slab: 9 ulps of its coordinates, at most 15, plus 2^-14 of its extent, 20)
+    // and ior 1 bends nothing, so the floor point moves by at most 2 · 1.3e-3 · tan θ
+    // (tan θ ≤ 0.82 at the corners of this 60° view): 2.1e-3, where the radiance changes by
+    // at most 3/d ≈ 6 per unit length (d ≥ 0.5 from the light): 1.3e-2.
+    const TOLERANCE: f32 = 1.3e-2;
     for b in backends() {
         let (a, c) = (render_on(&bare, &b), render_on(&through, &b));
         assert_eq!(
@@ -507,7 +507,11 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
                     return f64::NAN;
                 };
                 ray = whitted::Ray::new(
-                    whitted::shading::offset_ray_origin(p, -ng, triangle_scale_of(m, &h)),
+                    whitted::shading::offset_ray_origin(
+                        p,
+                        -ng,
+                        offset_distance_of(&m.positions, &m.triangles, &h, ng),
+                    ),
                     t,
                 );
             }

@@ -9,8 +9,9 @@
 //! at large coordinates.
 //!
 //! What whitted does: reconstructs the hit point from barycentrics (error: a few ulps of the
-//! vertices, not of `t`) and moves it along the geometric normal by an amount that scales
-//! with its magnitude (`shading::offset_ray_origin`, Wächter and Binder).
+//! vertices, not of `t`) and moves it along the geometric normal by the bound on that error
+//! plus the intersection tests' own rounding (`shading::offset_distance`,
+//! `shading::offset_ray_origin`).
 //!
 //! What the tests assert: over thousands of hit points on a curved (icosphere) and a flat
 //! (tilted grid) mesh at 1e0..1e6, for every backend, spawned shadow, reflection and
@@ -22,7 +23,7 @@ use crate::support::*;
 use glam::Vec3;
 use whitted::mesh::procedural::{grid, icosphere, SplitMix64, TriMesh};
 use whitted::scene::{Attenuation, Scene};
-use whitted::shading::{offset_ray_origin, reflect, refract, triangle_scale};
+use whitted::shading::{offset_ray_origin, reflect, refract};
 use whitted::Ray;
 
 use crate::common::{camera, geometry, material, point_light, scene};
@@ -35,14 +36,14 @@ enum Offset {
     /// `p + 1e-4·n`: the fixed epsilon of a naive tracer.
     Fixed,
     /// Wächter and Binder's offset as published: per coordinate, scaled by that coordinate
-    /// alone (what `offset_ray_origin` did before it got its magnitude floor).
+    /// alone (what whitted used before its offset got a floor for the intersection tests).
     PerCoordinate,
 }
 
 impl Offset {
-    fn apply(self, p: Vec3, n: Vec3, scale: f32) -> Vec3 {
+    fn apply(self, p: Vec3, n: Vec3, distance: f32) -> Vec3 {
         match self {
-            Offset::Whitted => offset_ray_origin(p, n, scale),
+            Offset::Whitted => offset_ray_origin(p, n, distance),
             Offset::Fixed => p + 1e-4 * n,
             Offset::PerCoordinate => {
                 let axis = |p: f32, n: f32| -> f32 {
@@ -58,6 +59,16 @@ impl Offset {
             }
         }
     }
+}
+
+/// Which hits of a spawned ray count as hitting the surface it leaves.
+#[derive(Clone, Copy, Debug)]
+enum Counted {
+    /// Any hit of shadow and reflection rays (the meshes are convex); for refraction rays
+    /// into a `closed` mesh a hit on the same triangle or none, into an open one any hit.
+    AnyHit { closed: bool },
+    /// Only hits on the triangle the ray leaves.
+    OwnTriangle,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -111,12 +122,16 @@ fn meshes(s: f32) -> [(&'static str, TriMesh, bool); 3] {
 fn count_self_hits(
     accel: &dyn whitted::accel::Intersector,
     m: &TriMesh,
-    closed: bool,
+    counted: Counted,
     s: f32,
     offset: Offset,
     n: usize,
     seed: u64,
 ) -> SelfHits {
+    let (own_only, closed) = match counted {
+        Counted::AnyHit { closed } => (false, closed),
+        Counted::OwnTriangle => (true, false),
+    };
     let mut rng = SplitMix64(seed);
     let (lo, hi) = crate::common::bounds(m);
     let centre = (lo + hi) * 0.5;
@@ -140,9 +155,8 @@ fn count_self_hits(
         };
         c.points += 1;
         let p = hit_point(&m.positions, &m.triangles, &hit);
-        let tri = m.triangles[hit.prim_id as usize].map(|i| m.positions[i as usize]);
-        let scale = triangle_scale(tri[0], tri[1], tri[2]);
         let ng = facing_normal(&ray, &hit);
+        let distance = offset_distance_of(&m.positions, &m.triangles, &hit, ng);
         let dir = ray.dir.normalize();
 
         // Shadow ray towards a light above the surface (N·L in [0.01, 1]; grazing lights are
@@ -155,24 +169,26 @@ fn count_self_hits(
             }
         };
         let light = p + l * s * (0.1 + 1.9 * rng.next_f32());
-        let o = offset.apply(p, ng, scale);
-        if accel.occluded(&Ray::shadow_to(o, light)) {
+        let o = offset.apply(p, ng, distance);
+        let own = |h: Option<whitted::Hit>| h.is_some_and(|h| h.prim_id == hit.prim_id);
+        let shadow = Ray::shadow_to(o, light);
+        if (own_only && own(accel.intersect(&shadow))) || (!own_only && accel.occluded(&shadow)) {
             c.shadow += 1;
         }
 
         // Mirror reflection about the geometric normal: leaves into the half-space above.
         let r = reflect(dir, ng).normalize();
-        if accel
-            .intersect(&Ray::new(offset.apply(p, ng, scale), r))
-            .is_some()
-        {
+        let h = accel.intersect(&Ray::new(offset.apply(p, ng, distance), r));
+        if (own_only && own(h)) || (!own_only && h.is_some()) {
             c.reflection += 1;
         }
 
         // Refraction into the surface (from air into η = 1.5 never reflects totally).
         let tdir = refract(dir, ng, 1.0 / 1.5).expect("no TIR entering glass");
-        let h = accel.intersect(&Ray::new(offset.apply(p, -ng, scale), tdir));
-        let self_hit = if closed {
+        let h = accel.intersect(&Ray::new(offset.apply(p, -ng, distance), tdir));
+        let self_hit = if own_only {
+            own(h)
+        } else if closed {
             h.is_none_or(|h| h.prim_id == hit.prim_id)
         } else {
             h.is_some()
@@ -196,14 +212,28 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
             let g = [geometry(name, &m)];
             for b in backends() {
                 let accel = b.build(&g);
-                let ours =
-                    count_self_hits(accel.as_ref(), &m, closed, s, Offset::Whitted, POINTS, 7);
-                let naive =
-                    count_self_hits(accel.as_ref(), &m, closed, s, Offset::Fixed, POINTS, 7);
+                let ours = count_self_hits(
+                    accel.as_ref(),
+                    &m,
+                    Counted::AnyHit { closed },
+                    s,
+                    Offset::Whitted,
+                    POINTS,
+                    7,
+                );
+                let naive = count_self_hits(
+                    accel.as_ref(),
+                    &m,
+                    Counted::AnyHit { closed },
+                    s,
+                    Offset::Fixed,
+                    POINTS,
+                    7,
+                );
                 let published = count_self_hits(
                     accel.as_ref(),
                     &m,
-                    closed,
+                    Counted::AnyHit { closed },
                     s,
                     Offset::PerCoordinate,
                     POINTS,
@@ -367,4 +397,57 @@ fn no_shadow_acne_on_unoccluded_lit_surfaces() {
             }
         }
     }
+}
+
+/// The same meshes at unit size, translated by 1e0 … 1e6 along (1, 0.5, −0.75) instead of
+/// scaled: spawned rays still never hit the triangle they leave, on every backend. (The
+/// offset then grows with the hit point's ulps, about 9 of them, not with a multiple of the
+/// coordinates that would jump over nearby surfaces; `translation` checks those.)
+#[test]
+fn spawned_rays_never_hit_the_surface_they_leave_when_translated() {
+    const POINTS: usize = 2000;
+    let mut failures = Vec::new();
+    for t in [1.0f32, 1e2, 1e4, 1e5, 1e6] {
+        let offset = Vec3::new(1.0, 0.5, -0.75) * t;
+        for (name, m, _) in meshes(1.0) {
+            let m = m.transformed(1.0, offset);
+            let g = [geometry(name, &m)];
+            for b in backends() {
+                let accel = b.build(&g);
+                // Own triangle only: at 1e5 and 1e6 f32 rounds the unit meshes' vertices by a
+                // good part of their triangles (a lattice 1/128 and 1/16 apart), so the grid
+                // is bumpy and the sphere not convex, and a neighbour may stand in the way.
+                let ours = count_self_hits(
+                    accel.as_ref(),
+                    &m,
+                    Counted::OwnTriangle,
+                    1.0,
+                    Offset::Whitted,
+                    POINTS,
+                    7,
+                );
+                report(
+                    "1 self-intersection",
+                    &format!("{name} translated"),
+                    b.label,
+                    t,
+                    ours.total(),
+                    3 * ours.points,
+                    &format!(
+                        "shadow/refl/refr {}/{}/{}",
+                        ours.shadow, ours.reflection, ours.refraction
+                    ),
+                );
+                // At 1e6 the wall's vertices 0.056 apart sit on a lattice 0.0625 apart: many
+                // of its triangles collapse and fewer aimed rays find one.
+                if ours.total() > 0 || ours.points <= POINTS / 2 {
+                    failures.push(format!(
+                        "{name} translated by {t:e} on {}: {ours:?}",
+                        b.label
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

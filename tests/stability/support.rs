@@ -95,11 +95,12 @@ pub fn hit_point(positions: &[Vec3], triangles: &[[u32; 3]], hit: &Hit) -> Vec3 
     positions[i0 as usize] * b0 + positions[i1 as usize] * b1 + positions[i2 as usize] * b2
 }
 
-/// The largest coordinate magnitude of the hit triangle of mesh `m`, as the integrator passes
-/// it to `shading::offset_ray_origin`.
-pub fn triangle_scale_of(m: &whitted::scene::Mesh, hit: &Hit) -> f32 {
-    let [a, b, c] = m.triangles[hit.prim_id as usize].map(|i| m.positions[i as usize]);
-    whitted::shading::triangle_scale(a, b, c)
+/// How far off the hit triangle a spawned ray starts along the unit normal `n`, as the
+/// integrator computes it for `shading::offset_ray_origin`.
+pub fn offset_distance_of(positions: &[Vec3], triangles: &[[u32; 3]], hit: &Hit, n: Vec3) -> f32 {
+    let v = triangles[hit.prim_id as usize].map(|i| positions[i as usize]);
+    let b = [1.0 - hit.u - hit.v, hit.u, hit.v];
+    whitted::shading::offset_distance(v, b, n)
 }
 
 /// The geometric normal on the side the ray came from, exactly as the integrator orients it

@@ -195,17 +195,30 @@ pub struct RenderArgs {
     pub overrides: Overrides,
 }
 
+/// A scene as the commands load it.
+pub struct Loaded {
+    /// The scene, with the command-line overrides applied.
+    pub scene: whitted::scene::Scene,
+    /// How long loading took.
+    pub load_time: std::time::Duration,
+    /// The scene file's stem (`default` for the built-in scene), for output names.
+    pub name: String,
+    /// Where the scene's origin is in the file's coordinates (the loader's recentring).
+    pub origin: glam::DVec3,
+}
+
 /// Loads a scene file (or the built-in scene), prints load warnings to stderr, applies the
 /// overrides and validates the result against the limits.
-pub fn load_scene(
-    path: Option<&std::path::Path>,
-    overrides: &Overrides,
-) -> anyhow::Result<(whitted::scene::Scene, std::time::Duration, String)> {
+pub fn load_scene(path: Option<&std::path::Path>, overrides: &Overrides) -> anyhow::Result<Loaded> {
     use anyhow::Context;
     let t0 = std::time::Instant::now();
     let limits = overrides.limits();
-    let (mut scene, name) = match path {
-        None => (whitted::scene::default_scene(), "default".to_string()),
+    let (mut scene, name, origin) = match path {
+        None => (
+            whitted::scene::default_scene(),
+            "default".to_string(),
+            glam::DVec3::ZERO,
+        ),
         Some(p) => {
             let loaded = whitted::scene::load_with_limits(p, &limits)?;
             for w in &loaded.warnings {
@@ -215,14 +228,19 @@ pub fn load_scene(
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scene".into());
-            (loaded.scene, name)
+            (loaded.scene, name, loaded.origin)
         }
     };
     overrides.apply(&mut scene);
     scene
         .validate_with(&limits)
         .context("the scene with the command-line settings is not valid")?;
-    Ok((scene, t0.elapsed(), name))
+    Ok(Loaded {
+        scene,
+        load_time: t0.elapsed(),
+        name,
+        origin,
+    })
 }
 
 /// Runs the parsed command line.

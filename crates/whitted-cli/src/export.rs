@@ -41,7 +41,8 @@ fn v3(v: Vec3) -> String {
 /// `whitted export-direct`: writes the direct-lighting version of the scene (OBJ files,
 /// `whitted.toml`, `mitsuba.json`) to the output folder.
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
-    let (scene, _, name) = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
+    let crate::args::Loaded { scene, name, .. } =
+        load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
     let light = export_light(&scene, &args)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -213,7 +214,9 @@ pub struct WorkerArgs {
 pub fn worker(args: WorkerArgs) -> anyhow::Result<ExitCode> {
     use std::io::{BufRead, Write};
     use whitted::render::{render, RenderOptions};
-    let (scene, load_time, _) = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
+    let crate::args::Loaded {
+        scene, load_time, ..
+    } = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
     let t = std::time::Instant::now();
     let accel = whitted::accel::build(scene.render.backend, &scene.geometries())
         .context("building the acceleration structure")?;

@@ -13,15 +13,17 @@ const LISTED_MESHES: usize = 20;
 /// `whitted info`: prints the scene at `path` (the built-in one when `None`) after the
 /// overrides, and the effects plan for rendering it.
 pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCode> {
-    let (scene, load_time, _) = load_scene(path, overrides)?;
+    let loaded = load_scene(path, overrides)?;
+    let (scene, load_time) = (&loaded.scene, loaded.load_time);
     println!(
         "scene: {}",
         path.map_or("built-in Cornell box".into(), |p| p.display().to_string())
     );
-    print_camera(&scene);
-    print_meshes(&scene, load_time);
-    print_materials(&scene);
-    print_lights(&scene);
+    print_camera(scene);
+    print_meshes(scene, load_time);
+    print_origin(loaded.origin);
+    print_materials(scene);
+    print_lights(scene);
     let r = &scene.render;
     println!(
         "render: {} spp, depth {}, {:?}, backend {}, seed {}",
@@ -38,16 +40,16 @@ pub fn run(path: Option<&Path>, overrides: &Overrides) -> anyhow::Result<ExitCod
         ),
         Err(e) => println!("shading: {e}"),
     }
-    let fx = Effects::analyse(&scene);
+    let fx = Effects::analyse(scene);
     println!("effects (traced spp {}):", fx.spp);
     print!("{}", fx.report());
-    let tree = fx.ray_tree(&scene);
+    let tree = fx.ray_tree(scene);
     println!(
         "ray tree: each camera ray becomes at most {} reflection/refraction ray(s) (itself included)",
         format_rays(tree.rays_per_camera_ray)
     );
     if tree.is_huge() {
-        eprintln!("warning: {}", tree.warning(&scene));
+        eprintln!("warning: {}", tree.warning(scene));
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -94,6 +96,16 @@ fn print_meshes(scene: &Scene, load_time: Duration) {
     }
     if let Some((lo, hi)) = scene.bounds() {
         println!("bounds: {:?} to {:?}", lo.to_array(), hi.to_array());
+    }
+}
+
+/// Where the scene was moved to be rendered near the origin, when it was.
+fn print_origin(origin: glam::DVec3) {
+    if origin != glam::DVec3::ZERO {
+        println!(
+            "origin: {:?} (the scene is far from the file's origin: it is rendered, and its positions above are given, relative to this point, for f32 precision)",
+            origin.to_array()
+        );
     }
 }
 

@@ -37,7 +37,12 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
     if let Some(n) = args.threads {
         whitted::render::check_threads(n)?;
     }
-    let (mut scene, load_time, name) = load_scene(args.scene.as_deref(), &args.overrides)?;
+    let crate::args::Loaded {
+        mut scene,
+        load_time,
+        name,
+        ..
+    } = load_scene(args.scene.as_deref(), &args.overrides)?;
     if let Some(e) = args.exposure {
         scene.render.exposure = e;
     }

@@ -141,7 +141,7 @@ fn sweep_options(args: &TradeoffArgs, width: u32, height: u32) -> SweepOptions {
 /// Sweeps the scene at `path`, writes its files, and returns its markdown section and its
 /// line of the summary.
 fn sweep_scene(args: &TradeoffArgs, path: &Path) -> anyhow::Result<(String, Summary)> {
-    let (scene, _, name) = load_scene(Some(path), &Overrides::default())?;
+    let crate::args::Loaded { scene, name, .. } = load_scene(Some(path), &Overrides::default())?;
     let opts = sweep_options(args, scene.camera.width, scene.camera.height);
     eprintln!(
         "tradeoff: {} at {}x{}",

@@ -191,7 +191,7 @@ impl TileIntegrator<'_> {
         let c = saturate(c.as_vec3(), o.counts);
         if l.shadows {
             let origin = *origin
-                .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.scale));
+                .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.offset));
             let ray = Ray::shadow_to(origin, l.position.as_vec3());
             o.shadows.push(origin, ray.dir, path.pixel, l.light, c);
         } else {

@@ -50,10 +50,10 @@ impl TileIntegrator<'_> {
         let okg = okg & into(tg);
         SecondaryLanes {
             reflected: r.normalize(),
-            outside: offset_ray_origin_lanes(s.p, s.ng, s.scale),
+            outside: offset_ray_origin_lanes(s.p, s.ng, s.offset),
             refracted: Vec3s::select(ok, t, tg),
             refracts: ok | okg,
-            inside: offset_ray_origin_lanes(s.p, -s.ng, s.scale),
+            inside: offset_ray_origin_lanes(s.p, -s.ng, s.offset),
         }
     }
 

@@ -12,7 +12,7 @@ use crate::integrator::RayCounts;
 use crate::lanes::{F32s, Mask, Vec3s};
 use crate::ray::{lanes_in, HitPacket, LANES};
 use crate::scene::{Material, Precision};
-use crate::shading::{offset_ray_origin_lanes, triangle_scale_lanes, MaterialLanes};
+use crate::shading::{offset_distance_lanes, offset_ray_origin_lanes, MaterialLanes};
 use glam::Vec3;
 
 /// Radiance contributions are saturated here, so that huge intensities cannot overflow a
@@ -93,8 +93,8 @@ pub(super) struct Surface {
     pub(super) b: (f32, f32, f32),
     pub(super) tri: [u32; 3],
     pub(super) mesh: u32,
-    /// Largest coordinate magnitude of the hit triangle, for offsetting spawned rays.
-    pub(super) scale: f32,
+    /// How far spawned rays start off the surface (`shading::offset_distance`).
+    pub(super) offset: f32,
 }
 
 impl SurfaceLanes {
@@ -108,7 +108,7 @@ impl SurfaceLanes {
             b: (self.b[0].0[i], self.b[1].0[i], self.b[2].0[i]),
             tri: self.tri[i],
             mesh: self.mesh[i],
-            scale: self.scale.0[i],
+            offset: self.offset.0[i],
         }
     }
 
@@ -270,7 +270,7 @@ impl TileIntegrator<'_> {
         if !contributions.iter().any(|c| c.shadows && c.lit.any()) {
             return;
         }
-        let origin = offset_ray_origin_lanes(lanes.p, lanes.ng, lanes.scale);
+        let origin = offset_ray_origin_lanes(lanes.p, lanes.ng, lanes.offset);
         o.shadows.begin_lanes();
         for c in contributions.iter().filter(|c| c.shadows && c.lit.any()) {
             let radiance = saturate_lanes(c.radiance, c.saturated, c.lit, o.counts);
@@ -365,8 +365,8 @@ impl TileIntegrator<'_> {
         let (b0, b1, b2) = (1.0 - u - v, u, v);
         lanes.b = [b0, b1, b2];
         lanes.p = a * b0 + b * b1 + c * b2;
-        lanes.scale = triangle_scale_lanes(a, b, c);
         let dir = dir.normalize();
+        lanes.offset = offset_distance_lanes([a, b, c], lanes.b, hit_n);
         lanes.front = hit_n.dot(dir).test(|d| d < 0.0);
         lanes.ng = Vec3s::select(lanes.front, hit_n, -hit_n);
         lanes.v = -dir;

@@ -288,8 +288,8 @@ pub(super) struct SurfaceLanes {
     pub(super) v: Vec3s,
     /// Whether the ray met the front (winding) side.
     pub(super) front: Mask,
-    /// Largest coordinate magnitude of the hit triangle, for offsetting spawned rays.
-    pub(super) scale: F32s,
+    /// How far spawned rays start off the surface (`shading::offset_distance`).
+    pub(super) offset: F32s,
     /// Barycentrics `(1 − u − v, u, v)`.
     pub(super) b: [F32s; 3],
     /// The hit triangle's vertex indices.
@@ -322,7 +322,7 @@ impl Default for SurfaceLanes {
             ns: zero,
             v: zero,
             front: Mask::splat(false),
-            scale: F32s::splat(0.0),
+            offset: F32s::splat(0.0),
             b: [F32s::splat(0.0); 3],
             tri: [[0; 3]; LANES],
             mesh: [0; LANES],

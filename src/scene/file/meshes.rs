@@ -6,6 +6,7 @@
 use super::super::error::SceneError;
 use super::super::excerpt::{escape_controls, excerpt, path_text};
 use super::super::obj::{self, ObjData, ObjModel};
+use super::super::recentre::Bounds;
 use super::super::transform::Transform;
 use super::super::validate::{self, fmt_vec3};
 use super::super::{Material, MaterialId, Mesh, Scene};
@@ -14,7 +15,7 @@ use super::schema::{FileValue, MeshFile, TransformFile};
 use super::sources::Files;
 use super::spans::Spans;
 use super::LoadStats;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::ops::Range;
@@ -146,16 +147,20 @@ fn check_transform(
     let rotate = "finite angles in degrees [about x, about y, about z]";
     let scale = "a finite, non-zero number or array [sx, sy, sz] of them (negative mirrors)";
     let non_zero = |s: Vec3| s.is_finite() && s.cmpne(Vec3::ZERO).all();
+    // Checked as f32 (the scene's coordinates must fit it), kept in f64 as written.
+    transform_part(
+        spans,
+        key,
+        "translate",
+        &t.translate,
+        Vec3::is_finite,
+        &translate,
+    )?;
     Ok(Transform {
-        translate: transform_part(
-            spans,
-            key,
-            "translate",
-            &t.translate,
-            Vec3::is_finite,
-            &translate,
-        )?
-        .unwrap_or(id.translate),
+        translate: t
+            .translate
+            .as_ref()
+            .map_or(id.translate, |v| v.get_ref().exact()),
         rotate_degrees: transform_part(spans, key, "rotate", &t.rotate, Vec3::is_finite, rotate)?
             .unwrap_or(id.rotate_degrees),
         scale: transform_part(spans, key, "scale", &t.scale, non_zero, scale)?.unwrap_or(id.scale),
@@ -181,30 +186,49 @@ fn transform_part<T: FileValue<Value = Vec3>>(
     }
 }
 
+/// What [`add_meshes`] placed.
+pub(super) struct Placed {
+    /// For each entry that gave no triangle, what it gave and where (for the error when no
+    /// entry gave any).
+    pub empty: Vec<String>,
+    /// The recentring shift taken off every position (`recentre::recentring_shift` of the
+    /// placed meshes and `camera`).
+    pub shift: DVec3,
+}
+
 /// Reads and parses every entry's OBJ in parallel, then places them into `scene` in file
 /// order, so that the first error, the mesh names and the shared materials do not depend on
-/// which file finished first. Returns, for each entry that gave no triangle, what it gave
-/// and where (for the error when no entry gave any).
+/// which file finished first. Positions are placed in f64 and moved by the recentring shift
+/// of the meshes and the `camera` position before they are rounded to f32.
 pub(super) fn add_meshes(
     files: &dyn Files,
     spans: &Spans<'_>,
     entries: &[MeshEntry],
+    camera: DVec3,
     scene: &mut Scene,
     stats: &mut LoadStats,
     warnings: &mut Vec<String>,
-) -> Result<Vec<String>, SceneError> {
+) -> Result<Placed, SceneError> {
     let parsed: Vec<Result<ObjData, SceneError>> = entries
         .par_iter()
         .map(|e| read_obj(files, spans, e))
         .collect();
+    let shift = placed_bounds(entries, &parsed, camera).shift();
     let mut taken_names: HashMap<String, usize> = HashMap::new();
     let mut empty = Vec::new();
     for (entry, data) in entries.iter().zip(parsed) {
         let data = data?;
         stats.obj_parse_time += data.parse_time;
         warnings.extend(data.warnings.iter().cloned());
-        let (added, dropped) =
-            add_obj(scene, spans, entry, data, &mut taken_names, stats, warnings)?;
+        let (added, dropped) = add_obj(
+            scene,
+            spans,
+            (entry, shift),
+            data,
+            &mut taken_names,
+            stats,
+            warnings,
+        )?;
         if added == 0 {
             empty.push(format!(
                 "{} `{}` ({}) gave no triangle: {}",
@@ -219,7 +243,27 @@ pub(super) fn add_meshes(
             ));
         }
     }
-    Ok(empty)
+    Ok(Placed { empty, shift })
+}
+
+/// The bounds of every mesh as its transform places it, and of the camera, in f64 (files
+/// that failed to parse are skipped: their error comes first anyway).
+fn placed_bounds(
+    entries: &[MeshEntry],
+    parsed: &[Result<ObjData, SceneError>],
+    camera: DVec3,
+) -> Bounds {
+    let mut bounds = Bounds::default();
+    bounds.grow(camera);
+    for (entry, data) in entries.iter().zip(parsed) {
+        let Ok(data) = data else { continue };
+        let t = &entry.transform;
+        let linear = t.linear_f64();
+        for p in data.models.iter().flat_map(|m| &m.positions) {
+            bounds.grow(t.place(&linear, *p, DVec3::ZERO));
+        }
+    }
+    bounds
 }
 
 /// The material used where none is given: the file's `[materials.default]` if it has one,
@@ -272,7 +316,7 @@ fn read_obj(files: &dyn Files, spans: &Spans<'_>, e: &MeshEntry) -> Result<ObjDa
 fn add_obj(
     scene: &mut Scene,
     spans: &Spans<'_>,
-    entry: &MeshEntry,
+    (entry, shift): (&MeshEntry, DVec3),
     data: ObjData,
     taken_names: &mut HashMap<String, usize>,
     stats: &mut LoadStats,
@@ -298,7 +342,7 @@ fn add_obj(
                 None => default_material(scene),
             },
         };
-        let d = transform_model(spans, entry, &label, &mut model)?;
+        let d = transform_model(spans, (entry, shift), &label, &mut model)?;
         dropped += d.total;
         by_transform += d.by_transform;
         if model.triangles.is_empty() {
@@ -361,13 +405,14 @@ fn part_counts(models: &[ObjModel]) -> HashMap<String, usize> {
 /// degenerate.
 fn transform_model(
     spans: &Spans<'_>,
-    entry: &MeshEntry,
+    (entry, shift): (&MeshEntry, DVec3),
     label: &str,
     model: &mut ObjModel,
 ) -> Result<Dropped, SceneError> {
     let placement = Placement {
         key: &entry.key,
         transform: &entry.transform,
+        shift,
         span: &entry.transform_span,
         parts: &entry.parts,
     };

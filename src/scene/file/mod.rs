@@ -18,8 +18,10 @@ pub(crate) use sources::{kind_of, Disk, Embedded, InMemory};
 
 use super::error::{Location, SceneError};
 use super::excerpt::escape_controls;
+use super::recentre::shifted;
 use super::validate::{self, Limits};
 use super::Scene;
+use glam::DVec3;
 use schema::SceneFile;
 use sources::Files;
 use spans::{syntax_error, Spans};
@@ -56,6 +58,10 @@ pub struct LoadedScene {
     pub warnings: Vec<String>,
     /// Counts and timings.
     pub stats: LoadStats,
+    /// Where the scene's origin is in the file's coordinates: every position in `scene` is
+    /// the file's less this shift (zero when the scene was already near the origin; see
+    /// [`recentring_shift`](super::recentring_shift)).
+    pub origin: DVec3,
 }
 
 /// A scene file's bytes as text; TOML must be UTF-8, and an error says where it is not.
@@ -97,14 +103,24 @@ pub(crate) fn load_with(
         ..LoadStats::default()
     };
     let mut warnings: Vec<String> = Vec::new();
-    let empty = meshes::add_meshes(
+    let camera = file.camera.get_ref();
+    let placed = meshes::add_meshes(
         files,
         &spans,
         &entries,
+        camera.position.get_ref().exact(),
         &mut scene,
         &mut stats,
         &mut warnings,
     )?;
+    let (empty, origin) = (placed.empty, placed.shift);
+    if origin != DVec3::ZERO {
+        scene.camera.position = shifted(camera.position.get_ref().exact(), origin);
+        scene.camera.look_at = shifted(camera.look_at.get_ref().exact(), origin);
+        for (light, l) in scene.lights.iter_mut().zip(&file.lights) {
+            light.position = shifted(l.get_ref().position.get_ref().exact(), origin);
+        }
+    }
     if scene.triangle_count() == 0 {
         let reason = if empty.is_empty() {
             "it has no [[meshes]] entries".to_string()
@@ -132,6 +148,7 @@ pub(crate) fn load_with(
         scene,
         warnings,
         stats,
+        origin,
     })
 }
 

@@ -11,7 +11,7 @@ use super::super::obj::{self, ObjModel};
 use super::super::transform::Transform;
 use super::super::validate::fmt_vec3;
 use super::spans::Spans;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::ops::Range;
 
 /// Where each part of a transform table is written, when it is.
@@ -27,6 +27,8 @@ pub(super) struct Placement<'a> {
     /// `meshes[i]`.
     pub key: &'a str,
     pub transform: &'a Transform,
+    /// The scene's recentring shift, taken off every position.
+    pub shift: DVec3,
     /// Where the `transform` table is (or the entry, without one).
     pub span: &'a Range<usize>,
     pub parts: &'a PartSpans,
@@ -70,7 +72,7 @@ impl Placement<'_> {
         model: &mut ObjModel,
     ) -> Result<Dropped, SceneError> {
         let t = self.transform;
-        if t.is_identity() {
+        if t.is_identity() && self.shift == DVec3::ZERO {
             let total = obj::drop_degenerate(&model.positions, &mut model.triangles);
             return Ok(Dropped {
                 total,
@@ -87,6 +89,7 @@ impl Placement<'_> {
         let extent = extent(model.positions.iter().map(|&p| linear * p));
         let original = model.positions.clone();
         t.apply(
+            self.shift,
             &mut model.positions,
             model.normals.as_deref_mut(),
             &mut model.triangles,
@@ -124,7 +127,7 @@ impl Placement<'_> {
                 t.rotate_degrees,
             )
         } else {
-            ("translate", "a translation", t.translate)
+            ("translate", "a translation", t.translate.as_vec3())
         };
         self.error(
             spans,
@@ -199,7 +202,7 @@ impl Placement<'_> {
                 return Err(self.error(
                     spans,
                     "translate",
-                    self.transform.translate,
+                    self.transform.translate.as_vec3(),
                     format!(
                         "a translation at which '{label}' keeps its shape in f32: it moves the mesh, {} across in {}, to {} = {}, where neighbouring f32 values are {} apart, so it collapses flat",
                         short(w0[axis]),

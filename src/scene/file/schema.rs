@@ -4,7 +4,7 @@
 
 use super::super::{AreaLightMode, Precision, ShadingModel};
 use crate::accel::{BackendKind, EmbreeQuality, ObvhsPreset};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use serde::de::{self, Deserializer, IgnoredAny, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -14,13 +14,21 @@ use toml::Spanned;
 // ---------------------------------------------------------------------------------------------
 // Values
 
-/// Three numbers `[x, y, z]`, and nothing else.
+/// Three numbers `[x, y, z]`, and nothing else; kept in f64 as written, so that positions
+/// far from the origin can be placed before they are rounded to f32.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct V3(Vec3);
+pub(super) struct V3(DVec3);
+
+impl V3 {
+    /// The value as the file wrote it (parsed to f64).
+    pub(super) fn exact(&self) -> DVec3 {
+        self.0
+    }
+}
 
 /// A number (all three components equal) or three numbers: colours and scales.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Triple(Vec3);
+pub(super) struct Triple(DVec3);
 
 /// A value as written in the file, and what the [`Scene`](super::super::Scene) holds of it:
 /// the vector forms unwrap to a `Vec3`, numbers stay as they are.
@@ -34,14 +42,14 @@ pub(super) trait FileValue: Clone {
 impl FileValue for V3 {
     type Value = Vec3;
     fn value(self) -> Vec3 {
-        self.0
+        self.0.as_vec3()
     }
 }
 
 impl FileValue for Triple {
     type Value = Vec3;
     fn value(self) -> Vec3 {
-        self.0
+        self.0.as_vec3()
     }
 }
 
@@ -64,9 +72,9 @@ struct TripleVisitor {
 }
 
 impl TripleVisitor {
-    fn scalar<E: de::Error>(&self, v: f64, unexpected: de::Unexpected<'_>) -> Result<Vec3, E> {
+    fn scalar<E: de::Error>(&self, v: f64, unexpected: de::Unexpected<'_>) -> Result<DVec3, E> {
         if self.scalar {
-            Ok(Vec3::splat(v as f32))
+            Ok(DVec3::splat(v))
         } else {
             Err(E::invalid_type(unexpected, self))
         }
@@ -74,7 +82,7 @@ impl TripleVisitor {
 }
 
 impl<'de> Visitor<'de> for TripleVisitor {
-    type Value = Vec3;
+    type Value = DVec3;
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.scalar {
@@ -84,23 +92,23 @@ impl<'de> Visitor<'de> for TripleVisitor {
         }
     }
 
-    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Vec3, E> {
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<DVec3, E> {
         self.scalar(v, de::Unexpected::Float(v))
     }
 
-    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Vec3, E> {
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<DVec3, E> {
         self.scalar(v as f64, de::Unexpected::Signed(v))
     }
 
-    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Vec3, E> {
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<DVec3, E> {
         self.scalar(v as f64, de::Unexpected::Unsigned(v))
     }
 
-    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec3, A::Error> {
-        let mut out = [0f32; 3];
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<DVec3, A::Error> {
+        let mut out = [0f64; 3];
         for (i, slot) in out.iter_mut().enumerate() {
             *slot = seq
-                .next_element::<f32>()?
+                .next_element::<f64>()?
                 .ok_or_else(|| de::Error::invalid_length(i, &self))?;
         }
         let mut extra = 0;
@@ -110,7 +118,7 @@ impl<'de> Visitor<'de> for TripleVisitor {
         if extra > 0 {
             return Err(de::Error::invalid_length(3 + extra, &self));
         }
-        Ok(Vec3::from_array(out))
+        Ok(DVec3::from_array(out))
     }
 }
 

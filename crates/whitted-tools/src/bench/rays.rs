@@ -164,8 +164,9 @@ fn secondary_rays(
         } else {
             h.normal
         };
-        // The hit triangle's vertices are not at hand here: the scene's extent bounds them.
-        let o = offset_ray_origin(r.at(h.t), n, scene_scale);
+        // The hit triangle's vertices are not at hand here, and `origin + t·dir` is off by
+        // an error proportional to t: 256 ulps of the scene's largest coordinate cover both.
+        let o = offset_ray_origin(r.at(h.t), n, scene_scale * 256.0 * f32::EPSILON);
         incoherent.push(Ray::new(o, cosine_direction(n, &mut rng)));
         shadow.push(Ray::shadow_to(o, light));
     }
