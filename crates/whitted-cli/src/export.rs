@@ -1,5 +1,5 @@
-//! `whitted export-direct`: a direct-lighting version of a scene that whitted and Mitsuba 3
-//! can both render, for the peer benchmark (`scripts/peer-bench`).
+//! `whitted export-direct`: a direct-lighting version of a scene that whitted, Mitsuba 3 and
+//! OSPRay's SciVis can all render, for the peer benchmark (`scripts/peer-bench`).
 //!
 //! Mitsuba's `direct` integrator with one emitter sample and no BSDF samples computes, for a
 //! diffuse surface of albedo ρ lit by one point light of intensity I, `ρ/π · I cos θ / d²`,
@@ -8,9 +8,18 @@
 //! meshes (after their transforms), camera, image size and samples per pixel, keeps one light
 //! (the first point light that casts shadows, or else the first emitter as an isotropic point
 //! light of intensity `L_e · A` at its centroid; not the cosine lobe of `area_lights =
-//! "point"`: Mitsuba's point light is isotropic, and both renderers get the same light), and
+//! "point"`: Mitsuba's point light is isotropic, and every renderer gets the same light), and
 //! turns every material into a matte one with
 //! `ρ = min(π k_d O_d, 1)`. It writes one OBJ per mesh, `whitted.toml` and `mitsuba.json`.
+//!
+//! A flat emitter's centroid lies in its own plane, and a point light there is a degenerate
+//! case the renderers settle differently: whitted and Mitsuba end shadow rays just short of
+//! the light, so it lights both sides of the emitter, while SciVis ends them exactly at the
+//! light and finds the emitter itself about half the time. So for a flat emitter the light
+//! moves [`EMITTER_NUDGE`] scene diagonals off the emitter, towards the centre of the scene's
+//! bounds, and the emitter gets albedo 0 (from a hair away the light would light it in a
+//! spike that no sampling agrees on; in its own plane it received no light). The description
+//! is then the same, and well posed, for every renderer.
 
 use crate::args::load_scene;
 use anyhow::Context;
@@ -33,6 +42,10 @@ pub struct ExportArgs {
     pub spp: Option<u32>,
 }
 
+/// How far the light made from a flat emitter moves off it, in scene diagonals: far beyond
+/// the renderers' rounding of a shadow ray's end, far below what the image can show.
+pub const EMITTER_NUDGE: f32 = 1e-5;
+
 /// A vector as a TOML or JSON array.
 fn v3(v: Vec3) -> String {
     format!("[{}, {}, {}]", v.x, v.y, v.z)
@@ -42,14 +55,14 @@ fn v3(v: Vec3) -> String {
 /// `whitted.toml`, `mitsuba.json`) to the output folder.
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     let (scene, _, name) = load_scene(Some(&args.scene), &crate::args::Overrides::default())?;
-    let light = export_light(&scene, &args)?;
+    let (light, dark_emitter) = export_light(&scene, &args)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let spp = args.spp.unwrap_or(scene.render.spp).max(1);
     let cam = &scene.camera;
 
     let mut toml = whitted_toml_header(&args, cam, &light, spp);
-    let meshes_json = write_meshes(&scene, &args.out, &mut toml)?;
+    let meshes_json = write_meshes(&scene, dark_emitter, &args.out, &mut toml)?;
     let json = mitsuba_json(&name, cam, spp, &light, &meshes_json);
     let tp = args.out.join("whitted.toml");
     std::fs::write(&tp, toml).with_context(|| format!("writing {}", tp.display()))?;
@@ -71,15 +84,16 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
 /// The one light of the export: the first point light that casts shadows (or else the first
 /// point light); else the first emissive mesh as an isotropic point light of intensity L_e·A
 /// at its centroid (Mitsuba's point light is isotropic, so not the cosine lobe of
-/// `area_lights = "point"`; both renderers get this same light).
-fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<PointLight> {
+/// `area_lights = "point"`; every renderer gets this same light). A flat emitter's light
+/// moves off it and the emitter's index is returned, for albedo 0 (see the module docs).
+fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<(PointLight, Option<usize>)> {
     if let Some(l) = scene
         .lights
         .iter()
         .find(|l| l.shadows)
         .or(scene.lights.first())
     {
-        return Ok(l.clone());
+        return Ok((l.clone(), None));
     }
     let a = whitted::integrator::lights::AreaLight::collect(scene)
         .into_iter()
@@ -90,13 +104,34 @@ fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<PointLight> 
                 args.scene.display()
             )
         })?;
-    Ok(PointLight {
+    let mut light = PointLight {
         name: format!("{} as a point light", scene.meshes[a.mesh].name),
         position: a.centroid,
         intensity: a.emission * a.area,
         attenuation: whitted::scene::Attenuation::INVERSE_SQUARE,
         shadows: true,
-    })
+    };
+    let (lo, hi) = scene.bounds().unwrap_or((a.centroid, a.centroid));
+    let diagonal = (hi - lo).length();
+    // Flat: one orientation, and every vertex in the plane through the centroid.
+    let flat = match a.lobes.as_slice() {
+        [(n, _)] => scene.meshes[a.mesh]
+            .positions
+            .iter()
+            .all(|p| n.dot(*p - a.centroid).abs() <= 1e-6 * diagonal)
+            .then_some(*n),
+        _ => None,
+    };
+    let Some(n) = flat.filter(|_| diagonal > 0.0) else {
+        return Ok((light, None));
+    };
+    let towards_centre = if n.dot(0.5 * (lo + hi) - a.centroid) < 0.0 {
+        -n
+    } else {
+        n
+    };
+    light.position += EMITTER_NUDGE * diagonal * towards_centre;
+    Ok((light, Some(a.mesh)))
 }
 
 /// `whitted.toml` up to its materials and meshes: the camera, the light with inverse-square
@@ -123,12 +158,21 @@ fn whitted_toml_header(args: &ExportArgs, cam: &Camera, light: &PointLight, spp:
 }
 
 /// Writes every mesh as `mesh_<i>.obj` into `out`, appends its matte material and mesh to
-/// `toml`, and returns the meshes' entries of `mitsuba.json`.
-fn write_meshes(scene: &Scene, out: &Path, toml: &mut String) -> anyhow::Result<Vec<String>> {
+/// `toml`, and returns the meshes' entries of `mitsuba.json`. Mesh `dark` gets albedo 0.
+fn write_meshes(
+    scene: &Scene,
+    dark: Option<usize>,
+    out: &Path,
+    toml: &mut String,
+) -> anyhow::Result<Vec<String>> {
     let mut meshes_json = Vec::new();
     for (i, m) in scene.meshes.iter().enumerate() {
         let mat = &scene.materials[m.material as usize];
-        let rho = (mat.kd * mat.diffuse_color * std::f32::consts::PI).clamp(Vec3::ZERO, Vec3::ONE);
+        let rho = if dark == Some(i) {
+            Vec3::ZERO
+        } else {
+            (mat.kd * mat.diffuse_color * std::f32::consts::PI).clamp(Vec3::ZERO, Vec3::ONE)
+        };
         let file = format!("mesh_{i}.obj");
         let path = out.join(&file);
         std::fs::write(&path, mesh_obj(m))

@@ -138,15 +138,23 @@ fn export_direct_turns_an_emitter_into_the_point_light() {
         .scene;
     assert_eq!(s.lights.len(), 1);
     let l = &s.lights[0];
-    // L_e · A = 5 · 4 at the panel's centroid.
-    assert!(
-        (l.position - glam::Vec3::new(0.0, 2.0, 0.0)).length() < 1e-5,
-        "{l:?}"
-    );
+    // L_e · A = 5 · 4 at the panel's centroid, moved a hair down (towards the middle of the
+    // scene: a point light in the panel's own plane is degenerate) ...
+    let diagonal = glam::Vec3::new(6.0, 2.0, 6.0).length();
+    let nudged = glam::Vec3::new(0.0, 2.0 - 1e-5 * diagonal, 0.0);
+    assert!((l.position - nudged).length() < 1e-6, "{l:?}");
+    assert!(l.position.y < 2.0, "{l:?}");
     assert!(
         (l.intensity - glam::Vec3::splat(20.0)).length() < 1e-4,
         "{l:?}"
     );
     assert!(s.materials.iter().all(|m| m.emission == glam::Vec3::ZERO));
+    // ... and the panel, lit from a hair away, reflects nothing; the floor keeps its albedo.
+    let albedo = |mesh: usize| {
+        let m = &s.materials[s.meshes[mesh].material as usize];
+        m.kd * m.diffuse_color
+    };
+    assert_eq!(albedo(0), glam::Vec3::ZERO);
+    assert!(albedo(1).min_element() > 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
