@@ -497,12 +497,12 @@ static OSPData copy_data(const void *src, OSPDataType type, size_t count, const 
 
 /* Sets data parameter `name` of `obj` to a copy of the array (the handle is released). */
 static void set_array(OSPObject obj, const char *name, const void *src, OSPDataType type,
-    size_t count, const char *file)
+    size_t count, const char *what)
 {
-  OSPData d = copy_data(src, type, count, file);
+  OSPData d = copy_data(src, type, count, what);
   ospSetObject(obj, name, d);
   ospRelease(d);
-  check(file);
+  check(what);
 }
 
 /* Creates the geometry, material and model of every mesh, the group, instance, light and
@@ -537,19 +537,7 @@ static void load(void)
     check(r->file);
   }
   W.group = need(ospNewGroup(), "creating the group");
-  {
-    OSPData d = need(ospNewSharedData1D(W.models, OSP_GEOMETRIC_MODEL, W.nmeshes),
-        "listing the models");
-    OSPData owned = ospNewData1D(OSP_GEOMETRIC_MODEL, W.nmeshes);
-    if (owned)
-      ospCopyData1D(d, owned, 0);
-    ospRelease(d);
-    need(owned, "listing the models");
-    ospCommit(owned);
-    ospSetObject(W.group, "geometry", owned);
-    ospRelease(owned);
-    check("listing the models");
-  }
+  set_array(W.group, "geometry", W.models, OSP_GEOMETRIC_MODEL, W.nmeshes, "listing the models");
   W.instance = need(ospNewInstance(W.group), "creating the instance");
 
   /* A point light: a sphere of radius 0, intensity in W/sr, not seen by camera rays. */
