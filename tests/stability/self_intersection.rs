@@ -212,33 +212,13 @@ fn spawned_rays_never_hit_the_surface_they_leave() {
             let g = [geometry(name, &m)];
             for b in backends() {
                 let accel = b.build(&g);
-                let ours = count_self_hits(
-                    accel.as_ref(),
-                    &m,
-                    Counted::AnyHit { closed },
-                    s,
-                    Offset::Whitted,
-                    POINTS,
-                    7,
-                );
-                let naive = count_self_hits(
-                    accel.as_ref(),
-                    &m,
-                    Counted::AnyHit { closed },
-                    s,
-                    Offset::Fixed,
-                    POINTS,
-                    7,
-                );
-                let published = count_self_hits(
-                    accel.as_ref(),
-                    &m,
-                    Counted::AnyHit { closed },
-                    s,
-                    Offset::PerCoordinate,
-                    POINTS,
-                    7,
-                );
+                let count = |offset| {
+                    let counted = Counted::AnyHit { closed };
+                    count_self_hits(accel.as_ref(), &m, counted, s, offset, POINTS, 7)
+                };
+                let ours = count(Offset::Whitted);
+                let naive = count(Offset::Fixed);
+                let published = count(Offset::PerCoordinate);
                 report(
                     "1 self-intersection",
                     name,

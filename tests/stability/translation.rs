@@ -69,6 +69,16 @@ fn floor() -> TriMesh {
     }
 }
 
+/// The white floor of both scenes.
+fn floor_object() -> Object {
+    Object {
+        name: "floor",
+        mesh: floor(),
+        smooth: false,
+        material: diffuse("floor", 0.8, Vec3::ONE),
+    }
+}
+
 fn diffuse(name: &str, kd: f32, colour: Vec3) -> Material {
     Material {
         kd,
@@ -82,12 +92,7 @@ fn sphere_on_floor() -> TestScene {
     TestScene {
         name: "sphere on floor",
         objects: vec![
-            Object {
-                name: "floor",
-                mesh: floor(),
-                smooth: false,
-                material: diffuse("floor", 0.8, Vec3::ONE),
-            },
+            floor_object(),
             Object {
                 name: "sphere",
                 mesh: icosphere(2).transformed(0.5, Vec3::new(0.0, 0.51, 0.0)),
@@ -126,12 +131,7 @@ fn everything() -> TestScene {
     TestScene {
         name: "every effect",
         objects: vec![
-            Object {
-                name: "floor",
-                mesh: floor(),
-                smooth: false,
-                material: diffuse("floor", 0.8, Vec3::ONE),
-            },
+            floor_object(),
             Object {
                 name: "ball",
                 mesh: icosphere(1).transformed(0.5, Vec3::new(-1.2, 0.51, 0.0)),
@@ -328,6 +328,25 @@ fn compare(want: &RenderOutput, got: &RenderOutput) -> (usize, usize) {
     (differ, shadowed)
 }
 
+/// Renders `s` on `b`, compares it with `want` and reports the counts under `case`:
+/// `(differing, wrongly shadowed, pixels)`.
+fn measure(
+    case: &str,
+    name: &str,
+    b: &Backend,
+    o: f64,
+    want: &RenderOutput,
+    s: &Scene,
+    how: &str,
+) -> (usize, usize, usize) {
+    let got = render_on(s, b);
+    let (differ, shadowed) = compare(want, &got);
+    let n = got.film.rgb.len();
+    let note = format!("{shadowed} wrongly shadowed{how}");
+    report(case, name, b.label, o as f32, differ, n, &note);
+    (differ, shadowed, n)
+}
+
 /// At most this share of pixels may differ by more than 1% from the origin render: the
 /// pixels along silhouettes whose centre moves across an edge by the rounding of the
 /// translated camera (the scene itself is recentred to within rounding).
@@ -356,18 +375,8 @@ fn translated_scene_files_render_like_the_same_files_at_the_origin() {
                 let (s, shift) = load(o);
                 // At 1 the origin is inside the scene's box: nothing to move.
                 assert_eq!(shift == DVec3::ZERO, o < 1e2, "{} at {o:e}", t.name);
-                let got = render_on(&s, &b);
-                let (differ, shadowed) = compare(&want, &got);
-                let n = got.film.rgb.len();
-                report(
-                    "11 translated files",
-                    t.name,
-                    b.label,
-                    o as f32,
-                    differ,
-                    n,
-                    &format!("{shadowed} wrongly shadowed"),
-                );
+                let (differ, shadowed, n) =
+                    measure("11 translated files", t.name, &b, o, &want, &s, "");
                 if differ as f64 > MAX_DIFFERING * n as f64 || shadowed > 0 {
                     failures.push(format!(
                         "{} on {} at {o:e}: {differ} of {n} pixels differ by more than 1%, {shadowed} wrongly shadowed",
@@ -401,18 +410,8 @@ fn scenes_built_far_from_the_origin_keep_their_shadows_and_recentre_exactly() {
             for o in OFFSETS {
                 let offset = (DIRECTION * o).as_vec3();
                 let mut s = in_code(&t, offset);
-                let got = render_on(&s, &b);
-                let (differ, shadowed) = compare(&want, &got);
-                let n = got.film.rgb.len();
-                report(
-                    "11 translated in code",
-                    t.name,
-                    b.label,
-                    o as f32,
-                    differ,
-                    n,
-                    &format!("{shadowed} wrongly shadowed, not recentred"),
-                );
+                let case = "11 translated in code";
+                let (_, shadowed, n) = measure(case, t.name, &b, o, &want, &s, ", not recentred");
                 if o <= 1e4 && shadowed as f64 > MAX_DIFFERING * n as f64 {
                     failures.push(format!(
                         "{} on {} at {o:e}, not recentred: {shadowed} wrongly shadowed",
@@ -421,17 +420,7 @@ fn scenes_built_far_from_the_origin_keep_their_shadows_and_recentre_exactly() {
                 }
                 let shift = s.recentre();
                 assert_eq!(shift == DVec3::ZERO, o < 1e2, "{} at {o:e}", t.name);
-                let got = render_on(&s, &b);
-                let (differ, shadowed) = compare(&want, &got);
-                report(
-                    "11 translated in code",
-                    t.name,
-                    b.label,
-                    o as f32,
-                    differ,
-                    n,
-                    &format!("{shadowed} wrongly shadowed, recentred"),
-                );
+                let (differ, shadowed, n) = measure(case, t.name, &b, o, &want, &s, ", recentred");
                 if o <= 1e4
                     && (differ as f64 > 0.02 * n as f64
                         || shadowed as f64 > MAX_DIFFERING * n as f64)
