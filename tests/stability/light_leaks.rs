@@ -21,7 +21,7 @@
 //! a closed tessellated box always hit (zero misses for the watertight backends, bounded for
 //! Embree); shadow rays from inside the closed box to a light outside are always blocked;
 //! and a rendered closed box with the light outside, and an emitter outside, stays exactly
-//! black inside.
+//! black inside. Each at every scale and, at unit size, translated by 1e0 … 1e4.
 
 use crate::common::{camera, geometry, interior_edges_and_vertices, material, point_light, scene};
 use crate::support::*;
@@ -147,9 +147,12 @@ fn rays_at_shared_edges_and_vertices_of_fans_and_grids_always_hit() {
         ("grid(16) in z = const", grid(16), glam::Quat::IDENTITY),
         ("grid(16) tilted", grid(16), tilt()),
     ];
-    for s in SCALES {
+    for place in places() {
+        let s = place.scale;
         for (subject, unit, rot) in &subjects {
-            let m = placed(unit, *rot, s, Vec3::new(0.4, -0.3, 0.2) * s);
+            let m = placed(unit, *rot, s, Vec3::new(0.4, -0.3, 0.2) * s + place.shift);
+            let subject = &format!("{subject}{}", place.how);
+            let normal = *rot * Vec3::Z;
             let targets = edge_and_vertex_targets(&m);
             let (lo, hi) = crate::common::bounds(&m);
             let centre = (lo + hi) * 0.5;
@@ -157,12 +160,23 @@ fn rays_at_shared_edges_and_vertices_of_fans_and_grids_always_hit() {
             for b in backends() {
                 let accel = b.build(&g);
                 let mut rng = SplitMix64(3);
-                let dirs: Vec<Vec3> = (0..targets.len()).map(|_| rng.direction()).collect();
+                // Far from the origin the origin 2 s off a flat mesh is rounded by up to half
+                // an ulp of the translation (5e-4 at 1e4): a direction nearly in the mesh's
+                // plane could start the ray in that plane, where it meets nothing. Those are
+                // redrawn there.
+                let dirs: Vec<Vec3> = (0..targets.len())
+                    .map(|_| loop {
+                        let d = rng.direction();
+                        if !place.translated() || d.dot(normal).abs() >= 0.05 {
+                            break d;
+                        }
+                    })
+                    .collect();
                 // From a point 2 s from the centre, on either side of the mesh.
                 let l = aim(accel.as_ref(), &targets, vertex_count(&m), |i| {
                     centre + dirs[i] * 2.0 * s
                 });
-                check_leaks("2 leaks: open mesh", subject, &b, s, l);
+                check_leaks("2 leaks: open mesh", subject, &b, place.magnitude, l);
             }
         }
     }
@@ -173,13 +187,15 @@ fn rays_at_shared_edges_and_vertices_of_fans_and_grids_always_hit() {
 /// always hit.
 #[test]
 fn rays_from_inside_a_closed_box_through_its_edges_and_vertices_always_hit() {
-    for s in SCALES {
+    for place in places() {
+        let s = place.scale;
         for (subject, rot) in [
             ("box 6x6/face axis-aligned", glam::Quat::IDENTITY),
             ("box 6x6/face tilted", tilt()),
         ] {
+            let subject = &format!("{subject}{}", place.how);
             let unit = tessellated_box(Vec3::splat(-1.0), Vec3::splat(1.0), 6);
-            let m = placed(&unit, rot, s, Vec3::ZERO);
+            let m = placed(&unit, rot, s, place.shift);
             let targets = edge_and_vertex_targets(&m);
             // Closed: every vertex is interior, every edge shared.
             assert_eq!(interior_edges_and_vertices(&m).1.len(), m.positions.len());
@@ -189,10 +205,12 @@ fn rays_from_inside_a_closed_box_through_its_edges_and_vertices_always_hit() {
                 let mut rng = SplitMix64(4);
                 // Inside the box: the inscribed ball's cube, rotated with it.
                 let origins: Vec<Vec3> = (0..targets.len())
-                    .map(|_| rot * rng.in_box(Vec3::splat(-0.9 * s), Vec3::splat(0.9 * s)))
+                    .map(|_| {
+                        rot * rng.in_box(Vec3::splat(-0.9 * s), Vec3::splat(0.9 * s)) + place.shift
+                    })
                     .collect();
                 let l = aim(accel.as_ref(), &targets, vertex_count(&m), |i| origins[i]);
-                check_leaks("2 leaks: closed box", subject, &b, s, l);
+                check_leaks("2 leaks: closed box", subject, &b, place.magnitude, l);
             }
         }
     }
@@ -213,17 +231,18 @@ fn closed_box_with_the_light_outside_stays_dark_inside() {
         (Vec3::Z, Vec3::X),
         (-Vec3::Z, Vec3::X),
     ];
-    for s in SCALES {
-        let inner = tessellated_box(Vec3::splat(-s), Vec3::splat(s), 32);
-        let outer = cuboid(Vec3::splat(-4.0 * s), Vec3::splat(4.0 * s));
+    for place in places() {
+        let (s, at) = (place.scale, place.shift);
+        let inner = tessellated_box(Vec3::splat(-s), Vec3::splat(s), 32).transformed(1.0, at);
+        let outer = cuboid(Vec3::splat(-4.0 * s), Vec3::splat(4.0 * s)).transformed(1.0, at);
         let mut wall = material("wall");
         wall.kd = 1.0;
         let mut glow = material("emitter");
         glow.emission = Vec3::ONE;
         let mut sc = scene(
-            camera(Vec3::ZERO, Vec3::X, Vec3::Z, 90.0, 16, 16),
+            camera(at, Vec3::X + at, Vec3::Z, 90.0, 16, 16),
             vec![point_light(
-                Vec3::new(2.0, 1.5, 1.7) * s,
+                Vec3::new(2.0, 1.5, 1.7) * s + at,
                 s * s,
                 Attenuation::INVERSE_SQUARE,
             )],
@@ -239,7 +258,7 @@ fn closed_box_with_the_light_outside_stays_dark_inside() {
             let accel = b.build(&sc.geometries());
             let (mut lit, mut pixels) = (0, 0);
             for (dir, up) in views {
-                sc.camera.look_at = dir * s;
+                sc.camera.look_at = dir * s + at;
                 sc.camera.up = up;
                 let out = crate::common::render_on_every_isa(
                     &sc,
@@ -253,15 +272,19 @@ fn closed_box_with_the_light_outside_stays_dark_inside() {
             }
             report(
                 "2 leaks: dark box image",
-                "box 32x32/face, rays at verts",
+                &format!("box 32x32/face, rays at verts{}", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 lit,
                 pixels,
                 "non-black pixels inside the closed box",
             );
             if b.watertight() {
-                assert_eq!(lit, 0, "closed box at {s:e} leaks on {}", b.label);
+                assert_eq!(
+                    lit, 0,
+                    "closed box at {:e}{} leaks on {}",
+                    place.magnitude, place.how, b.label
+                );
             } else {
                 let bound = embree_bound(&b, pixels);
                 assert!(lit <= bound, "{}: {lit} leaking pixels > {bound}", b.label);
