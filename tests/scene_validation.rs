@@ -961,3 +961,27 @@ fn a_scene_whose_triangles_were_all_dropped_says_what_was_dropped_where() {
         ],
     );
 }
+
+/// A scene far out (mesh and camera near 3e38) is moved next to the origin; a light far on
+/// the other side would leave f32 after that move, and is refused at its own key and line,
+/// quoting what the file wrote.
+#[test]
+fn a_light_that_recentring_takes_out_of_f32_is_an_error_at_the_light() {
+    let cube = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nf 1 2 3\nf 1 3 4\n";
+    let dir = fixture("far-light", &[("quad.obj", cube)]);
+    let toml = "[camera]\nposition = [3e38, 0, 5]\nlook_at = [3e38, 0, 0]\n\n\
+                [[lights]]\nposition = [-3e38, 0, 2]\nintensity = 1\n\n\
+                [[meshes]]\nfile = \"quad.obj\"\ntransform = { translate = [3e38, 0, 0] }\n";
+    let e = scene::load_str(toml, &dir, "far.toml")
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "far.toml:6",
+            "`lights[0].position`",
+            "f32's range",
+            "moved by",
+        ],
+    );
+}

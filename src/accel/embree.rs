@@ -158,7 +158,9 @@ impl EmbreeBackend {
         }
     }
 
-    /// The committed scene, for callers that want the wrapper's extra controls.
+    /// The committed scene, for callers that want the wrapper's extra controls. Its hits
+    /// are Embree's own: on triangles the backend rotated (thin first corners, see the
+    /// module docs) their barycentrics refer to the rotated vertex order.
     pub fn scene(&self) -> &CommittedScene {
         &self.scene
     }

@@ -18,28 +18,32 @@ use glam::{DVec3, Vec3};
 /// The shift that moves a scene whose geometry and camera lie in the box `[lo, hi]` next to
 /// the origin: the world position that becomes the scene's `(0, 0, 0)`.
 ///
-/// Zero when the box is already near the origin (no coordinate of its centre farther from
-/// zero than the box is wide): moving it would gain at most a bit or two, and leaving it keeps
-/// its coordinates exactly as the file wrote them. Otherwise the box's centre, rounded to a
-/// multiple of the largest power of two not above half its width, so that the shift is a
-/// short number (a scene translated by 1e4 is usually shifted back by exactly 1e4) and every
-/// coordinate afterwards is at most 1.5 half-widths from zero. Zero for a box that is not
-/// finite.
+/// Per axis: zero where the box's centre is no farther from zero than the box is wide (its
+/// largest side): moving it there would gain at most a bit or two, and leaving it keeps
+/// those coordinates exactly as the file wrote them. A scene near the origin on every axis
+/// is not moved at all. On the other axes, the box's centre rounded to a multiple of the
+/// largest power of two not above half the width, so that the shift is a short number (a
+/// scene translated by 1e4 is usually shifted back by exactly 1e4) and every coordinate
+/// afterwards is at most 1.5 half-widths from zero. Zero for a box that is not finite.
 pub fn recentring_shift(lo: DVec3, hi: DVec3) -> DVec3 {
     if !(lo.is_finite() && hi.is_finite()) || lo.cmpgt(hi).any() {
         return DVec3::ZERO;
     }
-    let centre = (lo + hi) * 0.5;
+    // Halves first: `lo + hi` overflows for boxes beyond about 9e307.
+    let centre = lo * 0.5 + hi * 0.5;
     let width = (hi - lo).max_element();
-    if centre.abs().max_element() <= width {
+    let far = centre.abs().cmpgt(DVec3::splat(width));
+    if !far.any() {
         return DVec3::ZERO;
     }
     let half = width * 0.5;
-    if half < f64::MIN_POSITIVE {
-        return centre;
-    }
-    let step = 2f64.powi(half.log2().floor() as i32);
-    (centre / step).round() * step
+    let shift = if half < f64::MIN_POSITIVE {
+        centre
+    } else {
+        let step = 2f64.powi(half.log2().floor() as i32);
+        (centre / step).round() * step
+    };
+    DVec3::select(far, shift, DVec3::ZERO)
 }
 
 /// The bounds of some points, in f64; empty until the first point.
@@ -84,8 +88,10 @@ impl Scene {
     /// position, less [`recentring_shift`] of the meshes and the camera. Returns the shift
     /// (the world position of the scene's new origin); zero leaves the scene unchanged.
     ///
-    /// Call it before building the intersector. The shift is exact for f32 input: the
-    /// difference of two nearby f32 values is an f32 value.
+    /// Call it before building the intersector. Each coordinate is rounded once, from the
+    /// exact f64 difference; it is exact when the coordinate and the shift are within a
+    /// factor of 2 of each other (the difference of two such f32 values is an f32 value),
+    /// otherwise off by at most half an ulp of the result.
     pub fn recentre(&mut self) -> DVec3 {
         let mut bounds = Bounds::default();
         for m in &self.meshes {
@@ -139,6 +145,15 @@ mod tests {
         let s = recentring_shift(lo, hi);
         // Half-width 3.5: steps of 2; the centre (1e4, 5000.75, -7499.5) rounds to o.
         assert_eq!(s, DVec3::new(1e4, 5000.0, -7500.0));
+        // Only the far axes move: y in [0.001, 3] stays as it is.
+        let (lo, hi) = (
+            DVec3::new(1e4 - 3.0, 0.001, -1.0),
+            DVec3::new(1e4 + 3.0, 3.0, 1.0),
+        );
+        assert_eq!(recentring_shift(lo, hi), DVec3::new(1e4, 0.0, 0.0));
+        // Huge but finite boxes do not overflow.
+        let s = recentring_shift(DVec3::splat(1e308), DVec3::splat(1.7e308));
+        assert!(s.is_finite() && s.x > 1e308, "{s}");
         let half = (hi - lo).max_element() / 2.0;
         assert!((lo - s).abs().max((hi - s).abs()).max_element() <= 1.5 * half + 1e-9);
         // A single far point moves to the origin exactly.

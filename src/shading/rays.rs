@@ -37,7 +37,8 @@ pub(crate) fn offset_ray_origin_lanes(p: Vec3s, n: Vec3s, distance: F32s) -> Vec
 ///   plane by at most `γ₇ · Σ |bᵢ|·|vᵢ|` per coordinate, where `γₙ = n·u / (1 − n·u)` and
 ///   `u = 2⁻²⁴`. Two more units of `u` cover the rounding of `p + distance · n` itself, so
 ///   the bound is `γ₉ · (|n| · Σ |bᵢ|·|vᵢ|)`. This part grows with the distance from the
-///   origin: about 9 ulps of the hit point's coordinates along the normal.
+///   origin: 9 units of roundoff of the hit point's coordinates along the normal (4.5 to 9
+///   of their ulps).
 /// - **The intersector's own error.** Every backend's test starts by translating the
 ///   triangle to the ray origin (`vᵢ − o`; exact between coordinates within a factor 2 of
 ///   each other) and computes `t` from the translated vertices, whose magnitude is the
@@ -50,9 +51,10 @@ pub(crate) fn offset_ray_origin_lanes(p: Vec3s, n: Vec3s, distance: F32s) -> Vec
 ///   triangle in the watertight test (12 at 2⁻²⁰), at 2⁻¹⁶ none; 2⁻¹⁴ is 4 times that.
 ///
 /// Both parts move with the scene's scale, and only the first with its position: a unit
-/// triangle 1e4 from the origin gets about 1e-3 + 6e-5, where the earlier rule, 256 ulps of
-/// the largest coordinate, moved the origin 0.25, through the contact shadows and thin walls
-/// of the scene. A scene loaded from a file is moved next to the origin first (see
+/// triangle 1e4 from the origin gets 5e-3 to 9e-3 (`γ₉ · 1e4`, times up to √3 for a normal
+/// oblique to the position) plus 6e-5, where the earlier rule, 256 ulps of the largest
+/// coordinate, moved the origin 0.25, through the contact shadows and thin walls of the
+/// scene. A scene loaded from a file is moved next to the origin first (see
 /// `scene::recentring_shift`), so that the first part stays small too.
 #[inline]
 pub fn offset_distance(v: [Vec3; 3], b: [f32; 3], n: Vec3) -> f32 {

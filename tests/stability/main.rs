@@ -1,12 +1,13 @@
 //! Hard cases stay numerically stable: one module per case, each run on every
 //! backend (Embree with and without `RTC_SCENE_FLAG_ROBUST`, obvhs BVH2 and CWBVH, brute
 //! force) and, where coordinates matter, at magnitudes 1e0, 1e2, 1e4 and 1e6 (scaled), and
-//! translated by 1e0 … 1e6 (`translation`, `self_intersection`).
+//! translated by 1e0 … 1e6 (`translation`, `self_intersection`) or 1e0 … 1e4
+//! (`light_leaks`).
 //!
 //! Cases and modules: 1 `self_intersection`, 2 `light_leaks`, 3 `grazing`, 4 `degenerate`,
-//! 5 `extreme`, 6 `refraction`, 7 `axis_parallel`, 8 `camera`, 9 `shading_normals`, 10 `slivers`, 11 `translation`; shared
-//! helpers in `support` (and `tests/common`). Every module's docs say what goes wrong in a
-//! naive ray tracer and what its tests assert.
+//! 5 `extreme`, 6 `refraction`, 7 `axis_parallel`, 8 `camera`, 9 `shading_normals`,
+//! 10 `slivers`, 11 `translation`; shared helpers in `support` (and `tests/common`). Every
+//! module's docs say what goes wrong in a naive ray tracer and what its tests assert.
 //! The measured failure counts are printed as `[stability] ...` lines
 //! (`cargo test --release --test stability -- --nocapture --test-threads=1`) and tabulated in
 //! `docs/stability.md`.

@@ -166,3 +166,111 @@ fn check(accel: &dyn Intersector, rays: &[Ray], v: [DVec3; 3]) -> (usize, usize,
     }
     (missed, off, worst)
 }
+
+/// The Embree backend rotates needles and maps their barycentrics back on every query path:
+/// single rays, batches and 16-wide packets (a short last one included) give the same hit
+/// as brute force, mesh for mesh and point for point, in a scene where rotated needles sit
+/// between meshes that need no rotation.
+#[test]
+fn rotated_needles_answer_alike_on_every_query_path() {
+    use whitted::accel::{BackendKind, Coherence};
+    use whitted::ray::{packets_for, HitPacket, RayPacket, LANES};
+    let plain = |x: f32| {
+        (
+            vec![
+                Vec3::new(x - 0.5, -0.5, -3.0),
+                Vec3::new(x + 0.5, -0.5, -3.0),
+                Vec3::new(x, 0.5, -3.0),
+            ],
+            vec![[0u32, 1, 2]],
+        )
+    };
+    let left = plain(-1.5);
+    let right = plain(1.5);
+    // Tip first, so that every needle is rotated.
+    let (needle_pos, needle_tris): (Vec<Vec3>, Vec<[u32; 3]>) = (0..4)
+        .flat_map(|k| {
+            let v = needle(1e5 * (k + 1) as f32);
+            v.map(|p| p + Vec3::X * (k as f32 * 0.3 - 0.45))
+        })
+        .fold((Vec::new(), Vec::new()), |(mut p, mut t), v| {
+            p.push(v);
+            if p.len() % 3 == 0 {
+                let b = p.len() as u32 - 3;
+                t.push([b, b + 1, b + 2]);
+            }
+            (p, t)
+        });
+    let meshes = [
+        Geometry {
+            name: "left",
+            positions: &left.0,
+            triangles: &left.1,
+        },
+        Geometry {
+            name: "needles",
+            positions: &needle_pos,
+            triangles: &needle_tris,
+        },
+        Geometry {
+            name: "right",
+            positions: &right.0,
+            triangles: &right.1,
+        },
+    ];
+    let cam = camera(
+        Vec3::new(0.0, 2.0, 4.0),
+        Vec3::new(0.0, 0.5, -20.0),
+        Vec3::Y,
+        60.0,
+        61,
+        41,
+    );
+    let frame = cam.frame().expect("camera");
+    let rays: Vec<Ray> = (0..cam.width * cam.height)
+        .map(|i| frame.ray((i % cam.width) as f32 + 0.5, (i / cam.width) as f32 + 0.5))
+        .collect();
+    let brute = whitted::accel::build(whitted::accel::Backend::new(BackendKind::Brute), &meshes)
+        .expect("brute");
+    let embree = backends()[0].build(&meshes);
+    let mut batch = vec![None; rays.len()];
+    embree.intersect_batch(&rays, &mut batch, Coherence::Coherent);
+    let mut packets = vec![RayPacket::default(); packets_for(rays.len())];
+    for (i, r) in rays.iter().enumerate() {
+        packets[i / LANES].set(i % LANES, r);
+    }
+    let mut hits = vec![HitPacket::default(); packets.len()];
+    embree.intersect_packets(&packets, rays.len(), &mut hits, Coherence::Coherent);
+    let point = |h: &whitted::Hit| {
+        let m = &meshes[h.geom_id as usize];
+        let v = m.triangles[h.prim_id as usize].map(|i| m.positions[i as usize].as_dvec3());
+        v[0] * (1.0 - h.u as f64 - h.v as f64) + v[1] * h.u as f64 + v[2] * h.v as f64
+    };
+    let (mut compared, mut on_needles) = (0, 0);
+    for (i, r) in rays.iter().enumerate() {
+        let want = brute.intersect(r);
+        let got = [
+            embree.intersect(r),
+            batch[i],
+            hits[i / LANES].get(i % LANES),
+        ];
+        for (path, g) in ["single", "batch", "packet"].iter().zip(got) {
+            match (want, g) {
+                (None, None) => {}
+                (Some(w), Some(g)) => {
+                    assert_eq!(w.geom_id, g.geom_id, "{path} ray {i}");
+                    // The same point to well within the needles' f32 precision (TOLERANCE).
+                    let d = (point(&w) - point(&g)).length();
+                    assert!(d <= 4e5 * TOLERANCE, "{path} ray {i}: {d} apart");
+                    compared += 1;
+                    on_needles += usize::from(g.geom_id == 1);
+                }
+                (w, g) => panic!("{path} ray {i}: brute {w:?}, embree {g:?}"),
+            }
+        }
+    }
+    assert!(
+        on_needles > 100 && compared > on_needles,
+        "{compared} {on_needles}"
+    );
+}

@@ -311,6 +311,31 @@ fn in_code(t: &TestScene, offset: Vec3) -> Scene {
     s
 }
 
+/// Every position of `after` is that of `before` less `shift`, rounded once: within half an
+/// ulp of the exact f64 difference.
+fn assert_rounded_once(before: &Scene, after: &Scene, shift: DVec3) {
+    let check = |b: Vec3, a: Vec3| {
+        let exact = b.as_dvec3() - shift;
+        for k in 0..3 {
+            let ulp = (a[k].abs().max(f32::MIN_POSITIVE) * f32::EPSILON) as f64;
+            assert!(
+                (a[k] as f64 - exact[k]).abs() <= ulp * 0.5,
+                "{b} less {shift} gave {a}, exactly {exact}"
+            );
+        }
+    };
+    for (mb, ma) in before.meshes.iter().zip(&after.meshes) {
+        for (&b, &a) in mb.positions.iter().zip(&ma.positions) {
+            check(b, a);
+        }
+    }
+    check(before.camera.position, after.camera.position);
+    check(before.camera.look_at, after.camera.look_at);
+    for (lb, la) in before.lights.iter().zip(&after.lights) {
+        check(lb.position, la.position);
+    }
+}
+
 /// Pixels of `got` that differ from `want` by more than 1% of the larger (ignoring pixels
 /// darker than 1e-3 in both), and pixels lit in `want` (above 0.01) that lost more than half
 /// their light: wrongly shadowed.
@@ -396,12 +421,13 @@ fn translated_scene_files_render_like_the_same_files_at_the_origin() {
 /// above the floor) at most 0.1% of the pixels lose their light (measured 2 of 19,200 on the
 /// sphere), where the earlier offset of 256 ulps of the largest coordinate made 426 of
 /// them more than 10% darker. Then `Scene::recentre`: it is
-/// exact, so what still differs comes from the vertices rounded at the far place (1e-3 at
+/// rounded once per coordinate (asserted: within half an ulp of the exact difference), so
+/// what still differs comes from the vertices rounded at the far place (1e-3 at
 /// 1e4: 0.85% of the sphere's pixels differ by more than 1%). Beyond 1e4, f32 rounds the
 /// vertices by a good part of the gap (0.008 at 1e5, 0.06 at 1e6): counts are reported,
 /// not asserted.
 #[test]
-fn scenes_built_far_from_the_origin_keep_their_shadows_and_recentre_exactly() {
+fn scenes_built_far_from_the_origin_keep_their_shadows_and_recentre_to_within_rounding() {
     let mut failures = Vec::new();
     for t in [sphere_on_floor(), everything()] {
         let want_scene = in_code(&t, Vec3::ZERO);
@@ -418,8 +444,10 @@ fn scenes_built_far_from_the_origin_keep_their_shadows_and_recentre_exactly() {
                         t.name, b.label
                     ));
                 }
+                let before = s.clone();
                 let shift = s.recentre();
                 assert_eq!(shift == DVec3::ZERO, o < 1e2, "{} at {o:e}", t.name);
+                assert_rounded_once(&before, &s, shift);
                 let (differ, shadowed, n) = measure(case, t.name, &b, o, &want, &s, ", recentred");
                 if o <= 1e4
                     && (differ as f64 > 0.02 * n as f64
@@ -475,7 +503,8 @@ fn a_closed_box_around_the_camera_lets_no_light_in_at_any_translation() {
         ];
         let far = scene(cam, lights, vec![lit.clone()], meshes);
         let mut near = far.clone();
-        near.recentre();
+        let shift = near.recentre();
+        assert_eq!(shift == DVec3::ZERO, o < 1e2, "at {o:e}");
         for (how, s) in [("not recentred", &far), ("recentred", &near)] {
             for b in backends() {
                 let out = render_on(s, &b);
@@ -508,8 +537,8 @@ fn a_closed_box_around_the_camera_lets_no_light_in_at_any_translation() {
 }
 
 /// Two coplanar quads, red and blue, over each other (z-fighting): which one each backend
-/// shows is reported; that it is the same for 1 and 2 threads and for every tile order is
-/// asserted, at the origin and translated by 1e4.
+/// shows is reported; that it is the same for 1 and 2 threads and on a rerun is asserted, at
+/// the origin and translated by 1e4.
 #[test]
 fn coincident_surfaces_show_the_same_one_for_any_thread_count() {
     let red = diffuse("red", 1.0, Vec3::new(1.0, 0.0, 0.0));

@@ -451,7 +451,11 @@ fn obj_warnings(
     if dropped > 0 {
         warnings.push(format!(
             "{label}: dropped {dropped} degenerate triangle(s) (repeated vertex or zero area){}",
-            if by_transform > 0 {
+            if by_transform > 0 && entry.transform.is_identity() {
+                format!(
+                    ", {by_transform} of them made degenerate by moving the scene next to the origin (f32 rounding there brings their corners together)"
+                )
+            } else if by_transform > 0 {
                 format!(
                     ", {by_transform} of them made degenerate by `{}.transform` (f32 rounding after it brings their corners together)",
                     entry.key

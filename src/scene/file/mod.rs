@@ -115,10 +115,29 @@ pub(crate) fn load_with(
     )?;
     let (empty, origin) = (placed.empty, placed.shift);
     if origin != DVec3::ZERO {
-        scene.camera.position = shifted(camera.position.get_ref().exact(), origin);
-        scene.camera.look_at = shifted(camera.look_at.get_ref().exact(), origin);
-        for (light, l) in scene.lights.iter_mut().zip(&file.lights) {
-            light.position = shifted(l.get_ref().position.get_ref().exact(), origin);
+        // The shift comes from the meshes and the camera; a light far on the other side can
+        // leave f32 after it, and is refused at its own key.
+        let moved = |key: &str, v: &toml::Spanned<schema::V3>| {
+            let p = shifted(v.get_ref().exact(), origin);
+            if p.is_finite() {
+                Ok(p)
+            } else {
+                Err(spans.invalid(
+                    &v.span(),
+                    key,
+                    super::validate::fmt_vec3(v.get_ref().exact().as_vec3()),
+                    format!(
+                        "a position within f32's range of the rest of the scene: the scene is rendered moved by {} (next to the origin), which takes this one to {}",
+                        super::validate::fmt_vec3(origin.as_vec3()),
+                        super::validate::fmt_vec3(p)
+                    ),
+                ))
+            }
+        };
+        scene.camera.position = moved("camera.position", &camera.position)?;
+        scene.camera.look_at = moved("camera.look_at", &camera.look_at)?;
+        for (i, (light, l)) in scene.lights.iter_mut().zip(&file.lights).enumerate() {
+            light.position = moved(&format!("lights[{i}].position"), &l.get_ref().position)?;
         }
     }
     if scene.triangle_count() == 0 {

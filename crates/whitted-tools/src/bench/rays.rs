@@ -165,7 +165,8 @@ fn secondary_rays(
             h.normal
         };
         // The hit triangle's vertices are not at hand here, and `origin + t·dir` is off by
-        // an error proportional to t: 256 ulps of the scene's largest coordinate cover both.
+        // an error proportional to t: 256 · ε of the scene's largest coordinate (256 to 512
+        // of its ulps) covers both.
         let o = offset_ray_origin(r.at(h.t), n, scene_scale * 256.0 * f32::EPSILON);
         incoherent.push(Ray::new(o, cosine_direction(n, &mut rng)));
         shadow.push(Ray::shadow_to(o, light));
