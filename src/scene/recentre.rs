@@ -23,8 +23,9 @@ use glam::{DVec3, Vec3};
 /// those coordinates exactly as the file wrote them. A scene near the origin on every axis
 /// is not moved at all. On the other axes, the box's centre rounded to a multiple of the
 /// largest power of two not above half the width, so that the shift is a short number (a
-/// scene translated by 1e4 is usually shifted back by exactly 1e4) and every coordinate
-/// afterwards is at most 1.5 half-widths from zero. Zero for a box that is not finite.
+/// scene translated by 1e4 is usually shifted back by exactly 1e4) and every coordinate on
+/// those axes is afterwards at most 1.5 half-widths from zero. Zero for a box that is not
+/// finite.
 pub fn recentring_shift(lo: DVec3, hi: DVec3) -> DVec3 {
     if !(lo.is_finite() && hi.is_finite()) || lo.cmpgt(hi).any() {
         return DVec3::ZERO;
@@ -145,17 +146,15 @@ mod tests {
         let s = recentring_shift(lo, hi);
         // Half-width 3.5: steps of 2; the centre (1e4, 5000.75, -7499.5) rounds to o.
         assert_eq!(s, DVec3::new(1e4, 5000.0, -7500.0));
+        let half = (hi - lo).max_element() / 2.0;
+        assert!((lo - s).abs().max((hi - s).abs()).max_element() <= 1.5 * half + 1e-9);
         // Only the far axes move: y in [0.001, 3] stays as it is.
-        let (lo, hi) = (
-            DVec3::new(1e4 - 3.0, 0.001, -1.0),
-            DVec3::new(1e4 + 3.0, 3.0, 1.0),
-        );
+        let lo = DVec3::new(1e4 - 3.0, 0.001, -1.0);
+        let hi = DVec3::new(1e4 + 3.0, 3.0, 1.0);
         assert_eq!(recentring_shift(lo, hi), DVec3::new(1e4, 0.0, 0.0));
         // Huge but finite boxes do not overflow.
         let s = recentring_shift(DVec3::splat(1e308), DVec3::splat(1.7e308));
         assert!(s.is_finite() && s.x > 1e308, "{s}");
-        let half = (hi - lo).max_element() / 2.0;
-        assert!((lo - s).abs().max((hi - s).abs()).max_element() <= 1.5 * half + 1e-9);
         // A single far point moves to the origin exactly.
         let p = DVec3::new(123456.7, 0.0, 0.0);
         assert_eq!(recentring_shift(p, p), p);

@@ -21,7 +21,7 @@
 //! a closed tessellated box always hit (zero misses for the watertight backends, bounded for
 //! Embree); shadow rays from inside the closed box to a light outside are always blocked;
 //! and a rendered closed box with the light outside, and an emitter outside, stays exactly
-//! black inside. Each at every scale and, at unit size, translated by 1e0 … 1e4.
+//! black inside. Each at every scale and, at unit size, translated by 1e0 … 1e5.
 
 use crate::common::{camera, geometry, interior_edges_and_vertices, material, point_light, scene};
 use crate::support::*;
@@ -160,14 +160,17 @@ fn rays_at_shared_edges_and_vertices_of_fans_and_grids_always_hit() {
             for b in backends() {
                 let accel = b.build(&g);
                 let mut rng = SplitMix64(3);
-                // Far from the origin the origin 2 s off a flat mesh is rounded by up to half
-                // an ulp of the translation (5e-4 at 1e4): a direction nearly in the mesh's
-                // plane could start the ray in that plane, where it meets nothing. Those are
-                // redrawn there.
+                // Far from the origin the aimed points are rounded off the surface by up to
+                // half an ulp of the translation (0.004 at 1e5), and so is the origin 2 s
+                // off it: a ray nearly in the mesh's plane could start in that plane, or
+                // cross the surface beside the border instead of at its aimed point. There,
+                // directions more than 60° from the normal are redrawn: the crossing then
+                // moves by at most 0.007, less than any aimed point's distance from the
+                // border.
                 let dirs: Vec<Vec3> = (0..targets.len())
                     .map(|_| loop {
                         let d = rng.direction();
-                        if !place.translated() || d.dot(normal).abs() >= 0.05 {
+                        if !place.translated() || d.dot(normal).abs() >= 0.5 {
                             break d;
                         }
                     })

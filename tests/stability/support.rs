@@ -12,13 +12,11 @@ use whitted::{Hit, Ray};
 pub const SCALES: [f32; 4] = [1.0, 1e2, 1e4, 1e6];
 
 /// The translations the cases that also translate run at: unit-size scenes moved along
-/// [`TRANSLATION`] by each, next to [`SCALES`]. Not beyond 1e4: at 1e6 f32 values are 0.06
-/// apart and a unit mesh's vertices collapse onto that lattice (a fan's thin triangles
-/// become degenerate and are dropped), and at 1e5 (0.008 apart) the watertight backends
-/// miss 7 of 5377 rays aimed at the shared edges of the tilted unit grid, brute force too,
-/// for a reason not found yet. Scene files that far out are recentred by the loader
-/// (case 11 runs them to 1e6).
-pub const TRANSLATIONS: [f32; 3] = [1.0, 1e2, 1e4];
+/// [`TRANSLATION`] by each, next to [`SCALES`]. Not 1e6: there f32 values are 0.06 apart and
+/// a unit mesh's vertices collapse onto that lattice (a fan's thin triangles become
+/// degenerate and are dropped), so there is no unit mesh left to test. Scene files that far
+/// out are recentred by the loader (case 11 runs them to 1e6).
+pub const TRANSLATIONS: [f32; 4] = [1.0, 1e2, 1e4, 1e5];
 
 /// The direction scenes are translated in.
 pub const TRANSLATION: Vec3 = Vec3::new(1.0, 0.5, -0.75);
