@@ -13,10 +13,11 @@
 //! the surface is taken about the geometric normal; spawned rays leave along the geometric
 //! normal.
 //!
-//! What the tests assert, on every backend at 1e0..1e6: a plane with normals bent towards a
+//! What the tests assert, on every backend at 1e0..1e6 (scaled) and translated by 1e0..1e5
+//! at unit size: a plane with normals bent towards a
 //! light below it stays exactly black; a coarse sphere with smooth and with strongly
 //! perturbed normals (some more than 90° off), lit from the camera, has no black pixel where
-//! its facet faces the light; and the same sphere as a mirror in an emitter shows exactly
+//! its facet faces the light (beyond the angle by which rounding separates L from V); and the same sphere as a mirror in an emitter shows exactly
 //! `k_r` times the emitter in every pixel. The naive (shading-normal only) counts are
 //! reported for comparison.
 
@@ -39,8 +40,9 @@ fn interpolated(m: &Mesh, h: &whitted::Hit) -> Vec3 {
 /// the surface, and a light below the plane where those normals would see it.
 #[test]
 fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
-    for s in SCALES {
-        let g = grid(8).transformed(s, Vec3::ZERO);
+    for place in places() {
+        let (s, at) = (place.scale, place.shift);
+        let g = grid(8).transformed(s, at);
         let mut rng = SplitMix64(6);
         let normals: Vec<Vec3> = g
             .positions
@@ -53,16 +55,9 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
         m.kd = 1.0;
         m.ks = 0.5;
         m.shininess = 4.0;
-        let light = Vec3::new(0.0, -2.0, -0.3) * s;
+        let light = Vec3::new(0.0, -2.0, -0.3) * s + at;
         let sc = scene(
-            camera(
-                Vec3::new(0.2, 0.3, 2.5) * s,
-                Vec3::ZERO,
-                Vec3::Y,
-                40.0,
-                32,
-                32,
-            ),
+            camera(Vec3::new(0.2, 0.3, 2.5) * s + at, at, Vec3::Y, 40.0, 32, 32),
             vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
             vec![m],
             vec![Mesh {
@@ -93,9 +88,9 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
             }
             report(
                 "9 light from behind",
-                "bent normals, light below",
+                &format!("bent normals, light below{}", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 lit,
                 rays.len(),
                 &format!("pixels lit through the surface; naive N_s-only: {naive}"),
@@ -104,16 +99,21 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
                 naive > rays.len() / 4,
                 "the test must be able to fail: {naive}"
             );
-            assert_eq!(lit, 0, "{} at {s:e}", b.label);
+            assert_eq!(lit, 0, "{} at {:e}{}", b.label, place.magnitude, place.how);
         }
     }
 }
 
-/// A coarse sphere (icosphere(1), 80 facets) at magnitude `s` with smooth normals, or with
+/// The coarse sphere's centre at `place`.
+fn sphere_centre(place: &Place) -> Vec3 {
+    Vec3::new(0.3, -0.2, 0.1) * place.scale + place.shift
+}
+
+/// A coarse sphere (icosphere(1), 80 facets) at `place` with smooth normals, or with
 /// normals perturbed by up to 100° (so some point below the surface).
-fn coarse_sphere(s: f32, perturbed: bool) -> Mesh {
-    let m = icosphere(1);
-    let centre = Vec3::new(0.3, -0.2, 0.1) * s;
+fn coarse_sphere(place: &Place, perturbed: bool) -> Mesh {
+    let (m, s) = (icosphere(1), place.scale);
+    let centre = sphere_centre(place);
     let mut rng = SplitMix64(8);
     let normals = m
         .positions
@@ -157,10 +157,11 @@ fn corrected(m: &Mesh, r: &whitted::Ray, h: &whitted::Hit) -> Vec3 {
 /// bent normals), never elsewhere; those pixels are counted and reported.
 #[test]
 fn shading_normals_below_the_surface_leave_no_black_speckles() {
-    for s in SCALES {
+    for place in places() {
+        let s = place.scale;
         for (perturbed, off_axis) in [(false, false), (true, false), (false, true), (true, true)] {
-            let sphere = coarse_sphere(s, perturbed);
-            let centre = Vec3::new(0.3, -0.2, 0.1) * s;
+            let sphere = coarse_sphere(&place, perturbed);
+            let centre = sphere_centre(&place);
             let eye = centre + Vec3::new(0.4, -2.5, 1.2) * s;
             let light = if off_axis {
                 centre + Quat::from_rotation_z(40f32.to_radians()) * (eye - centre)
@@ -187,6 +188,10 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
                 let mut hits = vec![None; rays.len()];
                 accel.intersect_batch(&rays, &mut hits, whitted::Coherence::Coherent);
                 let (mut facing, mut speckles, mut naive, mut terminator) = (0, 0, 0, 0);
+                // Lit from the eye, black pixels whose N_s faces the viewer by more than L
+                // and V differ (they agree to rounding: L from the rebuilt hit point, V from
+                // the ray, 0.004 apart over 2.7 at 1e5).
+                let mut past_eye = 0;
                 for (i, (r, h)) in rays.iter().zip(&hits).enumerate() {
                     let Some(h) = h else { continue };
                     let p = hit_point(&mesh.positions, &mesh.triangles, h);
@@ -197,9 +202,14 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
                     facing += 1;
                     // Black by the model: the corrected shading normal faces away from the
                     // light (1e-4 margin for the f32 rounding of N_s·L in either computation).
-                    let ns_l = corrected(mesh, r, h).dot(l);
+                    let ns = corrected(mesh, r, h);
+                    let ns_l = ns.dot(l);
                     if ns_l <= 0.0 {
                         terminator += 1;
+                        let v = -r.dir.normalize();
+                        if ns.dot(v) > (l - v).length() {
+                            past_eye += 1;
+                        }
                     }
                     let black = out.film.rgb[i] == Vec3::ZERO;
                     if black && ns_l > 1e-4 || !black && ns_l < -1e-4 {
@@ -213,28 +223,30 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
                     }
                 }
                 let what = format!(
-                    "coarse sphere, {}, light {}",
+                    "coarse sphere, {}, light {}{}",
                     if perturbed {
                         "normals ±100°"
                     } else {
                         "smooth"
                     },
-                    if off_axis { "40° off" } else { "at eye" }
+                    if off_axis { "40° off" } else { "at eye" },
+                    place.how
                 );
                 report(
                     "9 black speckles",
                     &what,
                     b.label,
-                    s,
+                    place.magnitude,
                     speckles,
                     facing,
                     &format!("unexplained black pixels on facets facing the light; black by N_s·L ≤ 0: {terminator}; naive N_s-only: {naive}"),
                 );
                 assert!(facing > 300, "{facing}");
-                assert_eq!(speckles, 0, "{} at {s:e} ({what})", b.label);
+                assert_eq!(speckles, 0, "{} at {:e} ({what})", b.label, place.magnitude);
                 if !off_axis {
-                    // Lit from the eye, N_s·V > 0 means N_s·L > 0: no pixel may be black.
-                    assert_eq!(terminator, 0, "{} at {s:e} ({what})", b.label);
+                    // Lit from the eye, N_s·V > 0 means N_s·L > 0 up to the angle between L
+                    // and V: no pixel beyond it may be black.
+                    assert_eq!(past_eye, 0, "{} at {:e} ({what})", b.label, place.magnitude);
                 }
                 if perturbed {
                     assert!(
@@ -252,19 +264,18 @@ fn shading_normals_below_the_surface_leave_no_black_speckles() {
 /// far its shading normal is bent.
 #[test]
 fn mirror_with_bent_normals_reflects_away_from_the_surface() {
-    for s in SCALES {
+    for place in places() {
+        let (s, at) = (place.scale, place.shift);
         let mut mirror = material("mirror");
         mirror.kr = 0.8;
         let mut glow = material("emitter");
         glow.emission = Vec3::ONE;
-        let mut sphere = coarse_sphere(s, true);
+        let mut sphere = coarse_sphere(&place, true);
         sphere.material = 0;
-        let centre = Vec3::new(0.3, -0.2, 0.1) * s;
-        let mut room = scene_mesh(
-            "emitter",
-            &whitted::mesh::procedural::cuboid(Vec3::splat(-10.0 * s), Vec3::splat(10.0 * s)),
-            1,
-        );
+        let centre = sphere_centre(&place);
+        let room_box =
+            whitted::mesh::procedural::cuboid(Vec3::splat(-10.0 * s), Vec3::splat(10.0 * s));
+        let mut room = scene_mesh("emitter", &room_box.transformed(1.0, at), 1);
         room.normals = None;
         let sc = scene(
             camera(
@@ -309,15 +320,19 @@ fn mirror_with_bent_normals_reflects_away_from_the_surface() {
             }
             report(
                 "9 mirror speckles",
-                "mirror sphere, normals ±100°",
+                &format!("mirror sphere, normals ±100°{}", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 wrong,
                 seen,
                 &format!("pixels not exactly k_r·E; naive reflections into the surface: {naive}"),
             );
             assert!(seen > 500 && naive > 0, "{seen} {naive}");
-            assert_eq!(wrong, 0, "{} at {s:e}", b.label);
+            assert_eq!(
+                wrong, 0,
+                "{} at {:e}{}",
+                b.label, place.magnitude, place.how
+            );
         }
     }
 }
