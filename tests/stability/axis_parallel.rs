@@ -12,7 +12,8 @@
 //! CWBVH octant test expects for -0.0) and pad every primitive box by 2^-20 of the scene's
 //! magnitude; Embree handles zero components itself; leaves use the watertight test.
 //!
-//! What the tests assert: on a lattice of axis-aligned boxes at 1e0..1e6 (so that many boxes
+//! What the tests assert: on a lattice of axis-aligned boxes at 1e0..1e6, and at unit size
+//! translated by 1e0..1e5 (so that many boxes
 //! share face planes with each other and with the rays), rays from lattice points and from
 //! points one ulp off them, along the 26 lattice directions (zero components as +0.0 and
 //! -0.0) and along directions with one tiny component (1e-30), agree with brute force on
@@ -63,10 +64,11 @@ fn ulp_step(x: f32, up: bool) -> f32 {
     f32::from_bits(if away { b + 1 } else { b - 1 })
 }
 
-/// Rays from lattice points (and from points one ulp off them in one coordinate) outside
+/// Rays from lattice points moved by `shift` (and from points one ulp off them in one
+/// coordinate) outside
 /// every box, along lattice directions with +0.0 or -0.0 for zero components, or with one
 /// tiny (1e-30) component.
-fn lattice_rays(s: f32, boxes: &[(Vec3, Vec3)], n: usize) -> Vec<Ray> {
+fn lattice_rays(s: f32, shift: Vec3, boxes: &[(Vec3, Vec3)], n: usize) -> Vec<Ray> {
     let u = s / 8.0;
     let mut rng = SplitMix64(18);
     let mut rays = Vec::with_capacity(n);
@@ -75,7 +77,7 @@ fn lattice_rays(s: f32, boxes: &[(Vec3, Vec3)], n: usize) -> Vec<Ray> {
             ((rng.next_u64() % 21) as i32 - 10) as f32 * u,
             ((rng.next_u64() % 21) as i32 - 10) as f32 * u,
             ((rng.next_u64() % 21) as i32 - 10) as f32 * u,
-        );
+        ) + shift;
         if rng.next_u64() % 2 == 0 {
             // One ulp up or down in one coordinate: just inside or just outside a face plane.
             let k = (rng.next_u64() % 3) as usize;
@@ -198,10 +200,18 @@ fn naive_bvh2_misses(m: &TriMesh, rays: &[Ray], want: &[Option<Hit>]) -> usize {
 #[test]
 fn axis_parallel_rays_agree_with_brute_force() {
     const RAYS: usize = 4000;
-    for s in SCALES {
+    for place in places() {
+        let s = place.scale;
+        // The translations are multiples of 1/8 (1/8 of a unit is 16 ulps at 1e5): the
+        // lattice stays exact.
         let (m, boxes) = lattice_boxes(s);
+        let m = m.transformed(1.0, place.shift);
+        let boxes: Vec<(Vec3, Vec3)> = boxes
+            .iter()
+            .map(|(lo, hi)| (*lo + place.shift, *hi + place.shift))
+            .collect();
         let g = [geometry("boxes", &m)];
-        let rays = lattice_rays(s, &boxes, RAYS);
+        let rays = lattice_rays(s, place.shift, &boxes, RAYS);
         let brute = backends()[4].build(&g);
         let want: Vec<Option<Hit>> = rays.iter().map(|r| brute.intersect(r)).collect();
         let hits = want.iter().filter(|w| w.is_some()).count();
@@ -219,9 +229,9 @@ fn axis_parallel_rays_agree_with_brute_force() {
             let d = compare(&got, &occ, &want, &rays);
             report(
                 "7 axis-parallel",
-                "40 lattice boxes",
+                &format!("40 lattice boxes{}", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 d.total(),
                 rays.len(),
                 &format!(
@@ -230,7 +240,14 @@ fn axis_parallel_rays_agree_with_brute_force() {
                 ),
             );
             if b.watertight() {
-                assert_eq!(d.total(), 0, "{} at {s:e}: {d:?}", b.label);
+                assert_eq!(
+                    d.total(),
+                    0,
+                    "{} at {:e}{}: {d:?}",
+                    b.label,
+                    place.magnitude,
+                    place.how
+                );
             } else {
                 // Embree handles the zero components: every disagreement is a ray through an
                 // edge or a vertex (lattice rays run along box edges and face diagonals),
@@ -244,10 +261,16 @@ fn axis_parallel_rays_agree_with_brute_force() {
                     .count();
                 assert_eq!(
                     d.at_edges, rays_off,
-                    "{} at {s:e}: disagreements off edges: {d:?}",
-                    b.label
+                    "{} at {:e}{}: disagreements off edges: {d:?}",
+                    b.label, place.magnitude, place.how
                 );
-                assert!(rays_off <= rays.len() / 10, "{} at {s:e}: {d:?}", b.label);
+                assert!(
+                    rays_off <= rays.len() / 10,
+                    "{} at {:e}{}: {d:?}",
+                    b.label,
+                    place.magnitude,
+                    place.how
+                );
             }
         }
     }

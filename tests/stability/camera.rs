@@ -144,30 +144,45 @@ fn extreme_fields_of_view_give_accurate_frames() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// Renders at the extreme fields of view and image shapes are finite on every backend.
+/// Renders at the extreme fields of view and image shapes are finite on every backend, with
+/// the scene at the origin and translated (camera, plane and light) by 1e2 … 1e5.
 #[test]
 fn extreme_cameras_render_finite_images() {
     for b in backends() {
-        for fov in FOVS {
-            for (w, h) in [(1, 1), (1, 9), (9, 1), (17, 17)] {
-                let sc = lit_plane(cam(fov, w, h));
-                let out = render_on(&sc, &b);
-                assert_film_sane(&out, b.label);
-                assert_eq!(
-                    out.counts.camera + out.counts.camera_culled,
-                    u64::from(w * h)
-                );
+        for t in TRANSLATIONS {
+            let shift = if t == 1.0 {
+                Vec3::ZERO
+            } else {
+                TRANSLATION * t
+            };
+            for fov in FOVS {
+                for (w, h) in [(1, 1), (1, 9), (9, 1), (17, 17)] {
+                    let mut sc = lit_plane(cam(fov, w, h));
+                    sc.camera.position += shift;
+                    sc.camera.look_at += shift;
+                    sc.lights[0].position += shift;
+                    sc.meshes[0].positions.iter_mut().for_each(|p| *p += shift);
+                    let out = render_on(&sc, &b);
+                    assert_film_sane(&out, b.label);
+                    assert_eq!(
+                        out.counts.camera + out.counts.camera_culled,
+                        u64::from(w * h)
+                    );
+                }
             }
+            report(
+                "8 camera renders",
+                &format!(
+                    "fov 1e-6..179.99998°, 1x1..17x17{}",
+                    if t == 1.0 { "" } else { " translated" }
+                ),
+                b.label,
+                t,
+                0,
+                FOVS.len() * 4,
+                "renders with a non-finite or negative pixel",
+            );
         }
-        report(
-            "8 camera renders",
-            "fov 1e-6..179.99998°, 1x1..17x17",
-            b.label,
-            1.0,
-            0,
-            FOVS.len() * 4,
-            "renders with a non-finite or negative pixel",
-        );
     }
 }
 
