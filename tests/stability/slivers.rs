@@ -13,7 +13,7 @@
 //!
 //! What the tests assert: needles of aspect 1e3 … 1e6 (a short edge of length 2, the tip
 //! 1e3 … 1e6 away), seen along their length, in each of the six vertex orders, on every
-//! backend: no pixel centre that lies inside the needle (a quarter pixel from every edge,
+//! backend, at the origin and with needle and camera translated by 1e2 … 1e5: no pixel centre that lies inside the needle (a quarter pixel from every edge,
 //! tested in f64) is missed, and every hit's barycentric point lies on the ray to within a
 //! stated tolerance.
 
@@ -65,13 +65,30 @@ fn orders(t: [Vec3; 3]) -> [(String, [Vec3; 3]); 6] {
     ]
 }
 
-/// Per backend, aspect and order: interior pixel centres missed, and hits whose barycentric
-/// point is off the ray.
+/// Per backend, aspect, order and place (at the origin, and with needle and camera
+/// translated by 1e2 … 1e5): interior pixel centres missed, and hits whose barycentric point
+/// is off the ray.
 #[test]
 fn needles_are_hit_inside_in_every_vertex_order_on_every_backend() {
+    for t in TRANSLATIONS {
+        let shift = if t == 1.0 {
+            Vec3::ZERO
+        } else {
+            TRANSLATION * t
+        };
+        needles_at(shift, t);
+    }
+}
+
+fn needles_at(shift: Vec3, magnitude: f32) {
+    let how = if shift == Vec3::ZERO {
+        ""
+    } else {
+        " translated"
+    };
     let cam = camera(
-        Vec3::new(0.0, 2.0, 4.0),
-        Vec3::new(0.0, 0.5, -20.0),
+        Vec3::new(0.0, 2.0, 4.0) + shift,
+        Vec3::new(0.0, 0.5, -20.0) + shift,
         Vec3::Y,
         40.0,
         160,
@@ -86,7 +103,7 @@ fn needles_are_hit_inside_in_every_vertex_order_on_every_backend() {
     ];
     let mut failures = Vec::new();
     for aspect in [1e3f32, 1e4, 1e5, 1e6] {
-        for (order, v) in orders(needle(aspect)) {
+        for (order, v) in orders(needle(aspect).map(|p| p + shift)) {
             let positions = v.to_vec();
             let triangles = vec![[0u32, 1, 2]];
             let geometry = [Geometry {
@@ -115,16 +132,16 @@ fn needles_are_hit_inside_in_every_vertex_order_on_every_backend() {
                 let (missed, off, worst) = check(accel.as_ref(), &inside, v64);
                 report(
                     "10 slivers",
-                    &format!("needle 1:{aspect:.0e} {order}"),
+                    &format!("needle 1:{aspect:.0e} {order}{how}"),
                     b.label,
-                    1.0,
+                    magnitude,
                     missed + off,
                     inside.len(),
                     &format!("{missed} missed, {off} off the ray, worst {worst:.1e} of the size"),
                 );
                 if missed + off > 0 {
                     failures.push(format!(
-                        "{} needle 1:{aspect:e} {order}: {missed} of {} interior pixel centres missed, {off} hits off the ray",
+                        "{} needle 1:{aspect:e} {order}{how} at {magnitude:e}: {missed} of {} interior pixel centres missed, {off} hits off the ray",
                         b.label,
                         inside.len()
                     ));
