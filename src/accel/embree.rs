@@ -28,10 +28,9 @@ pub struct EmbreeBackend {
     scene: CommittedScene,
     name: String,
     /// Per mesh, the rotation of each triangle given to Embree (0, 1 or 2 places), or
-    /// `None` when none is rotated.
+    /// `None` when none of its triangles is rotated; empty when no mesh has one, so that
+    /// queries skip the mapping with one test.
     rotations: Vec<Option<Vec<u8>>>,
-    /// Whether any triangle is rotated (hits need mapping back).
-    rotated: bool,
 }
 
 /// A first-vertex angle whose sine is below this is rotated away from: the cross product of
@@ -54,7 +53,14 @@ fn corner_sine(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 /// its first vertex has the corner closest to a right angle, when its first corner is thin;
 /// 0 otherwise.
 fn rotation(positions: &[Vec3], t: [u32; 3]) -> u8 {
-    let [a, b, c] = t.map(|i| positions[i as usize]);
+    // Out-of-range indices are the wrapper's to refuse, with its message.
+    let (Some(&a), Some(&b), Some(&c)) = (
+        positions.get(t[0] as usize),
+        positions.get(t[1] as usize),
+        positions.get(t[2] as usize),
+    ) else {
+        return 0;
+    };
     let first = corner_sine(a, b, c);
     if first >= THIN_CORNER {
         return 0;
@@ -110,13 +116,8 @@ impl EmbreeBackend {
         let mut b = SceneBuilder::new(device)?;
         let mut rotations = Vec::with_capacity(meshes.len());
         for m in meshes {
-            // Out-of-range indices are the wrapper's to refuse, with its message.
-            let in_range = m
-                .triangles
-                .iter()
-                .all(|t| t.iter().all(|&i| (i as usize) < m.positions.len()));
             // The robust test is Plücker's, accurate at a needle's tip: nothing to rotate.
-            match (in_range && !options.robust)
+            match (!options.robust)
                 .then(|| rotated_triangles(m.positions, m.triangles))
                 .flatten()
             {
@@ -130,7 +131,9 @@ impl EmbreeBackend {
                 }
             }
         }
-        let rotated = rotations.iter().any(Option::is_some);
+        if rotations.iter().all(Option::is_none) {
+            rotations.clear();
+        }
         b.set_build_quality(options.quality).set_flags(SceneFlags {
             robust: options.robust,
             compact: false,
@@ -145,17 +148,23 @@ impl EmbreeBackend {
             scene,
             name,
             rotations,
-            rotated,
         })
+    }
+
+    /// How many places Embree's copy of triangle `prim` of mesh `geom` is rotated (0 for a
+    /// miss or an unrotated triangle).
+    #[inline]
+    fn rotation_of(&self, geom: u32, prim: u32) -> u8 {
+        match self.rotations.get(geom as usize) {
+            Some(Some(rot)) => rot.get(prim as usize).copied().unwrap_or(0),
+            _ => 0,
+        }
     }
 
     /// Maps a hit on a rotated triangle back to the scene's vertex order.
     #[inline]
     fn unrotate_hit(&self, h: &mut Hit) {
-        if let Some(Some(rot)) = self.rotations.get(h.geom_id as usize) {
-            let k = rot.get(h.prim_id as usize).copied().unwrap_or(0);
-            (h.u, h.v) = unrotate(k, h.u, h.v);
-        }
+        (h.u, h.v) = unrotate(self.rotation_of(h.geom_id, h.prim_id), h.u, h.v);
     }
 
     /// The committed scene, for callers that want the wrapper's extra controls. Its hits
@@ -182,7 +191,7 @@ impl Intersector for EmbreeBackend {
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let mut hit = self.scene.intersect(ray);
-        if self.rotated {
+        if !self.rotations.is_empty() {
             if let Some(h) = &mut hit {
                 self.unrotate_hit(h);
             }
@@ -197,7 +206,7 @@ impl Intersector for EmbreeBackend {
 
     fn intersect_batch(&self, rays: &[Ray], out: &mut [Option<Hit>], coherence: Coherence) {
         self.scene.intersect_batch(rays, out, coherence);
-        if self.rotated {
+        if !self.rotations.is_empty() {
             for h in out.iter_mut().flatten() {
                 self.unrotate_hit(h);
             }
@@ -217,13 +226,10 @@ impl Intersector for EmbreeBackend {
         coherence: Coherence,
     ) {
         self.scene.intersect_packets(rays, n, hits, coherence);
-        if self.rotated {
+        if !self.rotations.is_empty() {
             for p in hits.iter_mut().take(n.div_ceil(crate::ray::LANES)) {
                 for l in 0..crate::ray::LANES {
-                    let Some(Some(rot)) = self.rotations.get(p.geom_id[l] as usize) else {
-                        continue;
-                    };
-                    let k = rot.get(p.prim_id[l] as usize).copied().unwrap_or(0);
+                    let k = self.rotation_of(p.geom_id[l], p.prim_id[l]);
                     (p.u[l], p.v[l]) = unrotate(k, p.u[l], p.v[l]);
                 }
             }

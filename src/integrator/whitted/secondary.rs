@@ -97,13 +97,8 @@ impl TileIntegrator<'_> {
     /// Queues lane `i`'s mirror ray for the next wave, carrying `path`'s weight.
     #[inline(always)]
     fn push_reflection(&self, rays: &SecondaryLanes, i: usize, path: Path, o: &mut Sink<'_>) {
-        o.next.push(
-            &Ray::new(rays.outside.get(i), rays.reflected.get(i)),
-            Path {
-                key: hash(path.key ^ 0x7265_666c),
-                ..path
-            },
-        );
+        let ray = Ray::new(rays.outside.get(i), rays.reflected.get(i));
+        push_next(o, &ray, path, 0x7265_666c);
         o.counts.reflection += 1;
     }
 
@@ -112,13 +107,8 @@ impl TileIntegrator<'_> {
     #[inline(always)]
     fn push_refraction(&self, rays: &SecondaryLanes, i: usize, path: Path, o: &mut Sink<'_>) {
         if rays.refracts.0[i] {
-            o.next.push(
-                &Ray::new(rays.inside.get(i), rays.refracted.get(i)),
-                Path {
-                    key: hash(path.key ^ 0x7472_616e),
-                    ..path
-                },
-            );
+            let ray = Ray::new(rays.inside.get(i), rays.refracted.get(i));
+            push_next(o, &ray, path, 0x7472_616e);
             o.counts.refraction += 1;
         } else {
             // Total internal reflection: the transmitted energy is reflected.
@@ -126,4 +116,12 @@ impl TileIntegrator<'_> {
             self.push_reflection(rays, i, path, o);
         }
     }
+}
+
+/// Queues `ray` for the next wave on `path`, its key rehashed with `salt` (one per kind of
+/// spawned ray, so that a reflection and a refraction of the same path sample apart).
+#[inline(always)]
+fn push_next(o: &mut Sink<'_>, ray: &Ray, path: Path, salt: u64) {
+    let key = hash(path.key ^ salt);
+    o.next.push(ray, Path { key, ..path });
 }
