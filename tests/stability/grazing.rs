@@ -12,36 +12,47 @@
 //! zero determinant; shading rejects N·L ≤ 0 against both the geometric and the shading
 //! normal, clamps lobe bases to [0, 1], and skips a light at zero distance.
 //!
-//! What the tests assert, for every backend at 1e0..1e6 on an axis-aligned and a tilted
-//! plane: camera rays with N·D from 1e-1 down to 1e-7 hit the plane where brute force does
-//! (within the distance the geometry's own rounding allows) and shade to the analytic
-//! Lambert value at the hit; a light swept down to the surface plane (elevation 1e-1 to 0,
-//! and below) gives finite, non-negative radiance that follows the analytic
-//! `k_d I sin φ / R²` within the position uncertainty of f32 coordinates (so it is
-//! continuous and monotone, and exactly 0 once the light is clearly below); a light exactly
-//! in an exactly representable plane contributes exactly 0; and a whole image over a plane
-//! up to its horizon is finite.
+//! What the tests assert, for every backend on an axis-aligned and a tilted plane, scaled
+//! by 1e0..1e6 and translated by 1e0..1e5 (unit size): camera rays with N·D from 1e-1 down
+//! to 1e-7 hit the plane where brute force does (within the distance the geometry's own
+//! rounding allows) and shade to the analytic Lambert value at the hit; a light swept down
+//! to the surface plane (elevation 1e-1 to 0, and below) gives finite, non-negative
+//! radiance that follows the analytic Phong value at the hit point the integrator
+//! reconstructs (so it is continuous and monotone, and exactly 0 once the light is below);
+//! a light exactly in an exactly representable plane contributes exactly 0; and a whole
+//! image over a plane up to its horizon is finite. Translated, Embree's default path misses
+//! interior grazing hits on the axis-aligned plane at steep angles (up to N·D = 1e-1 at
+//! 1e5): counted, and asserted to vanish once the scene is recentred.
 //!
 //! The Phong lobe `(R·V)^n` of the lecture's model has no N·L factor, so the specular term
 //! jumps from `k_s (R·V)^n` to 0 when the light crosses the plane: a property of the model,
 //! not a numerical one. The sweep checks the specular term converges to that analytic
-//! one-sided limit, with no spike or NaN on the way.
+//! one-sided limit (within a few 1e-7 of N·L = 0, where f32 and f64 may disagree on its
+//! sign), with no spike or NaN on the way.
 
 use crate::common::{camera, material, point_light, scene};
 use crate::support::*;
 use glam::{DVec3, Quat, Vec3};
+use whitted::accel::Intersector;
 use whitted::mesh::procedural::grid;
 use whitted::scene::{Attenuation, Scene, ShadingModel};
 
-/// 32 ulps of magnitude `s`: the position uncertainty of a point computed from f32
+/// 32 ulps of magnitude `m`: the position uncertainty of a point computed from f32
 /// coordinates of that magnitude through a handful of operations (vertex rounding, the
 /// rotation that places the plane, barycentric reconstruction, the light's own rounding).
-fn uncertainty(s: f32) -> f64 {
-    32.0 * f32::EPSILON as f64 * s as f64
+fn uncertainty(m: f32) -> f64 {
+    32.0 * f32::EPSILON as f64 * m as f64
 }
 
-/// A plane (grid(8) of half-size 2 s) through `s·(0.3, 0.5, -0.2)`, axis-aligned or tilted,
-/// with its unit normal and a unit tangent, and the target point 0.2 s from its centre.
+/// The largest coordinate magnitude of a place's plane scene: its size, plus how far it was
+/// moved (for a translated place the coordinates, and so their rounding, are that large).
+fn magnitude(place: &Place) -> f32 {
+    place.scale + place.shift.abs().max_element()
+}
+
+/// A plane (grid(8) of half-size 2 s) through `s·(0.3, 0.5, -0.2) + shift`, axis-aligned or
+/// tilted, with its unit normal and a unit tangent, and the target point 0.2 s from its
+/// centre.
 struct Plane {
     rot: Quat,
     centre: Vec3,
@@ -51,9 +62,10 @@ struct Plane {
 }
 
 impl Plane {
-    fn new(s: f32, tilted: bool) -> Self {
+    fn new(place: &Place, tilted: bool) -> Self {
+        let s = place.scale;
         let rot = if tilted { tilt() } else { Quat::IDENTITY };
-        let centre = Vec3::new(0.3, 0.5, -0.2) * s;
+        let centre = Vec3::new(0.3, 0.5, -0.2) * s + place.shift;
         let tangent = rot * Vec3::new(0.8, 0.6, 0.0);
         Self {
             rot,
@@ -94,16 +106,21 @@ impl Plane {
 /// the plane where brute force does and shade to the analytic Lambert value of the point
 /// they hit. Default Embree misses some rays at N·D = 1e-7 that cross the (watertight)
 /// plane inside a triangle; that is counted and bounded.
+///
+/// Translated, Embree's default path also misses grazing rays at much steeper angles on the
+/// axis-aligned plane (at N·D = 1e-1 once the plane is 1e5 from the origin), deep inside its
+/// triangles: its traversal precomputes `origin · (1/direction)` for the slab test, and far
+/// from the origin that product loses the plane's zero-thickness box. The robust path does
+/// not, and neither does the default path once the scene is recentred (as loading a scene
+/// file does): both are asserted to stay within the origin's bound.
 #[test]
 fn grazing_camera_rays_hit_and_shade_correctly() {
-    const TARGETS: usize = 16;
-    for s in SCALES {
+    for place in places() {
         for tilted in [false, true] {
-            let plane = Plane::new(s, tilted);
-            // The light above the plane's centre at height s: Lambert radiance near k_d.
-            let light = plane.centre + plane.normal * s;
+            let plane = Plane::new(&place, tilted);
             let mut rng = whitted::mesh::procedural::SplitMix64(5);
             let mut shots = Vec::new();
+            let s = place.scale;
             for k in 1..=7 {
                 let nd = 10f32.powi(-k);
                 for _ in 0..TARGETS {
@@ -112,19 +129,313 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
                     let a = std::f32::consts::TAU * rng.next_f32();
                     let tangent = plane.rot * Vec3::new(a.cos(), a.sin(), 0.0);
                     let back = tangent * (1.0 - nd * nd).sqrt() + plane.normal * nd;
-                    shots.push((k, target, target + back * s));
+                    shots.push(Shot {
+                        k,
+                        target,
+                        eye: target + back * s,
+                    });
                 }
             }
-            let mut sc = plane.scene(s, shots[0].2, light, 1.0, 0.0);
-            let brute = backends()[4].build(&sc.geometries());
-            let mut worst = 0.0f64;
+            // The light above the plane's centre at height s: Lambert radiance near k_d.
+            let light = plane.centre + plane.normal * s;
+            let sc = plane.scene(s, shots[0].eye, light, 1.0, 0.0);
+            let subject = if tilted {
+                "tilted plane, N·D→1e-7"
+            } else {
+                "z=const plane, N·D→1e-7"
+            };
+            // The origin's bound is asserted where the scene lies within a few plane sizes of
+            // the origin: scaled, translated by 1, and recentred.
+            let far = place.translated() && place.magnitude > 1.0;
+            let mut views = vec![(
+                sc.clone(),
+                shots.clone(),
+                format!("{subject}{}", place.how),
+                !far,
+            )];
+            if place.translated() {
+                let mut recentred = sc;
+                let shift = recentred.recentre().as_vec3();
+                let moved = shots
+                    .iter()
+                    .map(|&Shot { k, target, eye }| Shot {
+                        k,
+                        target: target - shift,
+                        eye: eye - shift,
+                    })
+                    .collect();
+                views.push((
+                    recentred,
+                    moved,
+                    format!("{subject}{}, recentred", place.how),
+                    true,
+                ));
+            }
+            for (mut sc, shots, subject, bounded) in views {
+                let what = format!("{subject} at {:e}", place.magnitude);
+                let brute = backends()[4].build(&sc.geometries());
+                let mut worst = 0.0f64;
+                for b in backends() {
+                    let accel = b.build(&sc.geometries());
+                    let view = View {
+                        sc: &mut sc,
+                        accel: accel.as_ref(),
+                        brute: brute.as_ref(),
+                        normal: plane.normal.as_dvec3(),
+                        s,
+                        uncertainty: uncertainty(magnitude(&place)),
+                        what: &what,
+                    };
+                    let Measured {
+                        failures,
+                        on_edges,
+                        from_below,
+                        worst: w,
+                    } = view.measure(&b, &shots);
+                    worst = worst.max(w);
+                    let total: usize = failures.iter().sum();
+                    report(
+                        "3 grazing view",
+                        &subject,
+                        b.label,
+                        place.magnitude,
+                        total,
+                        shots.len(),
+                        &format!(
+                            "off brute force; by N·D = 1e-1..1e-7: {:?}; {} of them edge misses; hits seen from below {from_below}",
+                            &failures[1..],
+                            on_edges.iter().sum::<usize>()
+                        ),
+                    );
+                    if b.watertight() {
+                        assert_eq!(total, 0, "{} {what}", b.label);
+                    } else if b.backend.embree.robust || bounded {
+                        // Embree: only the three steepest grazing angles may fail, and at most
+                        // half of their rays (measured worst: 4 of 16 at 1e-7, 1 at 1e-5,
+                        // docs/stability.md); steeper rays only on edges, where its default
+                        // path is not watertight.
+                        assert!(
+                            (1..5).all(|k| failures[k] == on_edges[k])
+                                && failures[5..].iter().all(|&f| f <= TARGETS / 2),
+                            "{} {what}: {failures:?}",
+                            b.label
+                        );
+                    }
+                }
+                assert!(worst <= 1.0, "{what}: {worst}");
+            }
+        }
+    }
+}
+
+/// Rays per grazing angle.
+const TARGETS: usize = 16;
+
+/// A barycentric coordinate this small puts a hit on an edge, where Embree's default path
+/// is known not to be watertight (1e-4 of a unit triangle is a hundredth of the f32 spacing
+/// at a translation of 1e5, where the targets land on edges).
+const ON_EDGE: f32 = 1e-4;
+
+/// What [`View::measure`] found.
+struct Measured {
+    /// Rays off brute force, per angle exponent k (N·D = 1e-k).
+    failures: [usize; 8],
+    /// How many of them, per k, are misses of a hit on an edge or a vertex.
+    on_edges: [usize; 8],
+    /// Hits seen from below the plane.
+    from_below: usize,
+    /// The worst `t` difference, as a fraction of what the coordinates' rounding allows.
+    worst: f64,
+}
+
+/// One grazing camera ray: its angle's exponent (N·D = 1e-k), where it aims and whence.
+#[derive(Clone, Copy)]
+struct Shot {
+    k: i32,
+    target: Vec3,
+    eye: Vec3,
+}
+
+/// A plane scene with one backend's structure and the brute-force reference, for grazing
+/// camera rays.
+struct View<'a> {
+    sc: &'a mut Scene,
+    accel: &'a dyn Intersector,
+    brute: &'a dyn Intersector,
+    /// The plane's unit normal.
+    normal: DVec3,
+    /// The plane's size (its light is s above it, of intensity s²).
+    s: f32,
+    /// The position uncertainty of the scene's coordinates (`uncertainty` of its magnitude).
+    uncertainty: f64,
+    what: &'a str,
+}
+
+impl View<'_> {
+    /// Renders every shot's pixel and compares its hit with brute force: the failures per
+    /// angle exponent, how many hits were seen from below, and the worst `t` difference as a
+    /// fraction of what the coordinates' rounding allows.
+    fn measure(self, b: &Backend, shots: &[Shot]) -> Measured {
+        let View {
+            sc,
+            accel,
+            brute,
+            normal,
+            s,
+            uncertainty,
+            what,
+        } = self;
+        let light = sc.lights[0].position;
+        let (mut failures, mut from_below, mut worst) = ([0usize; 8], 0, 0.0f64);
+        let mut on_edges = [0usize; 8];
+        for &Shot { k, target, eye } in shots {
+            sc.camera.position = eye;
+            sc.camera.look_at = target;
+            let out = crate::common::render_on_every_isa(
+                sc,
+                accel,
+                &whitted::render::RenderOptions::default(),
+            )
+            .unwrap();
+            assert_film_sane(&out, b.label);
+            let ray = pixel_rays(sc)[0];
+            // The hit as the renderer got it: through the batched (packet) query, which
+            // for Embree is a different code path from single rays.
+            let mut got = [None];
+            accel.intersect_batch(&[ray], &mut got, whitted::Coherence::Coherent);
+            let (got, want) = (got[0], brute.intersect(&ray));
+            let mesh = &sc.meshes[0];
+            // The actual grazing angle of the f32 ray, and how far along the ray a
+            // height error of `uncertainty` moves its hit.
+            let dir = ray.dir.as_dvec3().normalize();
+            let actual_nd = dir.dot(normal).abs().max(1e-12);
+            let along = uncertainty / actual_nd;
+            match (got, want) {
+                (Some(g), Some(w)) => {
+                    let dt = ((g.t - w.t) as f64 * ray.dir.as_dvec3().length()).abs();
+                    worst = worst.max(dt / along);
+                    if dt > along {
+                        failures[k as usize] += 1;
+                        if b.watertight() {
+                            eprintln!(
+                                "  {} {what} N·D=1e-{k}: t {} vs brute {} (|Δ| {dt:e} > {along:e})",
+                                b.label, g.t, w.t
+                            );
+                        }
+                    }
+                    // Shading at the hit the backend reported is the analytic Lambert,
+                    // seen from the side the backend's normal says the ray came from:
+                    // below |N·D| ≈ 1e-7 the f32 direction's normal component is at the
+                    // rounding level, and a hit "from below" (radiance 0) is as right.
+                    let p = hit_point(&mesh.positions, &mesh.triangles, &g).as_dvec3();
+                    let ng = facing_normal(&ray, &g).as_dvec3();
+                    let l = light.as_dvec3() - p;
+                    let cos = l.normalize().dot(ng);
+                    if cos <= 0.0 {
+                        from_below += 1;
+                    }
+                    let want_l = (s as f64 * s as f64 * cos / l.length_squared()).max(0.0);
+                    let got_l = out.film.rgb[0].x as f64;
+                    // f32 shading of O(1) quantities at the same point: 1e-4 relative.
+                    assert!(
+                        (got_l - want_l).abs() <= 1e-4 * want_l,
+                        "{} {what} N·D=1e-{k}: {got_l} vs {want_l}",
+                        b.label
+                    );
+                }
+                (None, None) => {}
+                // The target is at least s inside the plane's edge and the eye at most
+                // 2 s from the centre, so brute force always hits; a miss is a leak
+                // through the plane (and a hit where brute force misses, a phantom).
+                (g, w) => {
+                    if b.watertight() {
+                        eprintln!("  {} {what} N·D=1e-{k}: hit {g:?} vs brute {w:?}", b.label);
+                    }
+                    failures[k as usize] += 1;
+                    // Far out, the f32 targets snap to a lattice the plane's edges lie on.
+                    if w.is_some_and(|w| w.u.min(w.v).min(1.0 - w.u - w.v) <= ON_EDGE) {
+                        on_edges[k as usize] += 1;
+                    }
+                }
+            }
+        }
+        Measured {
+            failures,
+            on_edges,
+            from_below,
+            worst,
+        }
+    }
+}
+
+/// The lecture's Phong model (k_d = 1, k_s = 0.5, n = 8, I = s², inverse square) at the
+/// point `p` with unit normal `n`, seen along the unit `v`, lit from `light`, in f64: the
+/// diffuse and specular terms as they are for N·L > 0, and N·L itself (the caller decides
+/// what a light at or below the plane gives).
+fn phong_f64(p: DVec3, n: DVec3, v: DVec3, light: DVec3, s: f64) -> (f64, f64, f64) {
+    let l = light - p;
+    let d2 = l.length_squared();
+    let l = l.normalize();
+    let ndl = n.dot(l);
+    let r = 2.0 * ndl * n - l;
+    let lobe = r.dot(v).clamp(0.0, 1.0).powf(8.0);
+    (s * s * ndl.max(0.0) / d2, s * s * 0.5 * lobe / d2, ndl)
+}
+
+/// A light lowered to the surface plane: radiance stays finite, non-negative, follows the
+/// analytic value at the point the pixel's ray hits (so no jump and no spike), is monotone,
+/// and is exactly 0 once the light is below the plane.
+///
+/// The analytic value is taken at the hit point and with the normal the integrator
+/// reconstructs from each backend's hit (f64 arithmetic on the same f32 inputs), so the
+/// check is about the shading arithmetic alone, at every magnitude. Two bands are judged
+/// apart. Within a few 1e-7 of N·L = 0 the f32 sign of N·L may differ from the f64 one: the
+/// specular term (which has no N·L factor) may then be on either side of its jump. Within
+/// the plane's own rounding of the light (the plane's f32 vertices sit up to an ulp of the
+/// coordinate magnitude off the ideal plane, 0.008 at a translation of 1e5), the plane's
+/// neighbouring triangles may shadow the light, so 0 is also right there.
+#[test]
+fn light_sweeping_down_to_the_surface_plane_gives_continuous_radiance() {
+    // Elevations φ from 0.1 rad down to 1e-7, exactly 0, and below the plane.
+    let mut phis: Vec<f64> = (2..=14).map(|k| 10f64.powf(-(k as f64) / 2.0)).collect();
+    phis.extend([0.0, -1e-7, -1e-3, -0.1]);
+    // f32 normalisation and dot products of unit vectors err by a few 1e-7; 1e-5 is 30 times
+    // that. The same absolute allowance covers the terms' f32 arithmetic (radiance of order
+    // 1 at distance s), next to 1e-4 relative.
+    const SIGN_BAND: f64 = 1e-5;
+    const TOL_ABS: f64 = 1e-5;
+    for place in places() {
+        let (s, mag) = (place.scale, magnitude(&place));
+        // Two ulps of the coordinates, relative to the light's distance s.
+        let shadow_band = 2.0 * f32::EPSILON as f64 * mag as f64 / s as f64;
+        for tilted in [false, true] {
+            let plane = Plane::new(&place, tilted);
+            let (n, t) = (plane.normal.as_dvec3(), plane.tangent.as_dvec3());
+            // Viewed from 45° on the far side, so that the Phong lobe sees the light's mirror.
+            let eye = plane.target - (plane.tangent - plane.normal) * s;
+            let lights: Vec<Vec3> = phis
+                .iter()
+                .map(|phi| {
+                    (plane.target.as_dvec3() + (t * phi.cos() + n * phi.sin()) * s as f64).as_vec3()
+                })
+                .collect();
             for b in backends() {
-                let accel = b.build(&sc.geometries());
-                let mut failures = [0usize; 8];
-                let mut from_below = 0;
-                for &(k, target, eye) in &shots {
-                    sc.camera.position = eye;
-                    sc.camera.look_at = target;
+                let (mut in_sign_band, mut shadowed) = (0, 0);
+                // The plane does not move with the light: one structure for the sweep.
+                let first = plane.scene(s, eye, lights[0], 1.0, 0.5);
+                let accel = b.build(&first.geometries());
+                let ray = pixel_rays(&first)[0];
+                let hit = accel
+                    .intersect(&ray)
+                    .expect("the pixel's ray hits the plane");
+                let mesh = &first.meshes[0];
+                let p = hit_point(&mesh.positions, &mesh.triangles, &hit).as_dvec3();
+                let ng = facing_normal(&ray, &hit).normalize().as_dvec3();
+                let v = -ray.dir.normalize().as_dvec3();
+                let mut failures = 0;
+                let mut prev = f64::INFINITY;
+                for (&phi, &light) in phis.iter().zip(&lights) {
+                    let sc = plane.scene(s, eye, light, 1.0, 0.5);
                     let out = crate::common::render_on_every_isa(
                         &sc,
                         accel.as_ref(),
@@ -132,227 +443,85 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
                     )
                     .unwrap();
                     assert_film_sane(&out, b.label);
-                    let ray = pixel_rays(&sc)[0];
-                    // The hit as the renderer got it: through the batched (packet) query, which
-                    // for Embree is a different code path from single rays.
-                    let mut got = [None];
-                    accel.intersect_batch(&[ray], &mut got, whitted::Coherence::Coherent);
-                    let (got, want) = (got[0], brute.intersect(&ray));
-                    let mesh = &sc.meshes[0];
-                    // The actual grazing angle of the f32 ray, and how far along the ray a
-                    // height error of `uncertainty(s)` moves its hit.
-                    let dir = ray.dir.as_dvec3().normalize();
-                    let actual_nd = dir.dot(plane.normal.as_dvec3()).abs().max(1e-12);
-                    let along = uncertainty(s) / actual_nd;
-                    match (got, want) {
-                        (Some(g), Some(w)) => {
-                            let dt = ((g.t - w.t) as f64 * ray.dir.as_dvec3().length()).abs();
-                            worst = worst.max(dt / along);
-                            if dt > along && b.watertight() {
-                                failures[k as usize] += 1;
-                                eprintln!(
-                                    "  {} s={s:e} tilted={tilted} N·D=1e-{k}: t {} vs brute {} (|Δ| {dt:e} > {along:e})",
-                                    b.label, g.t, w.t
-                                );
-                            } else if dt > along {
-                                failures[k as usize] += 1;
-                            }
-                            // Shading at the hit the backend reported is the analytic Lambert,
-                            // seen from the side the backend's normal says the ray came from:
-                            // below |N·D| ≈ 1e-7 the f32 direction's normal component is at the
-                            // rounding level, and a hit "from below" (radiance 0) is as right.
-                            let p = hit_point(&mesh.positions, &mesh.triangles, &g).as_dvec3();
-                            let ng = facing_normal(&ray, &g).as_dvec3();
-                            let l = light.as_dvec3() - p;
-                            let cos = l.normalize().dot(ng);
-                            if cos <= 0.0 {
-                                from_below += 1;
-                            }
-                            let want_l = (s as f64 * s as f64 * cos / l.length_squared()).max(0.0);
-                            let got_l = out.film.rgb[0].x as f64;
-                            // f32 shading of O(1) quantities at the same point: 1e-4 relative.
-                            assert!(
-                                (got_l - want_l).abs() <= 1e-4 * want_l,
-                                "{} s={s:e} tilted={tilted} N·D=1e-{k}: {got_l} vs {want_l}",
-                                b.label
-                            );
-                        }
-                        (None, None) => {}
-                        // The target is at least s inside the plane's edge and the eye at most
-                        // 2 s from the centre, so brute force always hits; a miss is a leak
-                        // through the plane (and a hit where brute force misses, a phantom).
-                        (g, w) => {
-                            if b.watertight() {
-                                eprintln!(
-                                    "  {} s={s:e} tilted={tilted} N·D=1e-{k}: hit {g:?} vs brute {w:?}",
-                                    b.label
-                                );
-                            }
-                            failures[k as usize] += 1;
-                        }
-                    }
-                }
-                let total: usize = failures.iter().sum();
-                report(
-                    "3 grazing view",
-                    if tilted { "tilted plane, N·D→1e-7" } else { "z=const plane, N·D→1e-7" },
-                    b.label,
-                    s,
-                    total,
-                    shots.len(),
-                    &format!(
-                        "off brute force; by N·D = 1e-1..1e-7: {:?}; hits seen from below {from_below}",
-                        &failures[1..]
-                    ),
-                );
-                if b.watertight() {
-                    assert_eq!(total, 0, "{} s={s:e} tilted={tilted}", b.label);
-                } else {
-                    // Embree: only the steepest grazing angle may fail, and at most half of its
-                    // rays (measured worst: 4 of 16, docs/stability.md).
-                    assert!(
-                        failures[..7].iter().sum::<usize>() == 0 && failures[7] <= TARGETS / 2,
-                        "{} s={s:e} tilted={tilted}: {failures:?}",
-                        b.label
-                    );
-                }
-            }
-            assert!(worst <= 1.0, "{worst}");
-        }
-    }
-}
-
-/// The analytic radiance of the plane point `p` seen from `eye`, lit from `light`, with the
-/// lecture's Phong model (k_d = 1, k_s = 0.5, n = 8, I = s², inverse square), in f64.
-fn phong_f64(p: DVec3, n: DVec3, eye: DVec3, light: DVec3, s: f64) -> (f64, f64) {
-    let l = light - p;
-    let d2 = l.length_squared();
-    let l = l.normalize();
-    let v = (eye - p).normalize();
-    let ndl = n.dot(l);
-    if ndl <= 0.0 {
-        return (0.0, 0.0);
-    }
-    let r = 2.0 * ndl * n - l;
-    let lobe = r.dot(v).clamp(0.0, 1.0).powf(8.0);
-    (s * s * ndl / d2, s * s * 0.5 * lobe / d2)
-}
-
-/// A light lowered to the surface plane: radiance stays finite, non-negative, follows the
-/// analytic value within the f32 position uncertainty (so no jump and no spike), is
-/// monotone, and is exactly 0 once the light is clearly below the plane.
-#[test]
-fn light_sweeping_down_to_the_surface_plane_gives_continuous_radiance() {
-    // Elevations φ from 0.1 rad down to 1e-7, exactly 0, and below the plane.
-    let mut phis: Vec<f64> = (2..=14).map(|k| 10f64.powf(-(k as f64) / 2.0)).collect();
-    phis.extend([0.0, -1e-7, -1e-3, -0.1]);
-    for s in SCALES {
-        for tilted in [false, true] {
-            let plane = Plane::new(s, tilted);
-            let (n, t) = (plane.normal.as_dvec3(), plane.tangent.as_dvec3());
-            // Viewed from 45° on the far side, so that the Phong lobe sees the light's mirror.
-            let eye = plane.target - (plane.tangent - plane.normal) * s;
-            let l0 = 1.0; // k_d I / R² at normal incidence, R = s
-                          // Position uncertainty over the light distance, times the largest derivative of
-                          // the model with respect to direction (k_d + k_s n = 5).
-            let tol_abs = 5.0 * l0 * uncertainty(s) / s as f64 * 4.0;
-            for b in backends() {
-                let mut failures = 0;
-                let mut prev = f64::INFINITY;
-                for &phi in &phis {
-                    let dir = t * phi.cos() + n * phi.sin();
-                    let light = (plane.target.as_dvec3() + dir * s as f64).as_vec3();
-                    let sc = plane.scene(s, eye, light, 1.0, 0.5);
-                    let out = render_on(&sc, &b);
-                    assert_film_sane(&out, b.label);
                     assert_eq!(out.counts.nonfinite, 0);
                     let got = out.film.rgb[0].x as f64;
-                    let (diffuse, specular) = phong_f64(
-                        plane.target.as_dvec3(),
-                        n,
-                        eye.as_dvec3(),
-                        light.as_dvec3(),
-                        s as f64,
-                    );
-                    let want = diffuse + specular;
-                    // Relative 1e-4 for f32 shading, plus the absolute position uncertainty;
-                    // near φ = 0 the specular term may be on either side of its jump.
-                    let near_terminator = phi.abs() * (s as f64) <= 4.0 * uncertainty(s);
-                    let ok = if near_terminator {
-                        got <= want.max(specular_limit(&plane, eye, s)) + tol_abs
-                    } else {
-                        (got - want).abs() <= 1e-4 * want + tol_abs
-                    };
+                    let (diffuse, specular, ndl) = phong_f64(p, ng, v, light.as_dvec3(), s as f64);
+                    let want = if ndl > 0.0 { diffuse + specular } else { 0.0 };
+                    let close = |w: f64| (got - w).abs() <= 1e-4 * w + TOL_ABS;
+                    let near_sign = ndl.abs() <= SIGN_BAND;
+                    let near_plane = phi.abs() <= shadow_band;
+                    in_sign_band += (near_sign && !close(want)) as usize;
+                    shadowed += (near_plane && got == 0.0 && want > 0.0) as usize;
+                    let ok = close(want)
+                        || (near_sign && (got == 0.0 || close(diffuse + specular)))
+                        || (near_plane && got == 0.0);
                     // Monotone: lowering the light never brightens the point (beyond the
-                    // tolerance), since both terms shrink as φ decreases here.
-                    let monotone = got <= prev + tol_abs + 1e-4 * prev;
+                    // tolerance), since both terms shrink as φ decreases here; not within the
+                    // plane's rounding, where a neighbour's shadow comes and goes.
+                    let monotone = near_plane || got <= prev + TOL_ABS + 1e-4 * prev;
                     if !(ok && monotone) {
                         eprintln!(
-                            "  {} s={s:e} tilted={tilted} φ={phi:e}: got {got:e}, analytic {want:e} (diffuse {diffuse:e}), tol {tol_abs:e}, prev {prev:e}",
-                            b.label
+                            "  {} at={mag:e}{} tilted={tilted} φ={phi:e}: got {got:e}, analytic {want:e} (diffuse {diffuse:e}, N·L {ndl:e}), prev {prev:e}",
+                            b.label, place.how
                         );
                         failures += 1;
                     }
-                    if phi < -4.0 * uncertainty(s) / s as f64 {
+                    if ndl < -SIGN_BAND {
                         assert_eq!(got, 0.0, "{} φ={phi:e}: light below the plane", b.label);
                     }
                     prev = got;
                 }
+                let subject = if tilted {
+                    "tilted plane, φ→0, below"
+                } else {
+                    "z=const plane, φ→0, below"
+                };
                 report(
                     "3 grazing light",
-                    if tilted {
-                        "tilted plane, φ→0, below"
-                    } else {
-                        "z=const plane, φ→0, below"
-                    },
+                    &format!("{subject}{}", place.how),
                     b.label,
-                    s,
+                    place.magnitude,
                     failures,
                     phis.len(),
-                    "radiance off the analytic value / not monotone",
+                    &format!(
+                        "radiance off the analytic value / not monotone; {in_sign_band} on the f32 side of N·L = 0, {shadowed} shadowed by the plane's rounding"
+                    ),
                 );
-                assert_eq!(failures, 0, "{} s={s:e} tilted={tilted}", b.label);
+                assert_eq!(
+                    failures, 0,
+                    "{} at={mag:e}{} tilted={tilted}",
+                    b.label, place.how
+                );
             }
         }
     }
 }
 
-/// The specular term's one-sided limit as the light reaches the plane from above (the
-/// lobe value for a light in the plane), plus the diffuse term's limit 0.
-fn specular_limit(plane: &Plane, eye: Vec3, s: f32) -> f64 {
-    let (n, t) = (plane.normal.as_dvec3(), plane.tangent.as_dvec3());
-    let p = plane.target.as_dvec3();
-    let light = p + t * s as f64;
-    let l = t;
-    let v = (eye.as_dvec3() - p).normalize();
-    let r = 2.0 * n.dot(l) * n - l;
-    let lobe = r.dot(v).clamp(0.0, 1.0).powf(8.0);
-    s as f64 * s as f64 * 0.5 * lobe / (light - p).length_squared()
-}
-
-/// A light exactly in an exactly representable plane (z = 0, every coordinate exact):
-/// N·L is exactly 0 and the light contributes exactly nothing, with Phong and Blinn.
+/// A light exactly in an exactly representable plane (z = 0, every coordinate exact): N·L is
+/// exactly 0 and the light contributes exactly nothing, with Phong and Blinn.
+///
+/// Translated places move the scene within its plane (x and y up to 1e5, where f32 values
+/// are 0.008 apart): off z = 0 the hit point's height is the barycentric sum z·b₀ + z·b₁ +
+/// z·b₂, which is not z when b₀ + b₁ + b₂ rounds off 1, so no f32 renderer gets N·L exactly
+/// 0 there; the light sweep above covers lights within rounding of a translated plane.
 #[test]
 fn light_exactly_in_the_surface_plane_contributes_exactly_nothing() {
-    for s in SCALES {
+    for place in places() {
+        let (s, at) = (place.scale, place.shift * Vec3::new(1.0, 1.0, 0.0));
         for model in [ShadingModel::Phong, ShadingModel::Blinn] {
             let mut m = material("plane");
             m.kd = 1.0;
             m.ks = 1.0;
             m.shininess = 0.5;
             let mut sc = scene(
-                camera(Vec3::new(0.0, -s, s), Vec3::ZERO, Vec3::Z, 60.0, 16, 16),
+                camera(Vec3::new(0.0, -s, s) + at, at, Vec3::Z, 60.0, 16, 16),
                 vec![point_light(
-                    Vec3::new(0.25, 0.5, 0.0) * s,
+                    Vec3::new(0.25, 0.5, 0.0) * s + at,
                     s * s,
                     Attenuation::INVERSE_SQUARE,
                 )],
                 vec![m],
-                vec![scene_mesh(
-                    "plane",
-                    &grid(4).transformed(4.0 * s, Vec3::ZERO),
-                    0,
-                )],
+                vec![scene_mesh("plane", &grid(4).transformed(4.0 * s, at), 0)],
             );
             sc.render.model = model;
             for b in backends() {
@@ -360,15 +529,15 @@ fn light_exactly_in_the_surface_plane_contributes_exactly_nothing() {
                 let lit = out.film.rgb.iter().filter(|c| **c != Vec3::ZERO).count();
                 report(
                     "3 light in plane",
-                    &format!("z=0 plane, {model:?}"),
+                    &format!("z=0 plane, {model:?}{}", place.how),
                     b.label,
-                    s,
+                    place.magnitude,
                     lit,
                     out.film.rgb.len(),
                     "pixels lit by a light exactly in the plane",
                 );
                 assert_film_sane(&out, b.label);
-                assert_eq!(lit, 0, "{} s={s:e} {model:?}", b.label);
+                assert_eq!(lit, 0, "{} {place:?} {model:?}", b.label);
             }
         }
     }
@@ -378,16 +547,17 @@ fn light_exactly_in_the_surface_plane_contributes_exactly_nothing() {
 /// finite and non-negative and nothing is saturated.
 #[test]
 fn image_of_a_plane_up_to_the_horizon_is_finite() {
-    for s in SCALES {
+    for place in places() {
+        let (s, at) = (place.scale, place.shift);
         let mut m = material("plane");
         m.kd = 1.0;
         m.ks = 0.5;
         m.shininess = 20.0;
         m.kr = 0.3;
-        let mesh = placed(&grid(16), tilt(), 100.0 * s, Vec3::ZERO);
+        let mesh = placed(&grid(16), tilt(), 100.0 * s, at);
         let up = tilt() * Vec3::Z;
         let fwd = tilt() * Vec3::X;
-        let eye = up * 0.01 * s;
+        let eye = up * 0.01 * s + at;
         let mut sc = scene(
             camera(eye, eye + fwd - up * 0.02, up, 20.0, 48, 48),
             vec![point_light(
@@ -402,12 +572,12 @@ fn image_of_a_plane_up_to_the_horizon_is_finite() {
         for b in backends() {
             let out = render_on(&sc, &b);
             assert_film_sane(&out, b.label);
-            assert_eq!(out.counts.nonfinite, 0, "{}", b.label);
+            assert_eq!(out.counts.nonfinite, 0, "{} {place:?}", b.label);
             // The horizon is in the picture: some rows hit the plane, some miss it.
             let black = out.film.rgb.iter().filter(|c| **c == Vec3::ZERO).count();
             assert!(
                 black > 0 && black < out.film.rgb.len(),
-                "{} {black}",
+                "{} {place:?} {black}",
                 b.label
             );
         }
