@@ -109,10 +109,12 @@ impl Plane {
 ///
 /// Translated, Embree's default path also misses grazing rays at much steeper angles on the
 /// axis-aligned plane (at N·D = 1e-1 once the plane is 1e5 from the origin), deep inside its
-/// triangles: its traversal precomputes `origin · (1/direction)` for the slab test, and far
-/// from the origin that product loses the plane's zero-thickness box. The robust path does
-/// not, and neither does the default path once the scene is recentred (as loading a scene
-/// file does): both are asserted to stay within the origin's bound.
+/// triangles. Only the axis-aligned plane, whose boxes have zero thickness, shows it: that
+/// fits its traversal's slab test computing `lower·(1/d) − origin·(1/d)` (the robust path
+/// subtracts the origin first), whose cancellation far from the origin can lose such a box.
+/// The robust path does not miss, and neither does the default path once the scene is
+/// recentred (as loading a scene file does): both are asserted to stay within the origin's
+/// bound.
 #[test]
 fn grazing_camera_rays_hit_and_shade_correctly() {
     for place in places() {
