@@ -12,7 +12,9 @@
 //! triangle found in a fixed traversal order; spawned rays leave along the geometric normal,
 //! clearing every coplanar copy.
 //!
-//! What the tests assert, for every backend at 1e0..1e6: building succeeds; every hit on a
+//! What the tests assert, for every backend, scaled by 1e0..1e6 and translated by 1e0..1e5
+//! (unit size; from 1e2 on the f32 lattice flattens the 1e-6-wide needles, which then count
+//! as zero-area, and the needle-edge test runs where they survive): building succeeds; every hit on a
 //! mesh of zero-area, needle, duplicated-vertex and coincident triangles has finite `t` in
 //! range, barycentrics in [0, 1] (to rounding), a unit normal and never a zero-area triangle;
 //! repeated queries and rebuilds give bit-identical answers; rays at a seam of duplicated
@@ -27,20 +29,23 @@ use whitted::mesh::procedural::{SplitMix64, TriMesh};
 use whitted::scene::{Attenuation, Scene};
 use whitted::{Hit, Ray};
 
-/// A soup of degenerate triangles at scale `s` (all within `s·[-1, 1]³` around
-/// `s·(0.3, -0.2, 0.1)`).
+/// A soup of degenerate triangles placed at `place` (all within `s·[-1, 1]³` around
+/// `s·(0.3, -0.2, 0.1)`, moved by the place's shift).
 struct Soup {
     mesh: TriMesh,
     /// Which triangles have zero area.
     zero_area: Vec<bool>,
     /// The seam of duplicated vertices: its two ends.
     seam: (Vec3, Vec3),
+    /// The unit normal of the quad the seam cuts.
+    seam_normal: Vec3,
     /// The long edge two needles share.
     needle_edge: (Vec3, Vec3),
 }
 
-fn degenerate_soup(s: f32) -> Soup {
-    let c = Vec3::new(0.3, -0.2, 0.1) * s;
+fn degenerate_soup(place: &Place) -> Soup {
+    let s = place.scale;
+    let c = centre(place);
     let p = |x: f32, y: f32, z: f32| c + Vec3::new(x, y, z) * s;
     let mut m = TriMesh::default();
     let push = |m: &mut TriMesh, pts: &[Vec3], tris: &[[u32; 3]]| {
@@ -100,6 +105,7 @@ fn degenerate_soup(s: f32) -> Soup {
         mesh: m,
         zero_area,
         seam: (quad[0], quad[2]),
+        seam_normal: (quad[1] - quad[0]).cross(quad[3] - quad[0]).normalize(),
         needle_edge: (strip[0], strip[2]),
     }
 }
@@ -120,11 +126,16 @@ fn target_kind(i: usize, triangles: usize) -> usize {
 /// Names of what the rays aim at, indexed by [`target_kind`].
 const KINDS: [&str; 5] = ["zero-area", "needle", "seam quad", "coincident", "random"];
 
+/// The soup's centre at a place.
+fn centre(place: &Place) -> Vec3 {
+    Vec3::new(0.3, -0.2, 0.1) * place.scale + place.shift
+}
+
 /// Rays at every part of the soup: at points of every triangle (including the zero-area
 /// ones' segments and points), at the seam, and random rays through the box.
-fn soup_rays(m: &TriMesh, s: f32, n: usize, seed: u64) -> Vec<Ray> {
+fn soup_rays(m: &TriMesh, place: &Place, n: usize, seed: u64) -> Vec<Ray> {
     let mut rng = SplitMix64(seed);
-    let centre = Vec3::new(0.3, -0.2, 0.1) * s;
+    let (s, centre) = (place.scale, centre(place));
     (0..n)
         .map(|i| {
             let o = centre + rng.direction() * 3.0 * s;
@@ -201,12 +212,19 @@ fn same_bits(a: &[Option<Hit>], b: &[Option<Hit>]) -> bool {
 /// watertight backends.
 #[test]
 fn degenerate_triangles_give_well_formed_deterministic_hits() {
-    for s in SCALES {
-        let soup = degenerate_soup(s);
+    for place in places() {
+        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let soup = degenerate_soup(&place);
         let (m, zero_area) = (&soup.mesh, &soup.zero_area);
-        assert_eq!(zero_area.iter().filter(|z| **z).count(), 3);
+        // Three by construction; translated, the f32 lattice may flatten the 1e-6-wide
+        // needles too (at 1e2 its spacing is 8e-6), and they then count as zero-area.
+        let flat = zero_area.iter().filter(|z| **z).count();
+        assert!(
+            flat == 3 || (place.translated() && flat <= 6),
+            "{flat} at {at}"
+        );
         let g = [geometry("soup", m)];
-        let rays = soup_rays(m, s, 4000, 9);
+        let rays = soup_rays(m, &place, 4000, 9);
         let reference = query(backends()[4].build(&g).as_ref(), &rays).0;
         for b in backends() {
             let accel = b.build(&g);
@@ -238,32 +256,39 @@ fn degenerate_triangles_give_well_formed_deterministic_hits() {
             let hit_count = hits.iter().filter(|h| h.is_some()).count();
             report(
                 "4 degenerate",
-                "zero-area/needle/dup/coinc.",
+                &format!("{}{}", "zero-area/needle/dup/coinc.", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 bad + disagree + usize::from(!deterministic),
                 rays.len(),
                 &format!(
-                    "malformed {bad}, hit/miss vs brute {disagree} {:?}, deterministic {deterministic}; {hit_count} hits",
+                    "malformed {bad}, hit/miss vs brute {disagree} {:?}, deterministic {deterministic}; {hit_count} hits; {flat} zero-area",
                     KINDS.iter().zip(by_kind).filter(|(_, n)| *n > 0).collect::<Vec<_>>()
                 ),
             );
-            assert_eq!(bad, 0, "{} at {s:e}: malformed hits", b.label);
+            assert_eq!(bad, 0, "{} at {at}: malformed hits", b.label);
             assert!(
                 deterministic,
-                "{} at {s:e}: answers change between queries or builds",
+                "{} at {at}: answers change between queries or builds",
                 b.label
             );
-            assert!(hit_count > rays.len() / 2, "{hit_count}");
+            // About 2200 of 4000 rays hit at the origin; with the needles flattened (translated
+            // beyond 1e0) about 1500.
+            assert!(hit_count > rays.len() / 3, "{hit_count} at {at}");
             if b.watertight() {
-                assert_eq!(disagree, 0, "{} at {s:e}", b.label);
+                assert_eq!(disagree, 0, "{} at {at}", b.label);
             } else {
                 // Embree's test differs from ours on needles, which are all edge at f32
                 // resolution (see the needle-edge test): only there, and below a bound above
-                // the measured worst (123 of 4000, docs/stability.md).
+                // the measured worst (123 of 4000, docs/stability.md). Translated far out,
+                // its default path also differs on a few rays at the edges of the other
+                // triangles (2 of 4000 at 1e4), as in the grazing case.
+                let elsewhere = disagree - by_kind[1];
+                let far = place.translated() && place.magnitude > 1.0;
                 assert!(
-                    disagree == by_kind[1] && disagree <= rays.len() / 20,
-                    "{} at {s:e}: {disagree} {by_kind:?}",
+                    (elsewhere == 0 || (far && elsewhere <= rays.len() / 400))
+                        && disagree <= rays.len() / 20,
+                    "{} at {at}: {disagree} {by_kind:?}",
                     b.label
                 );
             }
@@ -272,20 +297,30 @@ fn degenerate_triangles_give_well_formed_deterministic_hits() {
 }
 
 /// Rays aimed at points along the seam of duplicated vertices always hit: the watertight
-/// test depends on positions, not on indices.
+/// test depends on positions, not on indices. The targets keep 1/32 of the diagonal from
+/// its ends and the rays come in at least 30° off the quad's plane, so that rounding the
+/// target and the origin to f32 (4e-3 at a translation of 1e5) cannot move the crossing
+/// out of the quad.
 #[test]
 fn seam_of_duplicated_vertices_is_watertight() {
-    for s in SCALES {
-        let soup = degenerate_soup(s);
+    for place in places() {
+        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let soup = degenerate_soup(&place);
         let g = [geometry("soup", &soup.mesh)];
         let (a, b_) = soup.seam;
+        let n = soup.seam_normal;
         let mut rng = SplitMix64(2);
-        let targets: Vec<Vec3> = (1..512)
+        let targets: Vec<Vec3> = (16..=496)
             .map(|k| a + (b_ - a) * (k as f32 / 512.0))
             .collect();
         let origins: Vec<Vec3> = targets
             .iter()
-            .map(|t| *t + rng.direction() * 2.0 * s)
+            .map(|t| {
+                let d = std::iter::repeat_with(|| rng.direction())
+                    .find(|d| d.dot(n).abs() >= 0.5)
+                    .unwrap();
+                *t + d * 2.0 * s
+            })
             .collect();
         for b in backends() {
             let accel = b.build(&g);
@@ -296,23 +331,19 @@ fn seam_of_duplicated_vertices_is_watertight() {
                 .count();
             report(
                 "4 degenerate edges",
-                "duplicated-vertex seam",
+                &format!("{}{}", "duplicated-vertex seam", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 misses,
                 targets.len(),
                 "misses",
             );
             if b.watertight() {
-                assert_eq!(misses, 0, "{} at {s:e}", b.label);
+                assert_eq!(misses, 0, "{} at {at}", b.label);
             } else {
                 // Embree is not watertight at shared edges (case 2); bounded above the
                 // measured worst (docs/stability.md).
-                assert!(
-                    misses <= targets.len() / 4,
-                    "{} at {s:e}: {misses}",
-                    b.label
-                );
+                assert!(misses <= targets.len() / 4, "{} at {at}: {misses}", b.label);
             }
         }
     }
@@ -342,8 +373,17 @@ fn exact_inside(m: &TriMesh, tri: usize, r: &Ray) -> f64 {
 /// arithmetic are reported.
 #[test]
 fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
-    for s in SCALES {
-        let soup = degenerate_soup(s);
+    for place in places() {
+        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        // Translated beyond 1e0, the f32 lattice is coarser than the needles are wide (at
+        // 1e2 its spacing is 8e-6): they are flattened to zero area or to an ulp, and the
+        // soup test covers them as such.
+        let ulp = f32::EPSILON * (s + place.shift.abs().max_element());
+        if 1e-6 * s < 2.0 * ulp {
+            eprintln!("  needle edge at {at}: the needles are under two ulps wide; not run");
+            continue;
+        }
+        let soup = degenerate_soup(&place);
         let m = &soup.mesh;
         let g = [geometry("soup", m)];
         let (a, b_) = soup.needle_edge;
@@ -380,15 +420,15 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
                 .count();
             report(
                 "4 needle edge",
-                "shared needle edge (1e6:1)",
+                &format!("{}{}", "shared needle edge (1e6:1)", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 misses,
                 inside.iter().filter(|i| **i).count(),
                 &format!("misses of exactly-inside rays; hits of exactly-outside {phantoms}; vs brute {vs_brute}"),
             );
             if b.watertight() {
-                assert_eq!(vs_brute, 0, "{} at {s:e}", b.label);
+                assert_eq!(vs_brute, 0, "{} at {at}", b.label);
             }
             // Measured worst: 79 of 250 (Embree's default path, where the needles are rotated
             // so that the tip is not the first vertex: that removes the interior misses of
@@ -396,7 +436,7 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
             // (ours); bound a third of the rays.
             assert!(
                 misses <= rays.len() / 3,
-                "{} at {s:e}: {misses} misses",
+                "{} at {at}: {misses} misses",
                 b.label
             );
         }
@@ -406,14 +446,15 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
 /// A mesh of nothing but zero-area triangles builds on every backend and is never hit.
 #[test]
 fn a_mesh_of_only_zero_area_triangles_is_never_hit() {
-    for s in SCALES {
-        let soup = degenerate_soup(s);
+    for place in places() {
+        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let soup = degenerate_soup(&place);
         let m = TriMesh {
             positions: soup.mesh.positions.clone(),
             triangles: soup.mesh.triangles[..3].to_vec(),
         };
         let g = [geometry("zero-area", &m)];
-        let rays = soup_rays(&m, s, 300, 4);
+        let rays = soup_rays(&m, &place, 300, 4);
         for b in backends() {
             let accel = b.build(&g);
             let (hits, occ) = query(accel.as_ref(), &rays);
@@ -421,22 +462,23 @@ fn a_mesh_of_only_zero_area_triangles_is_never_hit() {
                 hits.iter().filter(|h| h.is_some()).count() + occ.iter().filter(|o| **o).count();
             report(
                 "4 degenerate",
-                "only zero-area triangles",
+                &format!("{}{}", "only zero-area triangles", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 n,
                 2 * rays.len(),
                 "hits",
             );
-            assert_eq!(n, 0, "{} at {s:e}", b.label);
+            assert_eq!(n, 0, "{} at {at}", b.label);
             assert_eq!(accel.stats().triangles, 3);
         }
     }
 }
 
 /// The soup as a lit scene with a mirror and a glass material on the degenerate parts.
-fn soup_scene(s: f32) -> Scene {
-    let m = degenerate_soup(s).mesh;
+fn soup_scene(place: &Place) -> Scene {
+    let s = place.scale;
+    let m = degenerate_soup(place).mesh;
     let mut matte = material("matte");
     matte.kd = 0.8;
     matte.ka = 0.2;
@@ -448,7 +490,7 @@ fn soup_scene(s: f32) -> Scene {
     let mut glass = material("glass");
     glass.kt = 0.9;
     glass.ior = 1.5;
-    let centre = Vec3::new(0.3, -0.2, 0.1) * s;
+    let centre = centre(place);
     let mut sc = scene(
         camera(
             centre + Vec3::new(0.2, -0.3, 2.5) * s,
@@ -491,8 +533,9 @@ fn soup_scene(s: f32) -> Scene {
 /// Rendering the degenerate soup is finite and bit-identical twice (with 2 threads and 1).
 #[test]
 fn degenerate_scene_renders_finite_and_deterministic() {
-    for s in SCALES {
-        let sc = soup_scene(s);
+    for place in places() {
+        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let sc = soup_scene(&place);
         sc.validate().expect("degenerate triangles are valid input");
         for b in backends() {
             let accel = b.build(&sc.geometries());
@@ -516,7 +559,7 @@ fn degenerate_scene_renders_finite_and_deterministic() {
                 .iter()
                 .zip(&c.film.rgb)
                 .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits));
-            assert!(same, "{} at {s:e}: renders differ", b.label);
+            assert!(same, "{} at {at}: renders differ", b.label);
             assert!(a.film.rgb.iter().any(|c| c.x > 0.0));
         }
     }
@@ -527,14 +570,15 @@ fn degenerate_scene_renders_finite_and_deterministic() {
 /// force always shows the first mesh (ties keep the lowest index).
 #[test]
 fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
-    for s in SCALES {
+    for place in places() {
+        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
         let mut red = material("red");
         red.kd = 1.0;
         red.diffuse_color = Vec3::X;
         let mut green = material("green");
         green.kd = 1.0;
         green.diffuse_color = Vec3::Y;
-        let c = Vec3::new(0.3, -0.2, 0.1) * s;
+        let c = centre(&place);
         let (u, v) = (tilt() * Vec3::X * s, tilt() * Vec3::Y * s);
         let n = tilt() * Vec3::Z;
         let sc = scene(
@@ -571,9 +615,9 @@ fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
             }
             report(
                 "4 z-fighting",
-                "coincident quads",
+                &format!("{}{}", "coincident quads", place.how),
                 b.label,
-                s,
+                place.magnitude,
                 acne + mixed,
                 out.film.rgb.len(),
                 &format!("unlit {acne}, mixed colour {mixed}; second copy shown in {green_px}"),
@@ -582,7 +626,7 @@ fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
             assert_eq!(
                 seen,
                 out.film.rgb.len(),
-                "{} at {s:e}: {acne} unlit pixels",
+                "{} at {at}: {acne} unlit pixels",
                 b.label
             );
             assert_eq!(mixed, 0);
