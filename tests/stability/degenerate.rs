@@ -213,7 +213,7 @@ fn same_bits(a: &[Option<Hit>], b: &[Option<Hit>]) -> bool {
 #[test]
 fn degenerate_triangles_give_well_formed_deterministic_hits() {
     for place in places() {
-        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let at = format!("{:e}{}", place.magnitude, place.how);
         let soup = degenerate_soup(&place);
         let (m, zero_area) = (&soup.mesh, &soup.zero_area);
         // Three by construction; translated, the f32 lattice may flatten the 1e-6-wide
@@ -447,7 +447,7 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
 #[test]
 fn a_mesh_of_only_zero_area_triangles_is_never_hit() {
     for place in places() {
-        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let at = format!("{:e}{}", place.magnitude, place.how);
         let soup = degenerate_soup(&place);
         let m = TriMesh {
             positions: soup.mesh.positions.clone(),
@@ -534,7 +534,7 @@ fn soup_scene(place: &Place) -> Scene {
 #[test]
 fn degenerate_scene_renders_finite_and_deterministic() {
     for place in places() {
-        let (s, at) = (place.scale, format!("{:e}{}", place.magnitude, place.how));
+        let at = format!("{:e}{}", place.magnitude, place.how);
         let sc = soup_scene(&place);
         sc.validate().expect("degenerate triangles are valid input");
         for b in backends() {
