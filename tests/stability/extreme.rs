@@ -29,11 +29,6 @@ use whitted::mesh::procedural::icosphere;
 use whitted::scene::{Attenuation, Precision, Scene, ShadingModel};
 use whitted::shading::specular_lobe;
 
-/// The unit-size places: the origin, then every translation.
-fn unit_places() -> impl Iterator<Item = Place> {
-    places().into_iter().filter(|p| p.scale == 1.0)
-}
-
 /// The lobe `(R·V)^n` / `(N·H)^n` for extreme exponents and bases at and around 0 is finite
 /// and in [0, 1]; the naive `powf` of the same bases is NaN.
 #[test]

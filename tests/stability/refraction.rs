@@ -16,7 +16,8 @@
 //! and a refracted direction that the shading normal would send back is recomputed with the
 //! geometric one; weights are products of `k_r`, `k_t` ∈ [0, 1].
 //!
-//! What the tests assert: `refract` swept across the critical angle (η = 1.5 and η = 4/3 for
+//! What the tests assert (every render at the origin and translated by 1e0..1e5; where
+//! Embree drifts far out, also recentred): `refract` swept across the critical angle (η = 1.5 and η = 4/3 for
 //! ior 0.75) is `None` exactly where `η sin θ > 1`, otherwise a unit vector obeying Snell's
 //! law to 1e-6 and continuous up to tangency; renders inside a glass cube reflect totally
 //! exactly beyond the critical angle, and rays just below it leave without re-hitting the
@@ -154,7 +155,9 @@ fn assert_energy(out: &whitted::render::RenderOutput, what: &str) -> usize {
 
 /// From inside a glass cube (η = 1.5) towards its top face at angles around the critical
 /// angle: TIR exactly where the f32 ray's `1.5 sin θ > 1`; just below it the refracted ray,
-/// almost tangent, leaves without re-hitting the face and sees the emitter (radiance 1).
+/// almost tangent, leaves without re-hitting the face and sees the emitter (radiance 1). At
+/// the origin and translated (the f32 ray's direction is what counts: far out, rounding the
+/// eye and the look-at point moves it by up to 1e-3 rad, more than the sweep's finest steps).
 #[test]
 fn total_internal_reflection_at_and_beyond_the_critical_angle() {
     let crit = (1.0f64 / 1.5).asin();
@@ -170,19 +173,22 @@ fn total_internal_reflection_at_and_beyond_the_critical_angle() {
         0.9,
         1.05,
     ];
-    for b in backends() {
-        let mut tir_count = 0;
+    for (place, b) in unit_places().flat_map(|p| backends().map(|b| (p, b))) {
+        let (mut tir_count, mut surely, mut maybe) = (0, 0, 0);
         for theta in angles {
             let dir = Vec3::new(theta.sin() as f32, 0.0, theta.cos() as f32);
             let eye = Vec3::new(-0.95, 0.0, 0.0);
-            let mut sc = in_emitter(
-                eye,
-                eye + dir,
-                1,
-                1,
-                1e-3,
-                vec![glass(1.5, 1.0, 0.0)],
-                vec![mesh("cube", &cube, 0)],
+            let mut sc = translated(
+                in_emitter(
+                    eye,
+                    eye + dir,
+                    1,
+                    1,
+                    1e-3,
+                    vec![glass(1.5, 1.0, 0.0)],
+                    vec![mesh("cube", &cube, 0)],
+                ),
+                place.shift,
             );
             sc.render.max_depth = 1;
             let out = render_on(&sc, &b);
@@ -191,6 +197,8 @@ fn total_internal_reflection_at_and_beyond_the_critical_angle() {
             let s = 1.5 * (d.x as f64).hypot(d.y as f64);
             let tir = out.counts.total_internal_reflections == 1;
             tir_count += usize::from(tir);
+            surely += usize::from(s > 1.0 + 1e-6);
+            maybe += usize::from(s > 1.0 - 1e-6);
             assert_eq!(
                 out.counts.total_internal_reflections + out.counts.refraction,
                 1,
@@ -198,33 +206,45 @@ fn total_internal_reflection_at_and_beyond_the_critical_angle() {
                 b.label
             );
             if (s - 1.0).abs() > 1e-6 {
-                assert_eq!(tir, s > 1.0, "{} θ={theta}: η sin θ = {s}", b.label);
+                assert_eq!(
+                    tir,
+                    s > 1.0,
+                    "{} θ={theta}{}: η sin θ = {s}",
+                    b.label,
+                    place.how
+                );
             }
             if !tir {
                 // Out through the top, however close to tangent: the emitter, weight 1.
                 assert_eq!(
                     out.film.rgb[0],
                     Vec3::ONE,
-                    "{} θ={theta}: re-hit the face?",
-                    b.label
+                    "{} θ={theta}{}: re-hit the face?",
+                    b.label,
+                    place.how
                 );
             }
         }
         report(
             "6 TIR",
-            "glass cube, θc ± 1e-5, 1e-3",
+            &format!("glass cube, θc ± 1e-5, 1e-3{}", place.how),
             b.label,
-            1.0,
+            place.magnitude,
             0,
             angles.len(),
-            &format!("TIR in {tir_count} (expected 4 or 5: θc itself may go either way)"),
+            &format!(
+                "TIR in {tir_count} (expected {surely}..={maybe}: within 1e-6 of θc either way)"
+            ),
         );
-        assert!((4..=5).contains(&tir_count));
+        // At the origin 4 or 5.
+        assert!((surely..=maybe).contains(&tir_count));
     }
 }
 
 /// A lit floor seen through a slab of ior 1 (k_t = 1): the same image as without the slab,
-/// for every backend.
+/// for every backend, to within what the spawned-ray offsets allow, at the origin, translated
+/// (where the offsets grow with the coordinates) and translated then recentred (where they
+/// are the origin's again).
 #[test]
 fn ior_one_does_not_bend_rays() {
     let mut floor = material("floor");
@@ -266,43 +286,81 @@ fn ior_one_does_not_bend_rays() {
     let mut through = bare.clone();
     through.materials.push(glass(1.0, 1.0, 0.0));
     through.meshes.extend([slab(1.5, true), slab(1.0, false)]);
-    // Each interface offsets the ray's origin by at most 1.3e-3 (`shading::offset_distance`
-    // for the slab: 9 ulps of its coordinates, at most 15, plus 2^-14 of its extent, 20)
-    // and ior 1 bends nothing, so the floor point moves by at most 2 · 1.3e-3 · tan θ
-    // (tan θ ≤ 0.82 at the corners of this 60° view): 2.1e-3, where the radiance changes by
-    // at most 3/d ≈ 6 per unit length (d ≥ 0.5 from the light): 1.3e-2.
-    const TOLERANCE: f32 = 1.3e-2;
-    for b in backends() {
-        let (a, c) = (render_on(&bare, &b), render_on(&through, &b));
-        assert_eq!(
-            c.counts.refraction as usize,
-            2 * 32 * 32,
-            "every pixel crosses the slab twice"
+    let mut views = Vec::new();
+    for place in unit_places() {
+        let (bare, through) = (
+            translated(bare.clone(), place.shift),
+            translated(through.clone(), place.shift),
         );
-        let mut worst = 0.0f32;
-        for (x, y) in a.film.rgb.iter().zip(&c.film.rgb) {
-            worst = worst.max((*x - *y).abs().max_element() / x.max_element().max(1e-12));
+        if place.translated() {
+            let mut recentred = through.clone();
+            let shift = recentred.recentre().as_vec3();
+            views.push((
+                place,
+                ", recentred",
+                translated(bare.clone(), -shift),
+                recentred,
+            ));
         }
-        report(
-            "6 ior = 1",
-            "slab of ior 1 over a lit floor",
-            b.label,
-            1.0,
-            usize::from(worst > TOLERANCE),
-            32 * 32,
-            &format!("largest relative pixel change {worst:e}"),
-        );
-        assert!(worst <= TOLERANCE, "{}: {worst}", b.label);
+        views.push((place, "", bare, through));
+    }
+    for (place, how, bare, through) in views {
+        let tolerance = slab_tolerance(&through.meshes[1..]);
+        for b in backends() {
+            let (a, c) = (render_on(&bare, &b), render_on(&through, &b));
+            assert_eq!(
+                c.counts.refraction as usize,
+                2 * 32 * 32,
+                "every pixel crosses the slab twice"
+            );
+            let mut worst = 0.0f32;
+            for (x, y) in a.film.rgb.iter().zip(&c.film.rgb) {
+                worst = worst.max((*x - *y).abs().max_element() / x.max_element().max(1e-12));
+            }
+            report(
+                "6 ior = 1",
+                &format!("slab of ior 1 over a lit floor{}{how}", place.how),
+                b.label,
+                place.magnitude,
+                usize::from(worst > tolerance),
+                32 * 32,
+                &format!("largest relative pixel change {worst:e} (allowed {tolerance:.1e})"),
+            );
+            assert!(worst <= tolerance, "{} {place:?}{how}: {worst}", b.label);
+        }
     }
 }
 
+/// How much a floor pixel seen through the ior = 1 slab may change. Each interface offsets
+/// the ray's origin by at most the largest `shading::offset_distance` over the slab's
+/// triangles (1.3e-3 at the origin: 9 ulps of its coordinates, at most 15, plus 2^-14 of its
+/// extent, 20; Σ|bᵢ||vᵢ| is largest at a vertex), and ior 1 bends nothing, so the floor point
+/// moves by at most 2 · offset · tan θ (tan θ ≤ 0.82 at the corners of this 60° view), where
+/// the radiance changes by at most 3/d ≈ 6 per unit length (d ≥ 0.5 from the light): 1.3e-2
+/// at the origin.
+fn slab_tolerance(slab: &[Mesh]) -> f32 {
+    let corners = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let offset = slab
+        .iter()
+        .flat_map(|m| {
+            m.triangles
+                .iter()
+                .map(|t| t.map(|i| m.positions[i as usize]))
+        })
+        .flat_map(|v| corners.map(|b| whitted::shading::offset_distance(v, b, Vec3::Z)))
+        .fold(0.0f32, f32::max);
+    2.0 * offset * 0.82 * 6.0
+}
+
 /// Air into a material of ior 0.75 (η = 4/3 on the way in): total internal reflection on
-/// entry beyond asin(0.75) = 48.6°, refraction below it.
+/// entry beyond asin(0.75) = 48.6°, refraction below it; at the origin and translated, where
+/// the f32 ray's own angle decides (rounding the eye far out tilts it by up to 1e-3 rad).
 #[test]
 fn ior_below_one_reflects_totally_on_entry() {
     let crit = 0.75f64.asin();
     let cube = cuboid(Vec3::splat(-1.0), Vec3::splat(1.0));
-    for b in backends() {
+    for (place, b) in unit_places().flat_map(|p| backends().map(|b| (p, b))) {
+        let mut flipped = 0;
         for (theta, tir) in [
             (0.5, false),
             (crit - 1e-3, false),
@@ -312,23 +370,32 @@ fn ior_below_one_reflects_totally_on_entry() {
             // From above the top face, aimed at its centre.
             let dir = Vec3::new(theta.sin() as f32, 0.0, -theta.cos() as f32);
             let target = Vec3::new(0.0, 0.0, 1.0);
-            let mut sc = in_emitter(
-                target - dir * 3.0,
-                target,
-                1,
-                1,
-                1e-3,
-                vec![glass(0.75, 1.0, 0.0)],
-                vec![mesh("bubble", &cube, 0)],
+            let mut sc = translated(
+                in_emitter(
+                    target - dir * 3.0,
+                    target,
+                    1,
+                    1,
+                    1e-3,
+                    vec![glass(0.75, 1.0, 0.0)],
+                    vec![mesh("bubble", &cube, 0)],
+                ),
+                place.shift,
             );
             sc.render.max_depth = 1;
             let out = render_on(&sc, &b);
             assert_energy(&out, b.label);
+            // The f32 ray's η sin θ against the top face (normal +z).
+            let d = pixel_rays(&sc)[0].dir.normalize();
+            let s = (d.x as f64).hypot(d.y as f64) / 0.75;
+            let tir = if (s - 1.0).abs() > 1e-6 { s > 1.0 } else { tir };
+            flipped += usize::from(tir != (theta > crit));
             assert_eq!(
                 out.counts.total_internal_reflections,
                 u64::from(tir),
-                "{} θ={theta}",
-                b.label
+                "{} θ={theta}{}",
+                b.label,
+                place.how
             );
             assert_eq!(
                 out.counts.refraction,
@@ -339,12 +406,14 @@ fn ior_below_one_reflects_totally_on_entry() {
         }
         report(
             "6 ior < 1",
-            "ior 0.75 cube, TIR on entry",
+            &format!("ior 0.75 cube, TIR on entry{}", place.how),
             b.label,
-            1.0,
+            place.magnitude,
             0,
             4,
-            "TIR exactly beyond 48.6°",
+            &format!(
+                "TIR exactly beyond 48.6° (for the f32 ray: {flipped} moved across by rounding)"
+            ),
         );
     }
 }
@@ -354,15 +423,18 @@ fn ior_below_one_reflects_totally_on_entry() {
 #[test]
 fn rays_starting_inside_a_closed_glass_mesh_leave_it() {
     let sphere = icosphere(3).transformed(1.0, Vec3::new(0.1, -0.2, 0.05));
-    for b in backends() {
-        let sc = in_emitter(
-            Vec3::new(0.3, 0.1, 0.2),
-            Vec3::new(1.0, 0.4, -0.3),
-            24,
-            24,
-            100.0,
-            vec![glass(1.5, 1.0, 0.0)],
-            vec![mesh("ball", &sphere, 0)],
+    for (place, b) in unit_places().flat_map(|p| backends().map(|b| (p, b))) {
+        let sc = translated(
+            in_emitter(
+                Vec3::new(0.3, 0.1, 0.2),
+                Vec3::new(1.0, 0.4, -0.3),
+                24,
+                24,
+                100.0,
+                vec![glass(1.5, 1.0, 0.0)],
+                vec![mesh("ball", &sphere, 0)],
+            ),
+            place.shift,
         );
         let out = render_on(&sc, &b);
         assert_energy(&out, b.label);
@@ -370,9 +442,9 @@ fn rays_starting_inside_a_closed_glass_mesh_leave_it() {
         let ones = out.film.rgb.iter().filter(|c| **c == Vec3::ONE).count();
         report(
             "6 inside glass",
-            "camera inside a glass sphere",
+            &format!("camera inside a glass sphere{}", place.how),
             b.label,
-            1.0,
+            place.magnitude,
             out.film.rgb.len() - ones,
             out.film.rgb.len(),
             &format!(
@@ -384,13 +456,21 @@ fn rays_starting_inside_a_closed_glass_mesh_leave_it() {
         assert!(out.counts.refraction + out.counts.total_internal_reflections >= camera_rays);
         // A ray inside a sphere that reflects totally keeps its angle: it is trapped, which
         // happens only for rays starting well off-centre at steep angles; here under 10%.
-        assert!(ones >= out.film.rgb.len() * 9 / 10, "{}: {ones}", b.label);
+        assert!(
+            ones >= out.film.rgb.len() * 9 / 10,
+            "{} {place:?}: {ones}",
+            b.label
+        );
     }
 }
 
 /// A glass sphere (1.5) inside a water sphere (1.33), and two glass cubes touching along a
 /// face, with reflection and transmission (k_r + k_t = 1), in the emitter: finite, never
-/// brighter than the emitter, and backends agree on almost every pixel.
+/// brighter than the emitter, and backends agree on almost every pixel. Translated by 1e4
+/// and 1e5, Embree's paths through the nested spheres drift from brute force's (38 and 117
+/// of 1024 pixels, robust or not; the watertight backends stay identical): far out its hits
+/// are less exact than ours. That is counted; once the scene is recentred, as loading a
+/// scene file does, Embree is held to the origin's bound again.
 #[test]
 fn nested_and_touching_dielectrics_stay_finite_and_never_gain_energy() {
     let water = glass(1.33, 0.8, 0.2);
@@ -409,49 +489,63 @@ fn nested_and_touching_dielectrics_stay_finite_and_never_gain_energy() {
             vec![mesh("left", &left, 1), mesh("right", &right, 1)],
         ),
     ];
-    for (what, objects) in scenes {
-        let sc = in_emitter(
-            Vec3::new(0.4, -0.6, 3.0),
-            Vec3::ZERO,
-            32,
-            32,
-            50.0,
-            vec![water.clone(), glass_.clone()],
-            objects,
+    for (place, (what, objects)) in unit_places().flat_map(|p| scenes.clone().map(|s| (p, s))) {
+        let sc = translated(
+            in_emitter(
+                Vec3::new(0.4, -0.6, 3.0),
+                Vec3::ZERO,
+                32,
+                32,
+                50.0,
+                vec![water.clone(), glass_.clone()],
+                objects,
+            ),
+            place.shift,
         );
-        let reference = render_on(&sc, &backends()[4]);
-        for b in backends() {
-            let out = render_on(&sc, &b);
-            assert_energy(&out, b.label);
-            let differ = out
-                .film
-                .rgb
-                .iter()
-                .zip(&reference.film.rgb)
-                .filter(|(x, y)| (**x - **y).abs().max_element() > 1e-3)
-                .count();
-            let max = out
-                .film
-                .rgb
-                .iter()
-                .fold(0.0f32, |m, c| m.max(c.max_element()));
-            report(
-                "6 nested/touching",
-                what,
-                b.label,
-                1.0,
-                differ,
-                out.film.rgb.len(),
-                &format!("pixels off brute force by > 1e-3; brightest {max}"),
-            );
-            // Nested: identical. Touching: the paths through the shared face depend on which
-            // of the two coincident faces a backend reports (the tie measured below), 2.2% of
-            // the pixels here; bounded at 5%.
-            assert!(
-                differ <= out.film.rgb.len() * 5 / 100,
-                "{} {what}: {differ}",
-                b.label
-            );
+        let far = place.translated() && place.magnitude > 1.0;
+        let mut views = vec![(sc.clone(), format!("{what}{}", place.how), !far)];
+        if place.translated() {
+            let mut recentred = sc;
+            recentred.recentre();
+            views.push((recentred, format!("{what}{}, recentred", place.how), true));
+        }
+        for (sc, what, bounded) in views {
+            let reference = render_on(&sc, &backends()[4]);
+            for b in backends() {
+                let out = render_on(&sc, &b);
+                assert_energy(&out, b.label);
+                let differ = out
+                    .film
+                    .rgb
+                    .iter()
+                    .zip(&reference.film.rgb)
+                    .filter(|(x, y)| (**x - **y).abs().max_element() > 1e-3)
+                    .count();
+                let max = out
+                    .film
+                    .rgb
+                    .iter()
+                    .fold(0.0f32, |m, c| m.max(c.max_element()));
+                report(
+                    "6 nested/touching",
+                    &what,
+                    b.label,
+                    place.magnitude,
+                    differ,
+                    out.film.rgb.len(),
+                    &format!("pixels off brute force by > 1e-3; brightest {max}"),
+                );
+                // Nested: identical. Touching: the paths through the shared face depend on which
+                // of the two coincident faces a backend reports (the tie measured below), 2.2% of
+                // the pixels here; bounded at 5%.
+                if bounded || b.watertight() {
+                    assert!(
+                        differ <= out.film.rgb.len() * 5 / 100,
+                        "{} {what}: {differ}",
+                        b.label
+                    );
+                }
+            }
         }
     }
 }
@@ -465,7 +559,9 @@ fn nested_and_touching_dielectrics_stay_finite_and_never_gain_energy() {
 /// second cube's face treats the crossing as entering glass from air (10.5° off). Measured
 /// and reported per backend; asserted: the single block is exact (so the test can tell),
 /// and the touching pair stays finite and never gains energy. Touching dielectrics need one
-/// interface surface with the relative index, which the model does not have.
+/// interface surface with the relative index, which the model does not have. At the origin
+/// and translated (the two outcomes are then computed for the f32 ray's own direction, which
+/// rounding the eye far out tilts).
 #[test]
 fn touching_dielectrics_are_a_tie_between_coincident_faces() {
     // Long in y, so that the ray crosses from x = -1 to x = 1 without meeting a side face.
@@ -475,21 +571,27 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
     // Entering the left face (x = -1) at 30° in the xy plane, at height z = 0.
     let dir = Vec3::new(30f32.to_radians().cos(), 30f32.to_radians().sin(), 0.0);
     let eye = Vec3::new(-1.0, -0.2, 0.0) - dir;
-    for b in backends() {
-        let exit_angle = |objects: Vec<Mesh>| -> f64 {
+    for (place, b) in unit_places().flat_map(|p| backends().map(|b| (p, b))) {
+        let at = place.shift;
+        let mut first_dir = Vec3::ZERO;
+        let mut exit_angle = |objects: Vec<Mesh>| -> f64 {
             // Follow the path by hand with the backend: the integrator's rules, one
             // refraction per hit, no reflection.
-            let sc = in_emitter(
-                eye,
-                eye + dir,
-                1,
-                1,
-                1e-3,
-                vec![glass(1.5, 1.0, 0.0)],
-                objects,
+            let sc = translated(
+                in_emitter(
+                    eye,
+                    eye + dir,
+                    1,
+                    1,
+                    1e-3,
+                    vec![glass(1.5, 1.0, 0.0)],
+                    objects,
+                ),
+                at,
             );
             let accel = b.build(&sc.geometries());
             let mut ray = pixel_rays(&sc)[0];
+            first_dir = ray.dir.normalize();
             for _ in 0..8 {
                 let Some(h) = accel.intersect(&ray) else {
                     break;
@@ -516,36 +618,56 @@ fn touching_dielectrics_are_a_tie_between_coincident_faces() {
                 );
             }
             let out = ray.dir.as_dvec3().normalize();
-            out.angle_between(dir.as_dvec3().normalize()).to_degrees()
+            out.angle_between(first_dir.as_dvec3()).to_degrees()
         };
         let one = exit_angle(vec![mesh("block", &block, 0)]);
         let two = exit_angle(vec![mesh("left", &left, 0), mesh("right", &right, 0)]);
+        // The two tie outcomes for this ray: every face is x = const and the ray goes +x,
+        // so each bends it about the normal −x; the first cube's face reported at x = 0 is
+        // glass to air and the second's is skipped (η: 1/1.5, 1.5, 1.5), or the second's
+        // is reported as air to glass (1/1.5, 1/1.5, 1.5). 18.59° and 10.53° at 30°.
+        let outcome = |etas: [f32; 3]| {
+            let d = etas.iter().fold(first_dir, |d, &eta| {
+                refract(d, -Vec3::X, eta).expect("no TIR at these angles")
+            });
+            d.as_dvec3()
+                .normalize()
+                .angle_between(first_dir.as_dvec3())
+                .to_degrees()
+        };
+        let (skip, enter) = (
+            outcome([1.0 / 1.5, 1.5, 1.5]),
+            outcome([1.0 / 1.5, 1.0 / 1.5, 1.5]),
+        );
         report(
             "6 touching faces",
-            "two cubes vs one block",
+            &format!("two cubes vs one block{}", place.how),
             b.label,
-            1.0,
+            place.magnitude,
             usize::from(two > 1e-3),
             1,
             &format!("exit deviation: one block {one:.2e}°, touching pair {two:.2}°"),
         );
         // One of the two tie outcomes described above, nothing else.
         assert!(
-            (two - 18.59).abs() < 0.01 || (two - 10.53).abs() < 0.01,
-            "{}: {two}",
+            (two - skip).abs() < 0.01 || (two - enter).abs() < 0.01,
+            "{} {place:?}: {two} (ties give {skip} or {enter})",
             b.label
         );
         // One block: the exit is parallel to the entry (refraction in and out at parallel
         // faces), to f32 rounding.
         assert!(one < 1e-3, "{}: {one}", b.label);
-        let sc = in_emitter(
-            eye,
-            eye + dir,
-            8,
-            8,
-            5.0,
-            vec![glass(1.5, 0.9, 0.1)],
-            vec![mesh("left", &left, 0), mesh("right", &right, 0)],
+        let sc = translated(
+            in_emitter(
+                eye,
+                eye + dir,
+                8,
+                8,
+                5.0,
+                vec![glass(1.5, 0.9, 0.1)],
+                vec![mesh("left", &left, 0), mesh("right", &right, 0)],
+            ),
+            at,
         );
         assert_energy(&render_on(&sc, &b), b.label);
     }

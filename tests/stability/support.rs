@@ -174,6 +174,26 @@ pub fn placed(m: &TriMesh, rot: Quat, scale: f32, offset: Vec3) -> TriMesh {
     }
 }
 
+/// `sc` moved by `by`: every mesh position, the camera's position and look-at point and
+/// every light, each coordinate rounded once to f32, as a scene built that far from the
+/// origin holds them.
+pub fn translated(mut sc: Scene, by: Vec3) -> Scene {
+    for m in &mut sc.meshes {
+        m.positions.iter_mut().for_each(|p| *p += by);
+    }
+    sc.camera.position += by;
+    sc.camera.look_at += by;
+    for l in &mut sc.lights {
+        l.position += by;
+    }
+    sc
+}
+
+/// The unit-size places: the origin, then every translation of [`TRANSLATIONS`].
+pub fn unit_places() -> impl Iterator<Item = Place> {
+    places().into_iter().filter(|p| p.scale == 1.0)
+}
+
 /// A generic rotation, so that no test plane is axis-aligned by accident (axis-aligned planes
 /// hide rounding: their coordinates along the normal are exact).
 pub fn tilt() -> Quat {
