@@ -985,3 +985,50 @@ fn a_light_that_recentring_takes_out_of_f32_is_an_error_at_the_light() {
         ],
     );
 }
+
+/// A camera 1e6 from the origin whose look-at point is 0.01 from it (f32 values there are
+/// 0.06 apart, so in f32 the two are the same point): the direction is taken from the
+/// file's exact values, and the recentred scene keeps it.
+#[test]
+fn a_far_camera_looking_at_a_point_nearer_than_f32_spacing_loads_recentred() {
+    let cube = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nf 1 2 3\nf 1 3 4\n";
+    let dir = fixture("far-camera", &[("quad.obj", cube)]);
+    let toml = "[camera]\nposition = [1000000, 0, 1000000]\n\
+                look_at = [1000000.01, 0, 999999.99]\n\n\
+                [[lights]]\nposition = [1000000, 0, 999998]\nintensity = 1\n\n\
+                [[meshes]]\nfile = \"quad.obj\"\n\
+                transform = { translate = [1000000, 0, 999995] }\n";
+    let loaded = scene::load_str(toml, &dir, "far.toml").expect("a far camera loads");
+    assert_ne!(loaded.origin, glam::DVec3::ZERO, "the scene is recentred");
+    let c = &loaded.scene.camera;
+    let forward = (c.look_at - c.position).normalize();
+    // Recentred, both ends are exact to f32 near the origin (1e-9 of the 0.014 distance).
+    let want = glam::Vec3::new(1.0, 0.0, -1.0).normalize();
+    assert!(forward.angle_between(want) < 1e-4, "{forward}");
+}
+
+/// The same camera with the scene's meshes at the origin: nothing recentres it (the scene
+/// spans 1e6), so in f32 its look-at point is its position, and that is refused at
+/// `camera.look_at` after loading.
+#[test]
+fn a_far_camera_that_recentring_cannot_help_is_refused_at_its_look_at() {
+    let cube = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nf 1 2 3\nf 1 3 4\n";
+    let dir = fixture("far-camera-near-mesh", &[("quad.obj", cube)]);
+    let toml = "[camera]\nposition = [1000000, 0, 1000000]\n\
+                look_at = [1000000.01, 0, 999999.99]\n\n\
+                [[lights]]\nposition = [0, 0, 3]\nintensity = 1\n\n\
+                [[meshes]]\nfile = \"quad.obj\"\n";
+    let e = scene::load_str(toml, &dir, "far.toml")
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "far.toml:3",
+            "1000000.01",
+            "camera.look_at",
+            "also in f32",
+            "farther away",
+        ],
+    );
+}

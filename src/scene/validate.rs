@@ -151,10 +151,16 @@ pub(crate) fn rgb(key: &str, v: Vec3) -> Result<(), Issue> {
 /// The camera: finite vectors, a view direction, an up vector not parallel to it, a field of
 /// view in (0, 180) and a non-empty image of bounded size.
 pub(crate) fn camera(c: &Camera) -> Result<(), Issue> {
+    camera_facing(c, c.look_at - c.position)
+}
+
+/// [`camera`] with the view direction `forward` given: a scene file states the camera in f64,
+/// and a camera far from the origin whose look-at point is nearer to it than f32's spacing
+/// there (0.06 at 1e6) still has a direction, which recentring the scene keeps.
+pub(crate) fn camera_facing(c: &Camera, forward: Vec3) -> Result<(), Issue> {
     finite_vec("camera.position", c.position)?;
     finite_vec("camera.look_at", c.look_at)?;
     finite_vec("camera.up", c.up)?;
-    let forward = c.look_at - c.position;
     if forward.length_squared() == 0.0 || !forward.length_squared().is_finite() {
         return Err(Issue::new(
             "camera.look_at",
@@ -327,7 +333,12 @@ pub(crate) fn mesh_extra(i: usize, m: &Mesh, materials: usize) -> Result<(), Iss
 
 /// Every rule except the per-mesh geometry checks, which report [`crate::mesh::MeshError`].
 pub(crate) fn scene_fields(s: &Scene) -> Result<(), Issue> {
-    camera(&s.camera)?;
+    scene_fields_facing(s, s.camera.look_at - s.camera.position)
+}
+
+/// [`scene_fields`] with the camera's view direction given (see [`camera_facing`]).
+pub(crate) fn scene_fields_facing(s: &Scene, forward: Vec3) -> Result<(), Issue> {
+    camera_facing(&s.camera, forward)?;
     rgb("ambient", s.ambient)?;
     for (i, l) in s.lights.iter().enumerate() {
         light(i, l)?;

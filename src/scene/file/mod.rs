@@ -94,8 +94,14 @@ pub(crate) fn load_with(
         meshes: Vec::new(),
         render,
     };
-    // Check what the file states before reading any OBJ: cheap errors first.
-    validate::scene_fields(&scene).map_err(|e| spans.issue(e))?;
+    // Check what the file states before reading any OBJ: cheap errors first. The view
+    // direction from the exact values: rounding both ends to f32 first could make them equal
+    // far from the origin, where the scene is rendered recentred (and checked again then).
+    let forward = {
+        let c = file.camera.get_ref();
+        (c.look_at.get_ref().exact() - c.position.get_ref().exact()).as_vec3()
+    };
+    validate::scene_fields_facing(&scene, forward).map_err(|e| spans.issue(e))?;
 
     let entries = meshes::entries(&spans, &file.meshes, &material_ids, base_dir, &mut scene)?;
     let mut stats = LoadStats {
@@ -139,6 +145,24 @@ pub(crate) fn load_with(
         for (i, (light, l)) in scene.lights.iter_mut().zip(&file.lights).enumerate() {
             light.position = moved(&format!("lights[{i}].position"), &l.get_ref().position)?;
         }
+    }
+    if scene.camera.look_at == scene.camera.position {
+        // Distinct in the file (checked above), the same point in f32 where the scene is
+        // rendered: it is too far from the origin and too large to be recentred.
+        let c = file.camera.get_ref();
+        let gap = (c.look_at.get_ref().exact() - c.position.get_ref().exact()).length();
+        return Err(spans.invalid(
+            &c.look_at.span(),
+            "camera.look_at",
+            {
+                let e = c.look_at.get_ref().exact();
+                format!("[{}, {}, {}]", e.x, e.y, e.z)
+            },
+            format!(
+                "a point different from camera.position {} also in f32: the two are {gap:.2e} apart, less than f32's spacing where the scene is rendered (it spans too much to be moved next to the origin); put the look-at point farther away",
+                super::validate::fmt_vec3(scene.camera.position)
+            ),
+        ));
     }
     if scene.triangle_count() == 0 {
         let reason = if empty.is_empty() {
