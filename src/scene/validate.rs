@@ -148,15 +148,11 @@ pub(crate) fn rgb(key: &str, v: Vec3) -> Result<(), Issue> {
     }
 }
 
-/// The camera: finite vectors, a view direction, an up vector not parallel to it, a field of
-/// view in (0, 180) and a non-empty image of bounded size.
-pub(crate) fn camera(c: &Camera) -> Result<(), Issue> {
-    camera_facing(c, c.look_at - c.position)
-}
-
-/// [`camera`] with the view direction `forward` given: a scene file states the camera in f64,
-/// and a camera far from the origin whose look-at point is nearer to it than f32's spacing
-/// there (0.06 at 1e6) still has a direction, which recentring the scene keeps.
+/// The camera with its view direction `forward` (`look_at − position`, which a scene file
+/// gives in f64: a camera far from the origin whose look-at point is nearer to it than f32's
+/// spacing there, 0.06 at 1e6, still has a direction, which recentring the scene keeps):
+/// finite vectors, a view direction, an up vector not parallel to it, a field of view in
+/// (0, 180) and a non-empty image of bounded size.
 pub(crate) fn camera_facing(c: &Camera, forward: Vec3) -> Result<(), Issue> {
     finite_vec("camera.position", c.position)?;
     finite_vec("camera.look_at", c.look_at)?;
