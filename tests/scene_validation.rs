@@ -986,19 +986,33 @@ fn a_light_that_recentring_takes_out_of_f32_is_an_error_at_the_light() {
     );
 }
 
+/// A folder with a unit quad at z = -1, `quad.obj`.
+fn far_camera_dir(name: &str) -> std::path::PathBuf {
+    let quad = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nf 1 2 3\nf 1 3 4\n";
+    fixture(name, &[("quad.obj", quad)])
+}
+
+/// A scene whose camera sits at (1e6, 0, 1e6) and looks at a point 0.014 away (the look-at
+/// point on line 3), with one light and the quad placed by `transform`.
+fn far_camera_scene(light: &str, transform: &str) -> String {
+    format!(
+        "[camera]\nposition = [1000000, 0, 1000000]\nlook_at = [1000000.01, 0, 999999.99]\n\n\
+         [[lights]]\nposition = {light}\nintensity = 1\n\n\
+         [[meshes]]\nfile = \"quad.obj\"\n{transform}\n"
+    )
+}
+
 /// A camera 1e6 from the origin whose look-at point is 0.01 from it (f32 values there are
 /// 0.06 apart, so in f32 the two are the same point): the direction is taken from the
 /// file's exact values, and the recentred scene keeps it.
 #[test]
 fn a_far_camera_looking_at_a_point_nearer_than_f32_spacing_loads_recentred() {
-    let cube = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nf 1 2 3\nf 1 3 4\n";
-    let dir = fixture("far-camera", &[("quad.obj", cube)]);
-    let toml = "[camera]\nposition = [1000000, 0, 1000000]\n\
-                look_at = [1000000.01, 0, 999999.99]\n\n\
-                [[lights]]\nposition = [1000000, 0, 999998]\nintensity = 1\n\n\
-                [[meshes]]\nfile = \"quad.obj\"\n\
-                transform = { translate = [1000000, 0, 999995] }\n";
-    let loaded = scene::load_str(toml, &dir, "far.toml").expect("a far camera loads");
+    let toml = far_camera_scene(
+        "[1000000, 0, 999998]",
+        "transform = { translate = [1000000, 0, 999995] }",
+    );
+    let loaded = scene::load_str(&toml, &far_camera_dir("far-camera"), "far.toml")
+        .expect("a far camera loads");
     assert_ne!(loaded.origin, glam::DVec3::ZERO, "the scene is recentred");
     let c = &loaded.scene.camera;
     let forward = (c.look_at - c.position).normalize();
@@ -1012,13 +1026,8 @@ fn a_far_camera_looking_at_a_point_nearer_than_f32_spacing_loads_recentred() {
 /// `camera.look_at` after loading.
 #[test]
 fn a_far_camera_that_recentring_cannot_help_is_refused_at_its_look_at() {
-    let cube = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nf 1 2 3\nf 1 3 4\n";
-    let dir = fixture("far-camera-near-mesh", &[("quad.obj", cube)]);
-    let toml = "[camera]\nposition = [1000000, 0, 1000000]\n\
-                look_at = [1000000.01, 0, 999999.99]\n\n\
-                [[lights]]\nposition = [0, 0, 3]\nintensity = 1\n\n\
-                [[meshes]]\nfile = \"quad.obj\"\n";
-    let e = scene::load_str(toml, &dir, "far.toml")
+    let toml = far_camera_scene("[0, 0, 3]", "");
+    let e = scene::load_str(&toml, &far_camera_dir("far-camera-near-mesh"), "far.toml")
         .unwrap_err()
         .to_string();
     assert_has(
