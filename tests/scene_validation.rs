@@ -995,8 +995,13 @@ fn far_camera_dir(name: &str) -> std::path::PathBuf {
 /// A scene whose camera sits at (1e6, 0, 1e6) and looks at a point 0.014 away (the look-at
 /// point on line 3), with one light and the quad placed by `transform`.
 fn far_camera_scene(light: &str, transform: &str) -> String {
+    far_camera_looking_at("[1000000.01, 0, 999999.99]", light, transform)
+}
+
+/// [`far_camera_scene`] with the look-at point `look_at`.
+fn far_camera_looking_at(look_at: &str, light: &str, transform: &str) -> String {
     format!(
-        "[camera]\nposition = [1000000, 0, 1000000]\nlook_at = [1000000.01, 0, 999999.99]\n\n\
+        "[camera]\nposition = [1000000, 0, 1000000]\nlook_at = {look_at}\n\n\
          [[lights]]\nposition = {light}\nintensity = 1\n\n\
          [[meshes]]\nfile = \"quad.obj\"\n{transform}\n"
     )
@@ -1016,7 +1021,8 @@ fn a_far_camera_looking_at_a_point_nearer_than_f32_spacing_loads_recentred() {
     assert_ne!(loaded.origin, glam::DVec3::ZERO, "the scene is recentred");
     let c = &loaded.scene.camera;
     let forward = (c.look_at - c.position).normalize();
-    // Recentred, both ends are exact to f32 near the origin (1e-9 of the 0.014 distance).
+    // Recentred, both ends lie within a few units of the origin, where f32's steps are
+    // 4.8e-7: the direction is off by at most about 2 · 4.8e-7 / 0.014 ≈ 7e-5 rad.
     let want = glam::Vec3::new(1.0, 0.0, -1.0).normalize();
     assert!(forward.angle_between(want) < 1e-4, "{forward}");
 }
@@ -1036,8 +1042,42 @@ fn a_far_camera_that_recentring_cannot_help_is_refused_at_its_look_at() {
             "far.toml:3",
             "1000000.01",
             "camera.look_at",
-            "also in f32",
+            "after rounding to f32",
             "farther away",
         ],
+    );
+}
+
+/// A far camera that recentring cannot help, whose rounded view direction becomes parallel
+/// to `up` (look-at 0.01 off in x and z, 0.07 in y: in f32 only the y step survives): refused
+/// at `camera.up`, with the file's location and the reason.
+#[test]
+fn a_far_camera_whose_rounded_direction_is_parallel_to_up_is_refused_with_its_line() {
+    let toml = far_camera_looking_at("[1000000.01, 0.07, 999999.99]", "[0, 0, 3]", "");
+    let e = scene::load_str(&toml, &far_camera_dir("far-camera-up"), "far.toml")
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "far.toml",
+            "camera.up",
+            "after rounding to f32",
+            "farther away",
+        ],
+    );
+}
+
+/// A far camera whose direction rounding turns by 37° (look-at 0.04 and 0.03 away, where
+/// f32's steps are 0.0625): loaded, with a warning that says by how much and what to do.
+#[test]
+fn a_far_camera_whose_direction_rounding_turns_is_warned_about() {
+    let toml = far_camera_looking_at("[1000000.04, 0, 999999.97]", "[0, 0, 3]", "");
+    let loaded = scene::load_str(&toml, &far_camera_dir("far-camera-turn"), "far.toml")
+        .expect("loads, with a warning");
+    let w = loaded.warnings.join("\n");
+    assert_has(
+        &w,
+        &["far.toml", "camera.look_at", "turns by", "farther away"],
     );
 }

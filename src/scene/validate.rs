@@ -106,6 +106,11 @@ pub(crate) fn fmt_vec3(v: Vec3) -> String {
     format!("[{}, {}, {}]", v.x, v.y, v.z)
 }
 
+/// [`fmt_vec3`] of an f64 vector (a value as a scene file states it).
+pub(crate) fn fmt_dvec3(v: glam::DVec3) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
 pub(crate) const FINITE: &str = "finite numbers (not NaN or infinite)";
 pub(crate) const NON_NEGATIVE: &str = "a finite number >= 0";
 pub(crate) const RGB_NON_NEGATIVE: &str =

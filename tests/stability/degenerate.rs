@@ -14,12 +14,13 @@
 //!
 //! What the tests assert, for every backend, scaled by 1e0..1e6 and translated by 1e0..1e5
 //! (unit size; from 1e2 on the f32 lattice flattens the 1e-6-wide needles, which then count
-//! as zero-area, and the needle-edge test runs where they survive): building succeeds; every hit on a
-//! mesh of zero-area, needle, duplicated-vertex and coincident triangles has finite `t` in
-//! range, barycentrics in [0, 1] (to rounding), a unit normal and never a zero-area triangle;
-//! repeated queries and rebuilds give bit-identical answers; rays at a seam of duplicated
-//! vertices always hit (watertight backends); renders are finite and bit-identical twice; and
-//! z-fighting quads are lit everywhere (no acne) in one of their two colours.
+//! as zero-area, and the needle-edge test runs where they survive): building succeeds;
+//! every hit on a mesh of zero-area, needle, duplicated-vertex and coincident triangles has
+//! finite `t` in range, barycentrics in [0, 1] (to rounding), a unit normal and never a
+//! zero-area triangle; repeated queries and rebuilds give bit-identical answers; rays at a
+//! seam of duplicated vertices always hit (watertight backends); renders are finite and
+//! bit-identical twice; and z-fighting quads are lit everywhere (no acne) in one of their
+//! two colours.
 
 use crate::common::{camera, geometry, material, point_light, quad, scene};
 use crate::support::*;
@@ -256,7 +257,7 @@ fn degenerate_triangles_give_well_formed_deterministic_hits() {
             let hit_count = hits.iter().filter(|h| h.is_some()).count();
             report(
                 "4 degenerate",
-                &format!("{}{}", "zero-area/needle/dup/coinc.", place.how),
+                &format!("zero-area/needle/dup/coinc.{}", place.how),
                 b.label,
                 place.magnitude,
                 bad + disagree + usize::from(!deterministic),
@@ -274,19 +275,23 @@ fn degenerate_triangles_give_well_formed_deterministic_hits() {
             );
             // About 2200 of 4000 rays hit at the origin; with the needles flattened (translated
             // beyond 1e0) about 1500.
-            assert!(hit_count > rays.len() / 3, "{hit_count} at {at}");
+            let floor = if flat > 3 {
+                rays.len() / 3
+            } else {
+                rays.len() / 2
+            };
+            assert!(hit_count > floor, "{hit_count} at {at}");
             if b.watertight() {
                 assert_eq!(disagree, 0, "{} at {at}", b.label);
             } else {
                 // Embree's test differs from ours on needles, which are all edge at f32
                 // resolution (see the needle-edge test): only there, and below a bound above
                 // the measured worst (123 of 4000, docs/stability.md). Translated far out,
-                // its default path also differs on a few rays at the edges of the other
-                // triangles (2 of 4000 at 1e4), as in the grazing case.
+                // both its paths also differ on a few rays off the needles (default: 2 of 4000
+                // at 1e4, 6 at 1e5; robust: 2 at 1e5).
                 let elsewhere = disagree - by_kind[1];
-                let far = place.translated() && place.magnitude > 1.0;
                 assert!(
-                    (elsewhere == 0 || (far && elsewhere <= rays.len() / 400))
+                    (elsewhere == 0 || (place.far() && elsewhere <= rays.len() / 400))
                         && disagree <= rays.len() / 20,
                     "{} at {at}: {disagree} {by_kind:?}",
                     b.label
@@ -331,7 +336,7 @@ fn seam_of_duplicated_vertices_is_watertight() {
                 .count();
             report(
                 "4 degenerate edges",
-                &format!("{}{}", "duplicated-vertex seam", place.how),
+                &format!("duplicated-vertex seam{}", place.how),
                 b.label,
                 place.magnitude,
                 misses,
@@ -420,7 +425,7 @@ fn rays_along_a_shared_needle_edge_are_resolved_to_f32_precision() {
                 .count();
             report(
                 "4 needle edge",
-                &format!("{}{}", "shared needle edge (1e6:1)", place.how),
+                &format!("shared needle edge (1e6:1){}", place.how),
                 b.label,
                 place.magnitude,
                 misses,
@@ -462,7 +467,7 @@ fn a_mesh_of_only_zero_area_triangles_is_never_hit() {
                 hits.iter().filter(|h| h.is_some()).count() + occ.iter().filter(|o| **o).count();
             report(
                 "4 degenerate",
-                &format!("{}{}", "only zero-area triangles", place.how),
+                &format!("only zero-area triangles{}", place.how),
                 b.label,
                 place.magnitude,
                 n,
@@ -615,7 +620,7 @@ fn z_fighting_quads_are_lit_everywhere_and_deterministic() {
             }
             report(
                 "4 z-fighting",
-                &format!("{}{}", "coincident quads", place.how),
+                &format!("coincident quads{}", place.how),
                 b.label,
                 place.magnitude,
                 acne + mixed,

@@ -13,14 +13,14 @@
 //! the film (and counted).
 //!
 //! What the tests assert (the renders at the origin and translated by 1e0..1e5, the
-//! light-at-a-vertex case also scaled by 1e0..1e6): the specular lobe is finite and in
-//! [0, 1] for n = 0, 1e-3, 2.5, 1e6 and bases around 0 (where the naive `powf` is NaN);
-//! renders with those exponents match the analytic value; attenuation (1, 1, 1) follows the
-//! analytic value as d → 0 and inverse-square attenuation saturates instead of overflowing; c1 = c2 = c3 = 0 is a clear
-//! error at load and in `Scene::validate`, and a scene that skips validation still renders a
-//! finite film; a light exactly at the shading point, or at a vertex, gives a finite film;
-//! intensities 1e-30 and 1e30 scale the image exactly linearly, and 3e38 saturates without
-//! any Inf or NaN in the film.
+//! light-at-a-vertex case also scaled by 1e0..1e6): the specular lobe is finite and in [0,
+//! 1] for n = 0, 1e-3, 2.5, 1e6 and bases around 0 (where the naive `powf` is NaN); renders
+//! with those exponents match the analytic value; attenuation (1, 1, 1) follows the
+//! analytic value as d → 0 and inverse-square attenuation saturates instead of overflowing;
+//! c1 = c2 = c3 = 0 is a clear error at load and in `Scene::validate`, and a scene that
+//! skips validation still renders a finite film; a light exactly at the shading point, or
+//! at a vertex, gives a finite film; intensities 1e-30 and 1e30 scale the image exactly
+//! linearly, and 3e38 saturates without any Inf or NaN in the film.
 
 use crate::common::{camera, material, point_light, quad, scene};
 use crate::support::*;
@@ -107,8 +107,9 @@ fn extreme_shininess_renders_the_analytic_lobe() {
             for (i, (r, h)) in rays.iter().zip(&hits).enumerate() {
                 let Some(h) = h else { continue };
                 // In f64 at the hit the backend reported: the mirror of L, the clamped lobe.
-                // Translated, L = light − p is still exact in f32 (the two are within a factor
-                // of 2 of each other), so the same tolerance holds.
+                // Translated far out, L = light − p is still exact in f32 (the two are within
+                // a factor of 2 of each other); at O(1) magnitudes (the origin, a translation
+                // of 1e0) it rounds once, far below the tolerance. So the same tolerance holds.
                 let p = hit_point(&mesh.positions, &mesh.triangles, h).as_dvec3();
                 let lv = light.as_dvec3() - p;
                 let d2 = lv.length_squared();

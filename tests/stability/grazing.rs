@@ -104,17 +104,23 @@ impl Plane {
 
 /// Camera rays at N·D = -1e-1 ... -1e-7, at 16 random points and azimuths per angle, hit
 /// the plane where brute force does and shade to the analytic Lambert value of the point
-/// they hit. Default Embree misses some rays at N·D = 1e-7 that cross the (watertight)
+/// they hit. Default Embree misses some rays at N·D ≤ 1e-5 that cross the (watertight)
 /// plane inside a triangle; that is counted and bounded.
 ///
-/// Translated, Embree's default path also misses grazing rays at much steeper angles on the
-/// axis-aligned plane (at N·D = 1e-1 once the plane is 1e5 from the origin), deep inside its
-/// triangles. Only the axis-aligned plane, whose boxes have zero thickness, shows it: that
-/// fits its traversal's slab test computing `lower·(1/d) − origin·(1/d)` (the robust path
-/// subtracts the origin first), whose cancellation far from the origin can lose such a box.
-/// The robust path does not miss, and neither does the default path once the scene is
-/// recentred (as loading a scene file does): both are asserted to stay within the origin's
-/// bound.
+/// The rays are sorted by the N·D of the f32 ray, not by the one asked for: far out,
+/// rounding the eye to f32 moves it by up to 0.004 (at 1e5), and the shallower angles asked
+/// for come out steeper or, on the axis-aligned plane, exactly in the plane (N·D = 0; such
+/// rays are counted apart, and every other ray must hit it).
+///
+/// Translated, Embree's default path also misses grazing rays deep inside the axis-aligned
+/// plane's triangles, at the shallowest angles the f32 rays there still have (N·D = 1e-3 …
+/// 1e-5 at 1e2, 1e-1 … 1e-2 at 1e5), where at the origin it misses only at 1e-5 … 1e-7. The
+/// tilted plane does not show it, and the robust path does not either. That fits its
+/// traversal's slab test computing `lower·(1/d) − origin·(1/d)` (the robust path subtracts
+/// the origin first), whose cancellation far from the origin can lose a box of zero
+/// thickness; an inference from the pattern, not from Embree's code. Once the scene is
+/// recentred (as loading a scene file does) the default path is back within the origin's
+/// bound, and that is asserted.
 #[test]
 fn grazing_camera_rays_hit_and_shade_correctly() {
     for place in places() {
@@ -132,7 +138,6 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
                     let tangent = plane.rot * Vec3::new(a.cos(), a.sin(), 0.0);
                     let back = tangent * (1.0 - nd * nd).sqrt() + plane.normal * nd;
                     shots.push(Shot {
-                        k,
                         target,
                         eye: target + back * s,
                     });
@@ -146,81 +151,66 @@ fn grazing_camera_rays_hit_and_shade_correctly() {
             } else {
                 "z=const plane, N·D→1e-7"
             };
-            // The origin's bound is asserted where the scene lies within a few plane sizes of
-            // the origin: scaled, translated by 1, and recentred.
-            let far = place.translated() && place.magnitude > 1.0;
-            let mut views = vec![(
-                sc.clone(),
-                shots.clone(),
-                format!("{subject}{}", place.how),
-                !far,
-            )];
-            if place.translated() {
-                let mut recentred = sc;
-                let shift = recentred.recentre().as_vec3();
-                let moved = shots
+            for view in as_built_and_recentred(&place, sc) {
+                let (mut sc, shift) = (view.scene, view.shift);
+                let shots: Vec<Shot> = shots
                     .iter()
-                    .map(|&Shot { k, target, eye }| Shot {
-                        k,
+                    .map(|&Shot { target, eye }| Shot {
                         target: target - shift,
                         eye: eye - shift,
                     })
                     .collect();
-                views.push((
-                    recentred,
-                    moved,
-                    format!("{subject}{}, recentred", place.how),
-                    true,
-                ));
-            }
-            for (mut sc, shots, subject, bounded) in views {
+                let subject = format!("{subject}{}", view.how);
                 let what = format!("{subject} at {:e}", place.magnitude);
                 let brute = backends()[4].build(&sc.geometries());
                 let mut worst = 0.0f64;
                 for b in backends() {
                     let accel = b.build(&sc.geometries());
-                    let view = View {
+                    let aim = Aim {
                         sc: &mut sc,
                         accel: accel.as_ref(),
                         brute: brute.as_ref(),
                         normal: plane.normal.as_dvec3(),
+                        exact: !tilted,
                         s,
-                        uncertainty: uncertainty(magnitude(&place)),
+                        magnitude: magnitude(&place),
                         what: &what,
                     };
-                    let Measured {
-                        failures,
-                        on_edges,
-                        from_below,
-                        worst: w,
-                    } = view.measure(&b, &shots);
-                    worst = worst.max(w);
-                    let total: usize = failures.iter().sum();
+                    let m = aim.measure(&b, &shots);
+                    worst = worst.max(m.worst);
+                    let total: usize = m.failures.iter().sum();
                     report(
                         "3 grazing view",
                         &subject,
                         b.label,
                         place.magnitude,
                         total,
-                        shots.len(),
+                        shots.len() - m.in_plane,
                         &format!(
-                            "off brute force; by N·D = 1e-1..1e-7: {:?}; {} of them edge misses; hits seen from below {from_below}",
-                            &failures[1..],
-                            on_edges.iter().sum::<usize>()
+                            "off brute force; by the f32 ray's N·D = 1e-1..1e-7: {:?} of {:?}; {} of them edge misses; in the plane {}; past the edge {}; hits seen from below {}; worst t off {:.2} of the bound",
+                            &m.failures[1..],
+                            &m.rays[1..],
+                            m.on_edges.iter().sum::<usize>(),
+                            m.in_plane,
+                            m.off_plane,
+                            m.from_below,
+                            m.worst
                         ),
                     );
                     if b.watertight() {
                         assert_eq!(total, 0, "{} {what}", b.label);
-                    } else if b.backend.embree.robust || bounded {
-                        // Embree: only the three steepest grazing angles may fail, and at most
-                        // half of their rays (measured worst: 4 of 16 at 1e-7, 1 at 1e-5,
+                    } else if b.backend.embree.robust || view.bounded {
+                        // Embree: only the three shallowest grazing angles may fail, and at
+                        // most half of their rays (measured worst: 4 of 16 at 1e-7, 1 at 1e-5,
                         // docs/stability.md); steeper rays only on edges, where its default
                         // path is not watertight.
                         assert!(
-                            (1..5).all(|k| failures[k] == on_edges[k])
-                                && failures[5..].iter().all(|&f| f <= TARGETS / 2),
-                            "{} {what}: {failures:?}",
-                            b.label
+                            (1..5).all(|k| m.failures[k] == m.on_edges[k])
+                                && (5..8).all(|k| 2 * m.failures[k] <= m.rays[k].max(TARGETS)),
+                            "{} {what}: {:?} of {:?}",
+                            b.label,
+                            m.failures,
+                            m.rays
                         );
                     }
                 }
@@ -238,59 +228,75 @@ const TARGETS: usize = 16;
 /// at a translation of 1e5, where the targets land on edges).
 const ON_EDGE: f32 = 1e-4;
 
-/// What [`View::measure`] found.
+/// What [`Aim::measure`] found.
 struct Measured {
-    /// Rays off brute force, per angle exponent k (N·D = 1e-k).
+    /// Rays per angle exponent k of the f32 ray (1e-k ≤ N·D < 1e-(k-1), k = 1 ..= 7; k = 7
+    /// takes everything shallower but not 0).
+    rays: [usize; 8],
+    /// Rays off brute force, per k.
     failures: [usize; 8],
     /// How many of them, per k, are misses of a hit on an edge or a vertex.
     on_edges: [usize; 8],
+    /// Rays exactly in the plane (N·D = 0 in f32): no backend hits them; not counted above.
+    in_plane: usize,
+    /// Rays that rounding sent past the tilted plane's edge (brute force misses them too).
+    off_plane: usize,
     /// Hits seen from below the plane.
     from_below: usize,
-    /// The worst `t` difference, as a fraction of what the coordinates' rounding allows.
+    /// The worst `t` difference, as a fraction of what the arithmetic's rounding allows.
     worst: f64,
 }
 
-/// One grazing camera ray: its angle's exponent (N·D = 1e-k), where it aims and whence.
+/// One grazing camera ray: where it aims and whence.
 #[derive(Clone, Copy)]
 struct Shot {
-    k: i32,
     target: Vec3,
     eye: Vec3,
 }
 
 /// A plane scene with one backend's structure and the brute-force reference, for grazing
 /// camera rays.
-struct View<'a> {
+struct Aim<'a> {
     sc: &'a mut Scene,
     accel: &'a dyn Intersector,
     brute: &'a dyn Intersector,
     /// The plane's unit normal.
     normal: DVec3,
+    /// Whether the plane and the targets are exactly where they were asked to be (the
+    /// axis-aligned plane: z = const is exact in f32, so every ray not in it crosses it at
+    /// its target).
+    exact: bool,
     /// The plane's size (its light is s above it, of intensity s²).
     s: f32,
-    /// The position uncertainty of the scene's coordinates (`uncertainty` of its magnitude).
-    uncertainty: f64,
+    /// The magnitude of the coordinates.
+    magnitude: f32,
     what: &'a str,
 }
 
-impl View<'_> {
-    /// Renders every shot's pixel and compares its hit with brute force: the failures per
-    /// angle exponent, how many hits were seen from below, and the worst `t` difference as a
-    /// fraction of what the coordinates' rounding allows.
+impl Aim<'_> {
+    /// Renders every shot's pixel and compares its hit with brute force.
     fn measure(self, b: &Backend, shots: &[Shot]) -> Measured {
-        let View {
+        let Aim {
             sc,
             accel,
             brute,
             normal,
+            exact,
             s,
-            uncertainty,
+            magnitude,
             what,
         } = self;
         let light = sc.lights[0].position;
-        let (mut failures, mut from_below, mut worst) = ([0usize; 8], 0, 0.0f64);
-        let mut on_edges = [0usize; 8];
-        for &Shot { k, target, eye } in shots {
+        let mut m = Measured {
+            rays: [0; 8],
+            failures: [0; 8],
+            on_edges: [0; 8],
+            in_plane: 0,
+            off_plane: 0,
+            from_below: 0,
+            worst: 0.0,
+        };
+        for &Shot { target, eye } in shots {
             sc.camera.position = eye;
             sc.camera.look_at = target;
             let out = crate::common::render_on_every_isa(
@@ -307,20 +313,29 @@ impl View<'_> {
             accel.intersect_batch(&[ray], &mut got, whitted::Coherence::Coherent);
             let (got, want) = (got[0], brute.intersect(&ray));
             let mesh = &sc.meshes[0];
-            // The actual grazing angle of the f32 ray, and how far along the ray a
-            // height error of `uncertainty` moves its hit.
+            // The grazing angle of the f32 ray.
             let dir = ray.dir.as_dvec3().normalize();
-            let actual_nd = dir.dot(normal).abs().max(1e-12);
-            let along = uncertainty / actual_nd;
+            let nd = dir.dot(normal).abs();
+            if nd == 0.0 {
+                m.in_plane += 1;
+                continue;
+            }
+            let k = ((-nd.log10()).ceil() as usize).clamp(1, 7);
+            m.rays[k] += 1;
+            // Every backend translates the triangle to the ray's origin first, exactly here
+            // (the two are within a factor of 2 of each other), so what is left is the
+            // arithmetic's own error, relative to the distance s: a height error of 32 ulps
+            // of s moves the hit along the ray by that over N·D.
+            let along = uncertainty(s) / nd;
             match (got, want) {
                 (Some(g), Some(w)) => {
                     let dt = ((g.t - w.t) as f64 * ray.dir.as_dvec3().length()).abs();
-                    worst = worst.max(dt / along);
+                    m.worst = m.worst.max(dt / along);
                     if dt > along {
-                        failures[k as usize] += 1;
+                        m.failures[k] += 1;
                         if b.watertight() {
                             eprintln!(
-                                "  {} {what} N·D=1e-{k}: t {} vs brute {} (|Δ| {dt:e} > {along:e})",
+                                "  {} {what} N·D={nd:e}: t {} vs brute {} (|Δ| {dt:e} > {along:e})",
                                 b.label, g.t, w.t
                             );
                         }
@@ -334,39 +349,46 @@ impl View<'_> {
                     let l = light.as_dvec3() - p;
                     let cos = l.normalize().dot(ng);
                     if cos <= 0.0 {
-                        from_below += 1;
+                        m.from_below += 1;
                     }
                     let want_l = (s as f64 * s as f64 * cos / l.length_squared()).max(0.0);
                     let got_l = out.film.rgb[0].x as f64;
                     // f32 shading of O(1) quantities at the same point: 1e-4 relative.
                     assert!(
                         (got_l - want_l).abs() <= 1e-4 * want_l,
-                        "{} {what} N·D=1e-{k}: {got_l} vs {want_l}",
+                        "{} {what} N·D={nd:e}: {got_l} vs {want_l}",
                         b.label
                     );
                 }
-                (None, None) => {}
-                // The target is at least s inside the plane's edge and the eye at most
-                // 2 s from the centre, so brute force always hits; a miss is a leak
-                // through the plane (and a hit where brute force misses, a phantom).
-                (g, w) => {
-                    if b.watertight() {
-                        eprintln!("  {} {what} N·D=1e-{k}: hit {g:?} vs brute {w:?}", b.label);
+                // The target is at least s inside the plane's edge and the eye at most 2 s
+                // from the centre, so a ray crosses the plane inside it unless rounding put
+                // the target off the (tilted) plane by more than s · N·D: up to a few ulps of
+                // the coordinates, 8 here.
+                (_, None) => {
+                    let reach = 8.0 * f32::EPSILON as f64 * magnitude as f64 / nd;
+                    assert!(
+                        !exact && reach >= s as f64,
+                        "{what}: brute force misses a ray at N·D = {nd:e}"
+                    );
+                    m.off_plane += 1;
+                    if got.is_some() {
+                        m.failures[k] += 1;
                     }
-                    failures[k as usize] += 1;
+                }
+                // A miss is a leak through the plane.
+                (None, Some(w)) => {
+                    if b.watertight() {
+                        eprintln!("  {} {what} N·D={nd:e}: a miss, brute {w:?}", b.label);
+                    }
+                    m.failures[k] += 1;
                     // Far out, the f32 targets snap to a lattice the plane's edges lie on.
-                    if w.is_some_and(|w| w.u.min(w.v).min(1.0 - w.u - w.v) <= ON_EDGE) {
-                        on_edges[k as usize] += 1;
+                    if w.u.min(w.v).min(1.0 - w.u - w.v) <= ON_EDGE {
+                        m.on_edges[k] += 1;
                     }
                 }
             }
         }
-        Measured {
-            failures,
-            on_edges,
-            from_below,
-            worst,
-        }
+        m
     }
 }
 
@@ -493,6 +515,15 @@ fn light_sweeping_down_to_the_surface_plane_gives_continuous_radiance() {
                     failures, 0,
                     "{} at={mag:e}{} tilted={tilted}",
                     b.label, place.how
+                );
+                // The band lets a 0 pass for most elevations far out (0.024 rad at 1e5); it
+                // must not hide a light that goes dark for another reason. Measured: at most
+                // 2 of 17 (translated by 1e0), none from 1e2 on.
+                assert!(
+                    shadowed <= 2,
+                    "{} at={mag:e}{}: {shadowed} dark",
+                    b.label,
+                    place.how
                 );
             }
         }

@@ -6,15 +6,16 @@
 //! walls, and since such rays aim at edges and vertices the leaks form lines and dots.
 //!
 //! What whitted does: the obvhs backends and brute force run the watertight test of Woop,
-//! Benthin and Wald in their leaves (`accel::watertight`), whose edge functions are computed
-//! identically for both triangles of an edge and settled in f64 when exactly zero: no ray
-//! can pass between two triangles that share an edge or a vertex. Embree's triangle test is
-//! not watertight at exact edges and vertices, not even with `RTC_SCENE_FLAG_ROBUST` (a known
-//! Embree limitation, reported for shared edges and exact vertex hits): its leaks are measured, reported and bounded here so
-//! that a regression still fails. The fan shows why for the default test: it evaluates a
-//! shared edge differently in the two triangles unless both list the same first corner. A
-//! fan whose triangles all start at the centre never leaks on its spokes; the same fan with
-//! the centre as second corner leaks on 17% of them. ROBUST fixes edges but still loses some
+//! Benthin and Wald in their leaves (`accel::watertight`), whose edge functions are
+//! computed identically for both triangles of an edge and settled in f64 when exactly zero:
+//! no ray can pass between two triangles that share an edge or a vertex. Embree's triangle
+//! test is not watertight at exact edges and vertices, not even with
+//! `RTC_SCENE_FLAG_ROBUST` (a known Embree limitation, reported for shared edges and exact
+//! vertex hits): its leaks are measured, reported and bounded here so that a regression
+//! still fails. The fan shows why for the default test: it evaluates a shared edge
+//! differently in the two triangles unless both list the same first corner. A fan whose
+//! triangles all start at the centre never leaks on its spokes; the same fan with the
+//! centre as second corner leaks on 17% of them. ROBUST fixes edges but still loses some
 //! rays at vertices shared by six triangles.
 //!
 //! What the tests assert: rays aimed at the shared edges and vertices of a triangle fan and of

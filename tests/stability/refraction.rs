@@ -17,14 +17,15 @@
 //! geometric one; weights are products of `k_r`, `k_t` ∈ [0, 1].
 //!
 //! What the tests assert (every render at the origin and translated by 1e0..1e5; where
-//! Embree drifts far out, also recentred): `refract` swept across the critical angle (η = 1.5 and η = 4/3 for
-//! ior 0.75) is `None` exactly where `η sin θ > 1`, otherwise a unit vector obeying Snell's
-//! law to 1e-6 and continuous up to tangency; renders inside a glass cube reflect totally
-//! exactly beyond the critical angle, and rays just below it leave without re-hitting the
-//! face; ior = 1 leaves the image unchanged; ior < 1 reflects totally on entry beyond
-//! 48.6°; from inside a closed glass sphere every camera ray leaves through its surface;
-//! nested and touching dielectrics give finite images; in an emitter of radiance 1 no pixel
-//! ever exceeds 1 (energy never increases along a path) on any backend.
+//! Embree drifts far out, also recentred): `refract` swept across the critical angle (η =
+//! 1.5 and η = 4/3 for ior 0.75) is `None` exactly where `η sin θ > 1`, otherwise a unit
+//! vector obeying Snell's law to 1e-6 and continuous up to tangency; renders inside a glass
+//! cube reflect totally exactly beyond the critical angle, and rays just below it leave
+//! without re-hitting the face; ior = 1 leaves the image unchanged; ior < 1 reflects
+//! totally on entry beyond 48.6°; from inside a closed glass sphere every camera ray leaves
+//! through its surface; nested and touching dielectrics give finite images; in an emitter
+//! of radiance 1 no pixel ever exceeds 1 (energy never increases along a path) on any
+//! backend.
 //!
 //! The model has no medium stack (docs/scene-format.md: every interface is between its
 //! material and air): entering a sphere nested in water uses 1/1.5, not 1.33/1.5; and where
@@ -156,8 +157,10 @@ fn assert_energy(out: &whitted::render::RenderOutput, what: &str) -> usize {
 /// From inside a glass cube (η = 1.5) towards its top face at angles around the critical
 /// angle: TIR exactly where the f32 ray's `1.5 sin θ > 1`; just below it the refracted ray,
 /// almost tangent, leaves without re-hitting the face and sees the emitter (radiance 1). At
-/// the origin and translated (the f32 ray's direction is what counts: far out, rounding the
-/// eye and the look-at point moves it by up to 1e-3 rad, more than the sweep's finest steps).
+/// the origin and translated. The look-at point is 1e3 away along the direction, so that
+/// rounding it to f32 far out (0.004 at 1e5) tilts the ray by at most 4e-6 rad; the eye's
+/// own rounding only moves the ray. The f32 ray's own angle decides, where rounding still
+/// moves it across the critical angle (the ±1e-5 steps at 1e5).
 #[test]
 fn total_internal_reflection_at_and_beyond_the_critical_angle() {
     let crit = (1.0f64 / 1.5).asin();
@@ -181,7 +184,7 @@ fn total_internal_reflection_at_and_beyond_the_critical_angle() {
             let mut sc = translated(
                 in_emitter(
                     eye,
-                    eye + dir,
+                    eye + dir * 1e3,
                     1,
                     1,
                     1e-3,
@@ -286,25 +289,23 @@ fn ior_one_does_not_bend_rays() {
     let mut through = bare.clone();
     through.materials.push(glass(1.0, 1.0, 0.0));
     through.meshes.extend([slab(1.5, true), slab(1.0, false)]);
-    let mut views = Vec::new();
-    for place in unit_places() {
-        let (bare, through) = (
-            translated(bare.clone(), place.shift),
-            translated(through.clone(), place.shift),
-        );
-        if place.translated() {
-            let mut recentred = through.clone();
-            let shift = recentred.recentre().as_vec3();
-            views.push((
-                place,
-                ", recentred",
-                translated(bare.clone(), -shift),
-                recentred,
-            ));
-        }
-        views.push((place, "", bare, through));
-    }
-    for (place, how, bare, through) in views {
+    let views = unit_places().flat_map(|place| {
+        let bare = translated(bare.clone(), place.shift);
+        let through = translated(through.clone(), place.shift);
+        as_built_and_recentred(&place, through)
+            .into_iter()
+            .map(move |v| (place, translated(bare.clone(), -v.shift), v))
+    });
+    for (
+        place,
+        bare,
+        View {
+            scene: through,
+            how,
+            ..
+        },
+    ) in views
+    {
         let tolerance = slab_tolerance(&through.meshes[1..]);
         for b in backends() {
             let (a, c) = (render_on(&bare, &b), render_on(&through, &b));
@@ -319,7 +320,7 @@ fn ior_one_does_not_bend_rays() {
             }
             report(
                 "6 ior = 1",
-                &format!("slab of ior 1 over a lit floor{}{how}", place.how),
+                &format!("slab of ior 1 over a lit floor{how}"),
                 b.label,
                 place.magnitude,
                 usize::from(worst > tolerance),
@@ -354,7 +355,9 @@ fn slab_tolerance(slab: &[Mesh]) -> f32 {
 
 /// Air into a material of ior 0.75 (η = 4/3 on the way in): total internal reflection on
 /// entry beyond asin(0.75) = 48.6°, refraction below it; at the origin and translated, where
-/// the f32 ray's own angle decides (rounding the eye far out tilts it by up to 1e-3 rad).
+/// the f32 ray's own angle decides. The eye is 15 from the target (inside the emitter, which
+/// reaches 20), so that rounding both to f32 at 1e5 (0.004 each) tilts the ray by at most
+/// 5e-4 rad, less than the ±1e-3 steps around the critical angle.
 #[test]
 fn ior_below_one_reflects_totally_on_entry() {
     let crit = 0.75f64.asin();
@@ -372,7 +375,7 @@ fn ior_below_one_reflects_totally_on_entry() {
             let target = Vec3::new(0.0, 0.0, 1.0);
             let mut sc = translated(
                 in_emitter(
-                    target - dir * 3.0,
+                    target - dir * 15.0,
                     target,
                     1,
                     1,
@@ -467,10 +470,12 @@ fn rays_starting_inside_a_closed_glass_mesh_leave_it() {
 /// A glass sphere (1.5) inside a water sphere (1.33), and two glass cubes touching along a
 /// face, with reflection and transmission (k_r + k_t = 1), in the emitter: finite, never
 /// brighter than the emitter, and backends agree on almost every pixel. Translated by 1e4
-/// and 1e5, Embree's paths through the nested spheres drift from brute force's (38 and 117
-/// of 1024 pixels, robust or not; the watertight backends stay identical): far out its hits
-/// are less exact than ours. That is counted; once the scene is recentred, as loading a
-/// scene file does, Embree is held to the origin's bound again.
+/// and 1e5, Embree's paths through the nested spheres drift from brute force's (default: 38
+/// and 117 of 1024 pixels, robust: 31 and 97; the watertight backends stay identical): far
+/// out its hits differ from ours by more than rounding at the origin would explain, which
+/// a refraction path then amplifies (an inference: only the disagreement is measured). That
+/// is counted; once the scene is recentred, as loading a scene file does, Embree is held to
+/// the origin's bound again.
 #[test]
 fn nested_and_touching_dielectrics_stay_finite_and_never_gain_energy() {
     let water = glass(1.33, 0.8, 0.2);
@@ -502,14 +507,14 @@ fn nested_and_touching_dielectrics_stay_finite_and_never_gain_energy() {
             ),
             place.shift,
         );
-        let far = place.translated() && place.magnitude > 1.0;
-        let mut views = vec![(sc.clone(), format!("{what}{}", place.how), !far)];
-        if place.translated() {
-            let mut recentred = sc;
-            recentred.recentre();
-            views.push((recentred, format!("{what}{}, recentred", place.how), true));
-        }
-        for (sc, what, bounded) in views {
+        for View {
+            scene: sc,
+            how,
+            bounded,
+            ..
+        } in as_built_and_recentred(&place, sc)
+        {
+            let what = format!("{what}{how}");
             let reference = render_on(&sc, &backends()[4]);
             for b in backends() {
                 let out = render_on(&sc, &b);

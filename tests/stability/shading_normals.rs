@@ -14,12 +14,12 @@
 //! normal.
 //!
 //! What the tests assert, on every backend at 1e0..1e6 (scaled) and translated by 1e0..1e5
-//! at unit size: a plane with normals bent towards a
-//! light below it stays exactly black; a coarse sphere with smooth and with strongly
-//! perturbed normals (some more than 90° off), lit from the camera, has no black pixel where
-//! its facet faces the light (beyond the angle by which rounding separates L from V); and the same sphere as a mirror in an emitter shows exactly
-//! `k_r` times the emitter in every pixel. The naive (shading-normal only) counts are
-//! reported for comparison.
+//! at unit size: a plane with normals bent towards a light below it stays exactly black; a
+//! coarse sphere with smooth and with strongly perturbed normals (some more than 90° off),
+//! lit from the camera, has no black pixel where its facet faces the light (beyond the
+//! angle by which rounding separates L from V); and the same sphere as a mirror in an
+//! emitter shows exactly `k_r` times the emitter in every pixel. The naive (shading-normal
+//! only) counts are reported for comparison.
 
 use crate::common::{camera, material, point_light, scene};
 use crate::support::*;

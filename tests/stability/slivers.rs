@@ -13,9 +13,9 @@
 //!
 //! What the tests assert: needles of aspect 1e3 … 1e6 (a short edge of length 2, the tip
 //! 1e3 … 1e6 away), seen along their length, in each of the six vertex orders, on every
-//! backend, at the origin and with needle and camera translated by 1e2 … 1e5: no pixel centre that lies inside the needle (a quarter pixel from every edge,
-//! tested in f64) is missed, and every hit's barycentric point lies on the ray to within a
-//! stated tolerance.
+//! backend, at the origin and with needle and camera translated by 1e2 … 1e5: no pixel
+//! centre that lies inside the needle (a quarter pixel from every edge, tested in f64) is
+//! missed, and every hit's barycentric point lies on the ray to within a stated tolerance.
 
 use crate::support::*;
 use glam::{DVec3, Vec3};

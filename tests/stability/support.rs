@@ -39,6 +39,11 @@ impl Place {
     pub fn translated(&self) -> bool {
         !self.how.is_empty()
     }
+
+    /// Whether the scene is translated beyond 1e0, so far that recentring moves it.
+    pub fn far(&self) -> bool {
+        self.translated() && self.magnitude > 1.0
+    }
 }
 
 /// Every scale of [`SCALES`] at the origin, then unit size at every translation of
@@ -187,6 +192,46 @@ pub fn translated(mut sc: Scene, by: Vec3) -> Scene {
         l.position += by;
     }
     sc
+}
+
+/// One scene a case renders at a place: as built there, or recentred.
+pub struct View {
+    pub scene: Scene,
+    /// `place.how`, plus `", recentred"` for the recentred one (appended to subjects).
+    pub how: String,
+    /// Whether the case holds this one to the bound it asserts at the origin: every view but
+    /// a far one as built.
+    pub bounded: bool,
+    /// What recentring took off every position (zero as built): companion data of the scene
+    /// (rays, targets, a second scene) moves by minus this.
+    pub shift: Vec3,
+}
+
+/// `sc` as built at `place`, and for translated places recentred as well, as loading a
+/// scene file would: for the cases where a backend is held to the origin's bound only once
+/// the scene is next to the origin again.
+pub fn as_built_and_recentred(place: &Place, sc: Scene) -> Vec<View> {
+    let mut views = Vec::new();
+    if place.translated() {
+        let mut recentred = sc.clone();
+        let shift = recentred.recentre().as_vec3();
+        views.push(View {
+            scene: recentred,
+            how: format!("{}, recentred", place.how),
+            bounded: true,
+            shift,
+        });
+    }
+    views.insert(
+        0,
+        View {
+            scene: sc,
+            how: place.how.to_string(),
+            bounded: !place.far(),
+            shift: Vec3::ZERO,
+        },
+    );
+    views
 }
 
 /// The unit-size places: the origin, then every translation of [`TRANSLATIONS`].

@@ -418,14 +418,14 @@ fn translated_scene_files_render_like_the_same_files_at_the_origin() {
 /// Scenes built in code far from the origin, their f32 positions rounded there (a scene
 /// that is itself huge is in this state: recentring cannot help it). Without recentring,
 /// what the offset bound alone keeps: up to 1e4 (f32 spacing 1e-3; the sphere floats 0.01
-/// above the floor) at most 0.1% of the pixels lose their light (measured 2 of 19,200 on the
-/// sphere), where the earlier offset of 256 ulps of the largest coordinate made 424 of
+/// above the floor) at most 0.1% of the pixels lose their light (measured 2 of 19,200 on
+/// the sphere), where the earlier offset of 256 ulps of the largest coordinate made 424 of
 /// them more than 10% darker (the same scene as a file, rendered before recentring). Then
-/// `Scene::recentre`: it is rounded once per coordinate (asserted: within half an ulp of the exact difference), so
-/// what still differs comes from the vertices rounded at the far place (1e-3 at
-/// 1e4: 0.85% of the sphere's pixels differ by more than 1%). Beyond 1e4, f32 rounds the
-/// vertices by a good part of the gap (0.008 at 1e5, 0.06 at 1e6): counts are reported,
-/// not asserted.
+/// `Scene::recentre`: it is rounded once per coordinate (asserted: within half an ulp of
+/// the exact difference), so what still differs comes from the vertices rounded at the far
+/// place (1e-3 at 1e4: 0.85% of the sphere's pixels differ by more than 1%). Beyond 1e4,
+/// f32 rounds the vertices by a good part of the gap (0.008 at 1e5, 0.06 at 1e6): counts
+/// are reported, not asserted.
 #[test]
 fn scenes_built_far_from_the_origin_keep_their_shadows_and_recentre_to_within_rounding() {
     let mut failures = Vec::new();

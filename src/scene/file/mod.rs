@@ -6,6 +6,7 @@
 //! reports the file's own key (`camera.fov`, `materials.glass.ior`) and its line, while the
 //! rules themselves live once, in [`super::validate`].
 
+mod camera;
 mod meshes;
 mod placement;
 mod schema;
@@ -131,7 +132,7 @@ pub(crate) fn load_with(
                 Err(spans.invalid(
                     &v.span(),
                     key,
-                    super::validate::fmt_vec3(v.get_ref().exact().as_vec3()),
+                    super::validate::fmt_dvec3(v.get_ref().exact()),
                     format!(
                         "a position within f32's range of the rest of the scene: the scene is rendered moved by {} (next to the origin), which takes this one to {}",
                         super::validate::fmt_vec3(origin.as_vec3()),
@@ -146,24 +147,14 @@ pub(crate) fn load_with(
             light.position = moved(&format!("lights[{i}].position"), &l.get_ref().position)?;
         }
     }
-    if scene.camera.look_at == scene.camera.position {
-        // Distinct in the file (checked above), the same point in f32 where the scene is
-        // rendered: it is too far from the origin and too large to be recentred.
-        let c = file.camera.get_ref();
-        let gap = (c.look_at.get_ref().exact() - c.position.get_ref().exact()).length();
-        return Err(spans.invalid(
-            &c.look_at.span(),
-            "camera.look_at",
-            {
-                let e = c.look_at.get_ref().exact();
-                format!("[{}, {}, {}]", e.x, e.y, e.z)
-            },
-            format!(
-                "a point different from camera.position {} also in f32: the two are {gap:.2e} apart, less than f32's spacing where the scene is rendered (it spans too much to be moved next to the origin); put the look-at point farther away",
-                super::validate::fmt_vec3(scene.camera.position)
-            ),
-        ));
-    }
+    camera::check_placed(
+        &spans,
+        file.camera.get_ref(),
+        &scene.camera,
+        origin,
+        label,
+        &mut warnings,
+    )?;
     if scene.triangle_count() == 0 {
         let reason = if empty.is_empty() {
             "it has no [[meshes]] entries".to_string()
