@@ -21,8 +21,9 @@
 //! reconstructs (so it is continuous and monotone, and exactly 0 once the light is below);
 //! a light exactly in an exactly representable plane contributes exactly 0; and a whole
 //! image over a plane up to its horizon is finite. Translated, Embree's default path misses
-//! interior grazing hits on the axis-aligned plane at steep angles (up to N·D = 1e-1 at
-//! 1e5): counted, and asserted to vanish once the scene is recentred.
+//! interior grazing hits on the axis-aligned plane at the shallowest angles f32 rays there
+//! still have (up to N·D = 1e-2 at 1e5): counted, and held to the origin's bound once the
+//! scene is recentred.
 //!
 //! The Phong lobe `(R·V)^n` of the lecture's model has no N·L factor, so the specular term
 //! jumps from `k_s (R·V)^n` to 0 when the light crosses the plane: a property of the model,
