@@ -145,6 +145,22 @@ pub enum SceneError {
         expected: String,
     },
 
+    /// A model file (glTF, or an OBJ rendered without a scene file) is malformed, refers to
+    /// something that is missing, or asks for what is not supported. `path` is the glTF JSON
+    /// path of the element at fault (such as `meshes[2].primitives[0].indices`), when there
+    /// is one.
+    #[error("{at}: {}{}; expected {expected}", path.as_deref().map(|p| format!("`{}`: ", name_text(p))).unwrap_or_default(), escape_controls(problem))]
+    Model {
+        /// The file (and line, for JSON syntax errors).
+        at: Location,
+        /// The JSON path, when the problem lies in one element.
+        path: Option<String>,
+        /// What is wrong.
+        problem: String,
+        /// What would be accepted.
+        expected: String,
+    },
+
     /// A material name that no material has.
     #[error(
         "{at}: `{}` = \"{}\" names no known material; {}",
@@ -206,6 +222,7 @@ impl SceneError {
             | Self::Invalid { at, .. }
             | Self::MissingFile { at, .. }
             | Self::Obj { at, .. }
+            | Self::Model { at, .. }
             | Self::UnknownMaterial { at, .. }
             | Self::Mesh { at, .. }
             | Self::NothingToRender { at, .. }

@@ -13,7 +13,9 @@ mod camera;
 mod error;
 mod excerpt;
 mod file;
+mod gltf_file;
 mod line_limit;
+mod model;
 mod mtl;
 mod obj;
 mod recentre;
@@ -26,6 +28,7 @@ pub use error::{Location, SceneError};
 pub use excerpt::{escape_controls, excerpt, MAX_EXCERPT_CHARS};
 pub(crate) use file::kind_of;
 pub use file::{LoadStats, LoadedScene};
+pub use model::ModelOptions;
 pub use recentre::recentring_shift;
 pub use transform::Transform;
 pub use validate::{Limits, MAX_DEPTH, MAX_PIXELS, MAX_SPP};
@@ -55,6 +58,48 @@ pub fn load_with_limits(path: &Path, limits: &Limits) -> Result<LoadedScene, Sce
         _ => Path::new("."),
     };
     file::load_with(&disk, &text, base_dir, &label, limits)
+}
+
+/// Loads a model file without a scene file: glTF 2.0 (`.gltf`, `.glb`) or OBJ (`.obj`, with
+/// its MTL files), by the file's extension. The model's own camera and lights are used when
+/// it has them, otherwise a camera framing its bounds and one point light (the rules are in
+/// `docs/scene-format.md`); [`LoadedScene::notes`] says what was chosen. Positions are
+/// placed in f64 and recentred like a scene file's.
+pub fn load_model(
+    path: &Path,
+    options: &ModelOptions,
+    limits: &Limits,
+) -> Result<LoadedScene, SceneError> {
+    let start = std::time::Instant::now();
+    let disk = file::Disk {
+        max_bytes: limits.max_file_bytes,
+    };
+    let label = path.display().to_string();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let model = match ext.as_str() {
+        "gltf" | "glb" => gltf_file::read(path, &disk, limits)?,
+        "obj" => model::from_obj(path, &disk)?,
+        _ => {
+            return Err(SceneError::Model {
+                at: Location::file(&label),
+                path: None,
+                problem: format!("the extension .{} is not a model format", escape_controls(&ext)),
+                expected: "a .gltf, .glb or .obj file (or a .toml scene file)".into(),
+            })
+        }
+    };
+    if options.camera.is_some() && model.cameras.is_empty() {
+        return Err(SceneError::Model {
+            at: Location::file(&label),
+            path: None,
+            problem: "--camera was given, but the model has no cameras".into(),
+            expected: "no --camera (the model is then framed by the default camera)".into(),
+        });
+    }
+    model::assemble(model, &label, options, limits, start)
 }
 
 /// Loads a scene from TOML text; OBJ paths are relative to `base_dir`, and `label` names the

@@ -23,7 +23,7 @@ enum Command {
     Tradeoff(crate::tradeoff::TradeoffArgs),
     /// Print a scene's meshes, materials, lights and effects analysis without rendering.
     Info {
-        /// The scene file; the built-in scene when omitted.
+        /// The scene file or model file (.gltf, .glb, .obj); the built-in scene when omitted.
         scene: Option<PathBuf>,
         #[command(flatten)]
         overrides: Overrides,
@@ -89,6 +89,10 @@ pub struct Overrides {
     /// Most camera samples, width × height × spp (default 2^33).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>)]
     pub max_samples: Option<u64>,
+    /// For a model file (.gltf, .glb): render from its camera N (glTF `cameras[N]`) instead
+    /// of the first one its node tree places.
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>)]
+    pub camera: Option<usize>,
 }
 
 /// A whole number ≥ 0 for a count or a seed. Parsed here, not by clap's default, so that
@@ -174,7 +178,8 @@ impl Overrides {
 /// Render arguments.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// The scene file; the built-in Cornell box when omitted.
+    /// The scene file, or a model file (.gltf, .glb, .obj) rendered with its own camera and
+    /// lights or framed by a default camera and light; the built-in Cornell box when omitted.
     pub scene: Option<PathBuf>,
     /// Output image (.png or .exr); defaults to the scene's name with .png.
     #[arg(short, long)]
@@ -220,9 +225,25 @@ pub fn load_scene(path: Option<&std::path::Path>, overrides: &Overrides) -> anyh
             glam::DVec3::ZERO,
         ),
         Some(p) => {
-            let loaded = whitted::scene::load_with_limits(p, &limits)?;
+            let loaded = if is_model(p) {
+                let options = whitted::scene::ModelOptions {
+                    camera: overrides.camera,
+                };
+                whitted::scene::load_model(p, &options, &limits)?
+            } else {
+                if overrides.camera.is_some() {
+                    anyhow::bail!(
+                        "--camera picks a camera of a model file (.gltf, .glb); '{}' is a scene file, which has one camera",
+                        p.display()
+                    );
+                }
+                whitted::scene::load_with_limits(p, &limits)?
+            };
             for w in &loaded.warnings {
                 eprintln!("warning: {}", whitted::scene::escape_controls(w));
+            }
+            for n in &loaded.notes {
+                eprintln!("note: {}", whitted::scene::escape_controls(n));
             }
             let name = p
                 .file_stem()
@@ -241,6 +262,13 @@ pub fn load_scene(path: Option<&std::path::Path>, overrides: &Overrides) -> anyh
         name,
         origin,
     })
+}
+
+/// Whether `path` names a model file (rendered without a scene file) by its extension.
+fn is_model(path: &std::path::Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["gltf", "glb", "obj"].contains(&e.to_ascii_lowercase().as_str()))
 }
 
 /// Runs the parsed command line.

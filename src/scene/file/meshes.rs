@@ -428,7 +428,7 @@ fn transform_model(
 }
 
 /// `name`, or `name#n` for the `n`-th mesh of that name.
-fn unique_name(name: String, taken_names: &mut HashMap<String, usize>) -> String {
+pub(crate) fn unique_name(name: String, taken_names: &mut HashMap<String, usize>) -> String {
     let n = taken_names.entry(name.clone()).or_insert(0);
     *n += 1;
     if *n > 1 {

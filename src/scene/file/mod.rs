@@ -14,7 +14,8 @@ mod spans;
 mod syntax;
 mod tables;
 
-pub(crate) use sources::{kind_of, Disk, Embedded, InMemory};
+pub(crate) use meshes::unique_name;
+pub(crate) use sources::{kind_of, Disk, Embedded, Files, InMemory};
 
 use super::error::{Location, SceneError};
 use super::excerpt::escape_controls;
@@ -23,7 +24,7 @@ use super::validate::{self, Limits};
 use super::Scene;
 use glam::DVec3;
 use schema::SceneFile;
-use sources::Files;
+
 use spans::{syntax_error, Spans};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -56,6 +57,10 @@ pub struct LoadedScene {
     /// Things worth telling the user that did not stop the load (a missing MTL, dropped
     /// degenerate triangles, ignored normals, ...). Each names its file and line where known.
     pub warnings: Vec<String>,
+    /// What the loader chose where the input left it open: the camera and lights of a model
+    /// rendered without a scene file ([`load_model`](super::load_model)). Empty for scene
+    /// files, which state everything.
+    pub notes: Vec<String>,
     /// Counts and timings.
     pub stats: LoadStats,
     /// Where the scene's origin is in the file's coordinates: every position in `scene` is
@@ -190,6 +195,7 @@ pub(crate) fn load_with(
     Ok(LoadedScene {
         scene,
         warnings,
+        notes: Vec::new(),
         stats,
         origin,
     })
