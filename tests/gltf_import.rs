@@ -60,7 +60,12 @@ fn corners(l: &LoadedScene) -> Vec<Vec3> {
     l.scene
         .meshes
         .iter()
-        .flat_map(|m| m.triangles.iter().flatten().map(|&i| m.positions[i as usize]))
+        .flat_map(|m| {
+            m.triangles
+                .iter()
+                .flatten()
+                .map(|&i| m.positions[i as usize])
+        })
         .collect()
 }
 
@@ -69,14 +74,21 @@ fn every_index_type_and_none_give_the_same_triangles() {
     let mut all = Vec::new();
     for c in [Some(U8), Some(U16), Some(U32), None] {
         let (d, m) = square(c);
-        let l = load(&gltf("index", &d, json!({
-            "meshes": [m], "nodes": [{ "mesh": 0 }], "scenes": [{ "nodes": [0] }], "scene": 0
-        })));
+        let l = load(&gltf(
+            "index",
+            &d,
+            json!({
+                "meshes": [m], "nodes": [{ "mesh": 0 }], "scenes": [{ "nodes": [0] }], "scene": 0
+            }),
+        ));
         assert_eq!(l.scene.meshes.len(), 1);
         assert_eq!(l.scene.meshes[0].triangles.len(), 2);
         all.push(corners(&l));
     }
-    let want: Vec<Vec3> = SQUARE_IDX.iter().map(|&i| Vec3::from(SQUARE[i as usize])).collect();
+    let want: Vec<Vec3> = SQUARE_IDX
+        .iter()
+        .map(|&i| Vec3::from(SQUARE[i as usize]))
+        .collect();
     for c in &all {
         assert_eq!(c, &want);
     }
@@ -103,14 +115,18 @@ fn node_transforms_compose_trs_and_matrices_down_the_tree() {
     // Parent: scale 2, then 90° about +y (x → −z), then translate (10, 0, 0). Child: a
     // column-major matrix translating by (0, 3, 0), applied first.
     let s = std::f32::consts::FRAC_1_SQRT_2;
-    let l = load(&gltf("trs", &d, json!({
-        "meshes": [m],
-        "nodes": [
-            { "children": [1], "translation": [10, 0, 0], "rotation": [0, s, 0, s], "scale": [2, 2, 2] },
-            { "mesh": 0, "matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,3,0,1] }
-        ],
-        "scenes": [{ "nodes": [0] }]
-    })));
+    let l = load(&gltf(
+        "trs",
+        &d,
+        json!({
+            "meshes": [m],
+            "nodes": [
+                { "children": [1], "translation": [10, 0, 0], "rotation": [0, s, 0, s], "scale": [2, 2, 2] },
+                { "mesh": 0, "matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,3,0,1] }
+            ],
+            "scenes": [{ "nodes": [0] }]
+        }),
+    ));
     let place = |p: Vec3| {
         let p = p + Vec3::new(0.0, 3.0, 0.0);
         let p = p * 2.0;
@@ -118,8 +134,14 @@ fn node_transforms_compose_trs_and_matrices_down_the_tree() {
     };
     // The placed square (x = 10, y in [6, 8]) is far from the origin for its size: the scene
     // is recentred, so compare in the file's coordinates.
-    let got: Vec<Vec3> = corners(&l).iter().map(|p| (p.as_dvec3() + l.origin).as_vec3()).collect();
-    let want: Vec<Vec3> = SQUARE_IDX.iter().map(|&i| place(Vec3::from(SQUARE[i as usize]))).collect();
+    let got: Vec<Vec3> = corners(&l)
+        .iter()
+        .map(|p| (p.as_dvec3() + l.origin).as_vec3())
+        .collect();
+    let want: Vec<Vec3> = SQUARE_IDX
+        .iter()
+        .map(|&i| place(Vec3::from(SQUARE[i as usize])))
+        .collect();
     // The quaternion's components are rounded to f32 (√½ to 24 bits), so the rotation is
     // off by ~1e-7 relative; vertices are ~10 from the origin.
     for (g, w) in got.iter().zip(&want) {
@@ -130,11 +152,15 @@ fn node_transforms_compose_trs_and_matrices_down_the_tree() {
 #[test]
 fn a_mirroring_node_flips_the_winding_and_a_shared_mesh_is_placed_twice() {
     let (d, m) = square(Some(U8));
-    let l = load(&gltf("mirror", &d, json!({
-        "meshes": [m],
-        "nodes": [{ "mesh": 0 }, { "mesh": 0, "scale": [-1, 1, 1] }],
-        "scenes": [{ "nodes": [0, 1] }]
-    })));
+    let l = load(&gltf(
+        "mirror",
+        &d,
+        json!({
+            "meshes": [m],
+            "nodes": [{ "mesh": 0 }, { "mesh": 0, "scale": [-1, 1, 1] }],
+            "scenes": [{ "nodes": [0, 1] }]
+        }),
+    ));
     assert_eq!(l.scene.meshes.len(), 2);
     let (a, b) = (&l.scene.meshes[0], &l.scene.meshes[1]);
     assert_ne!(a.name, b.name, "every mesh named uniquely");
@@ -156,15 +182,19 @@ fn strips_and_fans_are_triangulated_and_other_modes_skipped_with_the_mesh_named(
     let strip = d.indices(&[1, 2, 0, 3], U8);
     let fan = d.indices(&[0, 1, 2, 3], U8);
     let lines = d.indices(&[0, 1, 1, 2], U8);
-    let l = load(&gltf("modes", &d, json!({
-        "meshes": [
-            { "primitives": [{ "attributes": { "POSITION": pos }, "indices": strip, "mode": 5 }] },
-            { "primitives": [{ "attributes": { "POSITION": pos }, "indices": fan, "mode": 6 }] },
-            { "name": "wires", "primitives": [{ "attributes": { "POSITION": pos }, "indices": lines, "mode": 1 }] }
-        ],
-        "nodes": [{ "mesh": 0 }, { "mesh": 1 }, { "mesh": 2 }],
-        "scenes": [{ "nodes": [0, 1, 2] }]
-    })));
+    let l = load(&gltf(
+        "modes",
+        &d,
+        json!({
+            "meshes": [
+                { "primitives": [{ "attributes": { "POSITION": pos }, "indices": strip, "mode": 5 }] },
+                { "primitives": [{ "attributes": { "POSITION": pos }, "indices": fan, "mode": 6 }] },
+                { "name": "wires", "primitives": [{ "attributes": { "POSITION": pos }, "indices": lines, "mode": 1 }] }
+            ],
+            "nodes": [{ "mesh": 0 }, { "mesh": 1 }, { "mesh": 2 }],
+            "scenes": [{ "nodes": [0, 1, 2] }]
+        }),
+    ));
     assert_eq!(l.scene.meshes.len(), 2);
     for m in &l.scene.meshes {
         assert_eq!(m.triangles.len(), 2);
@@ -174,7 +204,14 @@ fn strips_and_fans_are_triangulated_and_other_modes_skipped_with_the_mesh_named(
         }
     }
     let w = l.warnings.join("\n");
-    assert_has(&w, &["mesh 'wires' (meshes[2])", "Lines", "only triangle primitives"]);
+    assert_has(
+        &w,
+        &[
+            "mesh 'wires' (meshes[2])",
+            "Lines",
+            "only triangle primitives",
+        ],
+    );
 }
 
 #[test]
@@ -184,11 +221,15 @@ fn normals_are_read_and_turned_by_the_inverse_transpose() {
     let n = [1.0, 1.0, 0.0];
     let nrm = d.vec3(&[n; 4]);
     let idx = d.indices(&SQUARE_IDX, U8);
-    let l = load(&gltf("normals", &d, json!({
-        "meshes": [{ "primitives": [{ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx }] }],
-        "nodes": [{ "mesh": 0, "scale": [2, 1, 1] }],
-        "scenes": [{ "nodes": [0] }]
-    })));
+    let l = load(&gltf(
+        "normals",
+        &d,
+        json!({
+            "meshes": [{ "primitives": [{ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx }] }],
+            "nodes": [{ "mesh": 0, "scale": [2, 1, 1] }],
+            "scenes": [{ "nodes": [0] }]
+        }),
+    ));
     let normals = l.scene.meshes[0].normals.as_ref().expect("normals kept");
     // A plane x + y = c squashed by 2 in x has normal ∝ (1/2, 1, 0).
     let want = Vec3::new(0.5, 1.0, 0.0).normalize();
@@ -200,7 +241,12 @@ fn normals_are_read_and_turned_by_the_inverse_transpose() {
 /// A floor quad (material 0) and a camera node looking down at it from z = 4.
 fn lit_floor(material: Value, lights: Value, light_nodes: Value) -> PathBuf {
     let mut d = Doc::default();
-    let pos = d.vec3(&[[-20., -20., 0.], [20., -20., 0.], [20., 20., 0.], [-20., 20., 0.]]);
+    let pos = d.vec3(&[
+        [-20., -20., 0.],
+        [20., -20., 0.],
+        [20., 20., 0.],
+        [-20., 20., 0.],
+    ]);
     let idx = d.indices(&SQUARE_IDX, U8);
     let mut nodes = vec![
         json!({ "mesh": 0 }),
@@ -211,20 +257,28 @@ fn lit_floor(material: Value, lights: Value, light_nodes: Value) -> PathBuf {
         roots.push(json!(nodes.len()));
         nodes.push(n.clone());
     }
-    gltf("floor", &d, json!({
-        "extensionsUsed": ["KHR_lights_punctual"],
-        "extensions": { "KHR_lights_punctual": { "lights": lights } },
-        "materials": [material],
-        "meshes": [mesh(pos, Some(idx), Some(0))],
-        "cameras": [{ "type": "perspective", "perspective": { "yfov": 0.9, "znear": 0.01 } }],
-        "nodes": nodes,
-        "scenes": [{ "nodes": roots }]
-    }))
+    gltf(
+        "floor",
+        &d,
+        json!({
+            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": { "KHR_lights_punctual": { "lights": lights } },
+            "materials": [material],
+            "meshes": [mesh(pos, Some(idx), Some(0))],
+            "cameras": [{ "type": "perspective", "perspective": { "yfov": 0.9, "znear": 0.01 } }],
+            "nodes": nodes,
+            "scenes": [{ "nodes": roots }]
+        }),
+    )
 }
 
 /// Where the ray through pixel `(x, y)`'s centre meets z = 0.
 fn floor_point(s: &whitted::scene::Scene, x: u32, y: u32) -> Option<Vec3> {
-    let r = s.camera.frame().unwrap().ray(x as f32 + 0.5, y as f32 + 0.5);
+    let r = s
+        .camera
+        .frame()
+        .unwrap()
+        .ray(x as f32 + 0.5, y as f32 + 0.5);
     let t = -r.origin.z / r.dir.z;
     (t > 0.0).then(|| r.at(t))
 }
@@ -244,7 +298,10 @@ fn a_point_light_in_candela_lights_a_rough_dielectric_as_the_table_says() {
     let light = &l.scene.lights[0];
     assert_eq!(light.intensity, Vec3::new(8.0, 4.0, 2.0));
     assert_eq!(light.position, Vec3::new(0.5, 0.25, 2.0));
-    assert_eq!(light.attenuation, whitted::scene::Attenuation::INVERSE_SQUARE);
+    assert_eq!(
+        light.attenuation,
+        whitted::scene::Attenuation::INVERSE_SQUARE
+    );
     l.scene.camera.width = 40;
     l.scene.camera.height = 32;
     l.scene.render.spp = 1;
@@ -260,7 +317,8 @@ fn a_point_light_in_candela_lights_a_rough_dielectric_as_the_table_says() {
             let cos = light.position.z / d2.sqrt();
             // Diffuse ρ/π·E, plus the roughness-1 lobe: exponent 0, k_s·O_s = F0·8/(8π)
             // with F0 = 0.04, a constant (the model's highlight has no N·L factor).
-            let want = i / d2 * (base / std::f32::consts::PI * cos + Vec3::splat(0.04 / std::f32::consts::PI));
+            let want = i / d2
+                * (base / std::f32::consts::PI * cos + Vec3::splat(0.04 / std::f32::consts::PI));
             let got = out.film.get(x, y);
             // f32 shading of O(1) values: a few ulps per operation.
             assert!(
@@ -292,11 +350,14 @@ fn spot_and_directional_lights_are_skipped_and_range_is_warned_about() {
     assert_eq!(l.scene.lights.len(), 1);
     assert_eq!(l.scene.lights[0].name, "bulb");
     let w = l.warnings.join("\n");
-    assert_has(&w, &[
-        "lights[0] 'cone': skipped: spot lights are not supported yet",
-        "lights[1] 'light1': skipped: directional lights are not supported yet",
-        "lights[2] 'bulb': its range 10 is not applied",
-    ]);
+    assert_has(
+        &w,
+        &[
+            "lights[0] 'cone': skipped: spot lights are not supported yet",
+            "lights[1] 'light1': skipped: directional lights are not supported yet",
+            "lights[2] 'bulb': its range 10 is not applied",
+        ],
+    );
 }
 
 #[test]
@@ -310,12 +371,19 @@ fn a_model_without_lights_gets_the_stated_default_light() {
     // model's centre.
     let r = 20.0 * 2f64.sqrt();
     let want = DVec3::new(0.3 + r, 0.2 + r, 4.0);
-    assert!((light.position.as_dvec3() - want).length() < 1e-5, "{}", light.position);
+    assert!(
+        (light.position.as_dvec3() - want).length() < 1e-5,
+        "{}",
+        light.position
+    );
     let d2 = want.length_squared();
     let i = (std::f64::consts::PI * d2) as f32;
     assert_eq!(light.intensity, Vec3::splat(i));
     assert_eq!(l.scene.ambient, Vec3::splat(0.1));
-    assert_has(&l.notes.join("\n"), &["the model has no lights", "camera: cameras[0]"]);
+    assert_has(
+        &l.notes.join("\n"),
+        &["the model has no lights", "camera: cameras[0]"],
+    );
 }
 
 #[test]
@@ -323,19 +391,29 @@ fn materials_map_onto_phong_by_the_documented_table() {
     let mut d = Doc::default();
     let pos = d.vec3(&SQUARE);
     let idx = d.indices(&SQUARE_IDX, U8);
-    let l = load(&gltf("materials", &d, json!({
-        "extensionsUsed": ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_clearcoat"],
-        "materials": [
-            { "name": "gold", "pbrMetallicRoughness": { "baseColorFactor": [1.0, 0.8, 0.4, 1], "metallicFactor": 1, "roughnessFactor": 0.2 } },
-            { "name": "glass", "pbrMetallicRoughness": { "metallicFactor": 0, "roughnessFactor": 0 },
-              "extensions": { "KHR_materials_transmission": { "transmissionFactor": 0.9 }, "KHR_materials_ior": { "ior": 1.33 } } },
-            { "name": "lamp", "emissiveFactor": [1, 0.5, 0], "extensions": { "KHR_materials_emissive_strength": { "emissiveStrength": 20 } } }
-        ],
-        "meshes": [mesh(pos, Some(idx), Some(0)), mesh(pos, Some(idx), Some(1)), mesh(pos, Some(idx), Some(2)), mesh(pos, Some(idx), None)],
-        "nodes": [{ "mesh": 0 }, { "mesh": 1 }, { "mesh": 2 }, { "mesh": 3 }],
-        "scenes": [{ "nodes": [0, 1, 2, 3] }]
-    })));
-    let by_name = |n: &str| l.scene.materials.iter().find(|m| m.name == n).unwrap_or_else(|| panic!("{n}"));
+    let l = load(&gltf(
+        "materials",
+        &d,
+        json!({
+            "extensionsUsed": ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_clearcoat"],
+            "materials": [
+                { "name": "gold", "pbrMetallicRoughness": { "baseColorFactor": [1.0, 0.8, 0.4, 1], "metallicFactor": 1, "roughnessFactor": 0.2 } },
+                { "name": "glass", "pbrMetallicRoughness": { "metallicFactor": 0, "roughnessFactor": 0 },
+                  "extensions": { "KHR_materials_transmission": { "transmissionFactor": 0.9 }, "KHR_materials_ior": { "ior": 1.33 } } },
+                { "name": "lamp", "emissiveFactor": [1, 0.5, 0], "extensions": { "KHR_materials_emissive_strength": { "emissiveStrength": 20 } } }
+            ],
+            "meshes": [mesh(pos, Some(idx), Some(0)), mesh(pos, Some(idx), Some(1)), mesh(pos, Some(idx), Some(2)), mesh(pos, Some(idx), None)],
+            "nodes": [{ "mesh": 0 }, { "mesh": 1 }, { "mesh": 2 }, { "mesh": 3 }],
+            "scenes": [{ "nodes": [0, 1, 2, 3] }]
+        }),
+    ));
+    let by_name = |n: &str| {
+        l.scene
+            .materials
+            .iter()
+            .find(|m| m.name == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
     let pi = std::f32::consts::PI;
 
     let gold = by_name("gold");
@@ -381,22 +459,37 @@ fn textures_and_alpha_modes_are_one_warning_each() {
     let mut d = Doc::default();
     let pos = d.vec3(&SQUARE);
     let idx = d.indices(&SQUARE_IDX, U8);
-    let l = load(&gltf("textured", &d, json!({
-        "images": [{ "uri": "missing.png" }],
-        "textures": [{ "source": 0 }],
-        "materials": [
-            { "name": "a", "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0 } },
-            { "name": "b", "emissiveTexture": { "index": 0 }, "alphaMode": "MASK" },
-            { "name": "c", "alphaMode": "BLEND" }
-        ],
-        "meshes": [mesh(pos, Some(idx), Some(0)), mesh(pos, Some(idx), Some(1)), mesh(pos, Some(idx), Some(2))],
-        "nodes": [{ "mesh": 0 }, { "mesh": 1 }, { "mesh": 2 }],
-        "scenes": [{ "nodes": [0, 1, 2] }]
-    })));
-    let textures: Vec<&String> = l.warnings.iter().filter(|w| w.contains("textures are not read yet")).collect();
+    let l = load(&gltf(
+        "textured",
+        &d,
+        json!({
+            "images": [{ "uri": "missing.png" }],
+            "textures": [{ "source": 0 }],
+            "materials": [
+                { "name": "a", "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0 } },
+                { "name": "b", "emissiveTexture": { "index": 0 }, "alphaMode": "MASK" },
+                { "name": "c", "alphaMode": "BLEND" }
+            ],
+            "meshes": [mesh(pos, Some(idx), Some(0)), mesh(pos, Some(idx), Some(1)), mesh(pos, Some(idx), Some(2))],
+            "nodes": [{ "mesh": 0 }, { "mesh": 1 }, { "mesh": 2 }],
+            "scenes": [{ "nodes": [0, 1, 2] }]
+        }),
+    ));
+    let textures: Vec<&String> = l
+        .warnings
+        .iter()
+        .filter(|w| w.contains("textures are not read yet"))
+        .collect();
     assert_eq!(textures.len(), 1, "{:?}", l.warnings);
-    assert_has(textures[0], &["2 material(s) use their factors alone: a, b"]);
-    let alpha: Vec<&String> = l.warnings.iter().filter(|w| w.contains("alphaMode")).collect();
+    assert_has(
+        textures[0],
+        &["2 material(s) use their factors alone: a, b"],
+    );
+    let alpha: Vec<&String> = l
+        .warnings
+        .iter()
+        .filter(|w| w.contains("alphaMode"))
+        .collect();
     assert_eq!(alpha.len(), 1);
     assert_has(alpha[0], &["'b' (Mask)", "'c' (Blend)", "rendered opaque"]);
     // The factor stands in for the texture: k_d·O_d = ρ/π with ρ = 0.5.
@@ -408,39 +501,59 @@ fn textures_and_alpha_modes_are_one_warning_each() {
 fn cameras_come_from_their_nodes_and_camera_n_picks_one() {
     let (d, m) = square(Some(U8));
     let s = std::f32::consts::FRAC_1_SQRT_2;
-    let path = gltf("cameras", &d, json!({
-        "meshes": [m],
-        "cameras": [
-            { "type": "orthographic", "orthographic": { "xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10 } },
-            { "name": "main", "type": "perspective", "perspective": { "yfov": 0.5, "aspectRatio": 2.0, "znear": 0.1 } },
-            { "name": "side", "type": "perspective", "perspective": { "yfov": 1.0, "znear": 0.1 } },
-            { "name": "unused", "type": "perspective", "perspective": { "yfov": 1.0, "znear": 0.1 } }
-        ],
-        "nodes": [
-            { "mesh": 0 },
-            { "camera": 1, "translation": [0.5, 0.5, 5] },
-            // Turned 90° about +y: looks down −x from x = 5.
-            { "camera": 2, "translation": [5, 0.5, 0], "rotation": [0, s, 0, s] },
-            { "camera": 0, "translation": [0, 0, 9] }
-        ],
-        "scenes": [{ "nodes": [0, 1, 2, 3] }]
-    }));
+    let path = gltf(
+        "cameras",
+        &d,
+        json!({
+            "meshes": [m],
+            "cameras": [
+                { "type": "orthographic", "orthographic": { "xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10 } },
+                { "name": "main", "type": "perspective", "perspective": { "yfov": 0.5, "aspectRatio": 2.0, "znear": 0.1 } },
+                { "name": "side", "type": "perspective", "perspective": { "yfov": 1.0, "znear": 0.1 } },
+                { "name": "unused", "type": "perspective", "perspective": { "yfov": 1.0, "znear": 0.1 } }
+            ],
+            "nodes": [
+                { "mesh": 0 },
+                { "camera": 1, "translation": [0.5, 0.5, 5] },
+                // Turned 90° about +y: looks down −x from x = 5.
+                { "camera": 2, "translation": [5, 0.5, 0], "rotation": [0, s, 0, s] },
+                { "camera": 0, "translation": [0, 0, 9] }
+            ],
+            "scenes": [{ "nodes": [0, 1, 2, 3] }]
+        }),
+    );
     let l = load(&path);
     let c = &l.scene.camera;
     assert_eq!(c.position, Vec3::new(0.5, 0.5, 5.0));
     assert_eq!((c.look_at - c.position).normalize(), Vec3::NEG_Z);
     assert!((c.fov_y_degrees - 0.5f32.to_degrees()).abs() < 1e-4);
-    assert_eq!((c.width, c.height), (960, 480), "aspect ratio 2 at 480 rows");
-    assert_has(&l.notes.join("\n"), &["cameras[1] 'main' on nodes[1]", "--camera N picks another"]);
+    assert_eq!(
+        (c.width, c.height),
+        (960, 480),
+        "aspect ratio 2 at 480 rows"
+    );
+    assert_has(
+        &l.notes.join("\n"),
+        &["cameras[1] 'main' on nodes[1]", "--camera N picks another"],
+    );
 
-    let side = scene::load_model(&path, &ModelOptions { camera: Some(2) }, &Limits::default()).unwrap();
+    let side =
+        scene::load_model(&path, &ModelOptions { camera: Some(2) }, &Limits::default()).unwrap();
     let c = &side.scene.camera;
     assert_eq!(c.position, Vec3::new(5.0, 0.5, 0.0));
     assert!(((c.look_at - c.position).normalize() - Vec3::NEG_X).length() < 1e-6);
     assert_eq!((c.width, c.height), (640, 480));
 
     let e = load_err(&path, &ModelOptions { camera: Some(0) });
-    assert_has(&e, &["`cameras[0]`", "orthographic", "only perspective cameras", "(1, 2)"]);
+    assert_has(
+        &e,
+        &[
+            "`cameras[0]`",
+            "orthographic",
+            "only perspective cameras",
+            "(1, 2)",
+        ],
+    );
     let e = load_err(&path, &ModelOptions { camera: Some(3) });
     assert_has(&e, &["`cameras[3]`", "'unused' is not placed by any node"]);
     let e = load_err(&path, &ModelOptions { camera: Some(7) });
@@ -450,9 +563,13 @@ fn cameras_come_from_their_nodes_and_camera_n_picks_one() {
 #[test]
 fn a_model_without_a_camera_is_framed_whole() {
     let (d, m) = square(Some(U8));
-    let l = load(&gltf("framed", &d, json!({
-        "meshes": [m], "nodes": [{ "mesh": 0, "scale": [4, 2, 1] }], "scenes": [{ "nodes": [0] }]
-    })));
+    let l = load(&gltf(
+        "framed",
+        &d,
+        json!({
+            "meshes": [m], "nodes": [{ "mesh": 0, "scale": [4, 2, 1] }], "scenes": [{ "nodes": [0] }]
+        }),
+    ));
     let s = &l.scene;
     let frame = s.camera.frame().unwrap();
     // The camera looks at the bounds' centre...
@@ -467,10 +584,16 @@ fn a_model_without_a_camera_is_framed_whole() {
     for p in &s.meshes[0].positions {
         let v = *p - s.camera.position;
         let (x, y) = (v.dot(right) / v.dot(fwd), v.dot(up) / v.dot(fwd));
-        assert!(y.abs() < half && x.abs() < half * aspect, "{p} at ({x}, {y})");
+        assert!(
+            y.abs() < half && x.abs() < half * aspect,
+            "{p} at ({x}, {y})"
+        );
     }
     let _ = frame;
-    assert_has(&l.notes.join("\n"), &["the model has no camera: framing its bounds"]);
+    assert_has(
+        &l.notes.join("\n"),
+        &["the model has no camera: framing its bounds"],
+    );
 }
 
 #[test]
@@ -478,19 +601,27 @@ fn a_far_away_model_is_recentred_in_f64() {
     let (d, m) = square(Some(U8));
     // 1e6 away: f32's spacing there is 0.0625, so rounding before the shift would move the
     // square's corners; placed in f64 and shifted first, they stay exact.
-    let l = load(&gltf("far", &d, json!({
-        "meshes": [m],
-        "nodes": [{ "children": [1], "translation": [1e6, 0, -2e6] }, { "mesh": 0, "translation": [0.3, 0.1, 0] }],
-        "scenes": [{ "nodes": [0] }]
-    })));
+    let l = load(&gltf(
+        "far",
+        &d,
+        json!({
+            "meshes": [m],
+            "nodes": [{ "children": [1], "translation": [1e6, 0, -2e6] }, { "mesh": 0, "translation": [0.3, 0.1, 0] }],
+            "scenes": [{ "nodes": [0] }]
+        }),
+    ));
     assert_ne!(l.origin, DVec3::ZERO);
     let m = &l.scene.meshes[0];
     for (p, q) in m.positions.iter().zip(SQUARE) {
         let world = p.as_dvec3() + l.origin;
-        let want = DVec3::from(q.map(f64::from)) + DVec3::new(1e6 + f64::from(0.3f32), f64::from(0.1f32), -2e6);
+        let want = DVec3::from(q.map(f64::from))
+            + DVec3::new(1e6 + f64::from(0.3f32), f64::from(0.1f32), -2e6);
         assert!((world - want).length() < 1e-6, "{world} vs {want}");
     }
-    assert!(l.scene.camera.position.length() < 100.0, "the framing camera moved with it");
+    assert!(
+        l.scene.camera.position.length() < 100.0,
+        "the framing camera moved with it"
+    );
 }
 
 #[test]
@@ -510,17 +641,38 @@ fn an_obj_renders_without_a_scene_file_too() {
 #[test]
 fn limits_bound_placed_triangles_and_node_placements() {
     let (d, m) = square(Some(U8));
-    let path = gltf("limits", &d, json!({
-        "meshes": [m.clone()], "nodes": [{ "mesh": 0 }, { "mesh": 0 }], "scenes": [{ "nodes": [0, 1] }]
-    }));
-    let limits = Limits { max_triangles: 3, ..Limits::default() };
-    let e = scene::load_model(&path, &ModelOptions::default(), &limits).unwrap_err().to_string();
-    assert_has(&e, &["triangle count over all placed meshes is 4", "--max-triangles"]);
+    let path = gltf(
+        "limits",
+        &d,
+        json!({
+            "meshes": [m.clone()], "nodes": [{ "mesh": 0 }, { "mesh": 0 }], "scenes": [{ "nodes": [0, 1] }]
+        }),
+    );
+    let limits = Limits {
+        max_triangles: 3,
+        ..Limits::default()
+    };
+    let e = scene::load_model(&path, &ModelOptions::default(), &limits)
+        .unwrap_err()
+        .to_string();
+    assert_has(
+        &e,
+        &[
+            "triangle count over all placed meshes is 4",
+            "--max-triangles",
+        ],
+    );
 
     // A chain of 40 nodes, each with two children that are the same node: 2^40 placements.
-    let mut nodes: Vec<Value> = (0..40).map(|i| json!({ "children": [i + 1, i + 1] })).collect();
+    let mut nodes: Vec<Value> = (0..40)
+        .map(|i| json!({ "children": [i + 1, i + 1] }))
+        .collect();
     nodes.push(json!({ "mesh": 0 }));
-    let path = gltf("dag", &d, json!({ "meshes": [m], "nodes": nodes, "scenes": [{ "nodes": [0] }] }));
+    let path = gltf(
+        "dag",
+        &d,
+        json!({ "meshes": [m], "nodes": nodes, "scenes": [{ "nodes": [0] }] }),
+    );
     let e = load_err(&path, &ModelOptions::default());
     assert_has(&e, &["node placements", "--max-triangles"]);
 }

@@ -86,7 +86,10 @@ pub fn load_model(
             return Err(SceneError::Model {
                 at: Location::file(&label),
                 path: None,
-                problem: format!("the extension .{} is not a model format", escape_controls(&ext)),
+                problem: format!(
+                    "the extension .{} is not a model format",
+                    escape_controls(&ext)
+                ),
                 expected: "a .gltf, .glb or .obj file (or a .toml scene file)".into(),
             })
         }

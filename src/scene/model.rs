@@ -411,7 +411,10 @@ fn choose_camera(
     if !(fov > 0.0 && fov < 180.0) {
         return Err(error(
             Some(format!("cameras[{index}].perspective.yfov")),
-            format!("{} has a vertical field of view of {yfov} radians", cam.label),
+            format!(
+                "{} has a vertical field of view of {yfov} radians",
+                cam.label
+            ),
             "a field of view in (0, π) radians".into(),
         ));
     }
@@ -422,7 +425,8 @@ fn choose_camera(
                 return Err(error(
                     Some(format!("cameras[{index}].perspective.aspectRatio")),
                     format!("{} has an aspect ratio of {a}", cam.label),
-                    "an aspect ratio that gives an image 1 to 65536 pixels wide at 480 pixels high".into(),
+                    "an aspect ratio that gives an image 1 to 65536 pixels wide at 480 pixels high"
+                        .into(),
                 ));
             }
             (w as u32, HEIGHT)
@@ -505,7 +509,11 @@ fn framing_view(centre: DVec3, radius: f64) -> View {
 /// bounding sphere's radius, with the intensity under which a white surface facing it at
 /// the model's centre shades to 1 (`π·d²` for glTF, whose diffuse term is ρ/π, and `d²`
 /// for OBJ, whose k_d·O_d is Kd).
-fn default_light(view: &View, (centre, radius): (DVec3, f64), convention: Convention) -> ModelLight {
+fn default_light(
+    view: &View,
+    (centre, radius): (DVec3, f64),
+    convention: Convention,
+) -> ModelLight {
     let position = view.eye + (view.right + view.upward) * radius;
     let d2 = (position - centre).length_squared();
     let scale = match convention {
@@ -604,7 +612,10 @@ fn short(x: f64) -> String {
 
 /// An OBJ file (and its MTL files, relative to it) as a model: one part per object, group
 /// and material, placed where the file puts it.
-pub(crate) fn from_obj(path: &std::path::Path, disk: &super::file::Disk) -> Result<Model, SceneError> {
+pub(crate) fn from_obj(
+    path: &std::path::Path,
+    disk: &super::file::Disk,
+) -> Result<Model, SceneError> {
     use super::file::Files;
     let label = path.display().to_string();
     let text = disk.read(path).map_err(|e| SceneError::Model {
@@ -617,10 +628,16 @@ pub(crate) fn from_obj(path: &std::path::Path, disk: &super::file::Disk) -> Resu
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "mesh".into());
-    let dir = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
+    let dir = path
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
     let reader = |mtl: &std::path::Path| {
         let p = dir.join(mtl);
-        (p.display().to_string(), disk.read(&p).map_err(|e| e.to_string()))
+        (
+            p.display().to_string(),
+            disk.read(&p).map_err(|e| e.to_string()),
+        )
     };
     let data = obj::parse(&label, &stem, &text, Some(&reader))?;
     let mut materials: Vec<Material> = Vec::new();

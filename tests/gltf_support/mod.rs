@@ -48,13 +48,14 @@ impl Doc {
         let bytes: Vec<u8> = v.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
         let i = self.accessor(&bytes, F32, v.len(), "VEC3");
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        // Over the finite values, so that a test's NaN reaches the reader, not the validator.
         for p in v {
-            for k in 0..3 {
+            for k in (0..3).filter(|&k| p[k].is_finite()) {
                 lo[k] = lo[k].min(p[k]);
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        if !v.is_empty() && v.iter().flatten().all(|x| x.is_finite()) {
+        if lo.iter().chain(&hi).all(|x| x.is_finite()) {
             self.accessors[i]["min"] = json!(lo);
             self.accessors[i]["max"] = json!(hi);
         }

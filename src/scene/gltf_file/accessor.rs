@@ -20,7 +20,8 @@ impl Elements<'_> {
     /// The bytes of element `i`, `size` long (`None` for an all-zero accessor).
     #[inline]
     fn get(&self, i: usize, size: usize) -> Option<&[u8]> {
-        self.bytes.map(|b| &b[i * self.stride..i * self.stride + size])
+        self.bytes
+            .map(|b| &b[i * self.stride..i * self.stride + size])
     }
 }
 

@@ -85,10 +85,7 @@ pub(super) struct Materials {
 
 /// Maps every material, refusing factors outside the ranges glTF allows, and warns once
 /// about textures and once about alpha modes (neither is read yet).
-pub(super) fn map_all(
-    r: &Reader<'_>,
-    warnings: &mut Vec<String>,
-) -> Result<Materials, SceneError> {
+pub(super) fn map_all(r: &Reader<'_>, warnings: &mut Vec<String>) -> Result<Materials, SceneError> {
     let mut materials = Vec::new();
     let (mut textured, mut alpha) = (Vec::new(), Vec::new());
     for mat in r.document.materials() {
@@ -193,7 +190,11 @@ pub(super) fn map_all(
 fn list(names: &[String]) -> String {
     let shown: Vec<&str> = names.iter().take(10).map(String::as_str).collect();
     if names.len() > shown.len() {
-        format!("{}, and {} more", shown.join(", "), names.len() - shown.len())
+        format!(
+            "{}, and {} more",
+            shown.join(", "),
+            names.len() - shown.len()
+        )
     } else {
         shown.join(", ")
     }

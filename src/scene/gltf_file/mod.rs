@@ -98,6 +98,7 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
             ));
         }
     }
+    nodes::check_cycles(&reader)?;
     let materials = material::map_all(&reader, &mut warnings)?;
     let (parts, by_mesh) = read_meshes(&reader, &mut warnings)?;
     let mut model = Model {
@@ -118,7 +119,11 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
             part.material = model.materials.len() as u32;
         }
     }
-    if model.parts.iter().any(|p| p.material as usize == model.materials.len()) {
+    if model
+        .parts
+        .iter()
+        .any(|p| p.material as usize == model.materials.len())
+    {
         model.materials.push(material::default_material());
     }
     nodes::walk(&reader, &by_mesh, limits, &mut model, &mut warnings)?;
@@ -155,6 +160,32 @@ fn parse(label: &str, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
         },
     })?;
     let root = gltf.document.as_json();
+    // gltf-json's validation indexes the accessors with each primitive's POSITION before it
+    // checks that index, and panics on one out of range: check it first.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= root.accessors.len() {
+                    let name = match semantic {
+                        gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf::json::validation::Checked::Invalid => "?".into(),
+                    };
+                    return Err(SceneError::Model {
+                        at: Location::file(label),
+                        path: Some(format!(
+                            "meshes[{m}].primitives[{p}].attributes[\"{name}\"]"
+                        )),
+                        problem: format!(
+                            "refers to accessors[{}], which does not exist (the file has {})",
+                            index.value(),
+                            root.accessors.len()
+                        ),
+                        expected: "an index below the length of the array it refers to".into(),
+                    });
+                }
+            }
+        }
+    }
     let mut errors = Vec::new();
     use gltf::json::validation::Validate;
     root.validate(root, gltf::json::Path::new, &mut |path, error| {
@@ -189,16 +220,7 @@ fn parse(label: &str, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
         } else {
             String::new()
         };
-        let mut problem = format!("{problem}{more}");
-        if let Some(name) = path
-            .as_str()
-            .strip_prefix("extensionsRequired[")
-            .and_then(|i| i.strip_suffix(']'))
-            .and_then(|i| i.parse::<usize>().ok())
-            .and_then(|i| root.extensions_required.get(i))
-        {
-            problem = format!("{}: {problem}", super::excerpt::excerpt(name));
-        }
+        let problem = format!("{problem}{more}");
         return Err(SceneError::Model {
             at: Location::file(label),
             path: Some(path.as_str().to_string()),
@@ -350,11 +372,11 @@ fn read_meshes(
                 skipped.push(format!("primitive {p} (no POSITION)"));
                 continue;
             };
-            let positions = r.vec3s(&pos, &format!("{at}.attributes.POSITION"))?;
+            let positions = r.vec3s(&pos, &format!("{at}.attributes[\"POSITION\"]"))?;
             let normals = match prim.get(&gltf::Semantic::Normals) {
                 None => None,
                 Some(acc) => {
-                    let key = format!("{at}.attributes.NORMAL");
+                    let key = format!("{at}.attributes[\"NORMAL\"]");
                     let n = r.vec3s(&acc, &key)?;
                     if n.len() != positions.len() {
                         return Err(r.error(
@@ -395,7 +417,10 @@ fn read_meshes(
                 positions,
                 normals,
                 triangles,
-                material: prim.material().index().map_or(material::DEFAULT, |i| i as u32),
+                material: prim
+                    .material()
+                    .index()
+                    .map_or(material::DEFAULT, |i| i as u32),
             });
         }
         if !skipped.is_empty() {

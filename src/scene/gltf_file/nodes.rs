@@ -13,7 +13,8 @@ use gltf::khr_lights_punctual::Kind;
 use std::collections::HashSet;
 
 /// Places every mesh, camera and light of the file's scene (its `scene`, else its first,
-/// else every root node, with a warning) into `model`.
+/// else every root node, with a warning) into `model`. The tree must have passed
+/// [`check_cycles`].
 pub(super) fn walk(
     r: &Reader<'_>,
     by_mesh: &[Vec<usize>],
@@ -21,7 +22,6 @@ pub(super) fn walk(
     model: &mut Model,
     warnings: &mut Vec<String>,
 ) -> Result<(), SceneError> {
-    check_cycles(r)?;
     model.cameras = r
         .document
         .cameras()
@@ -67,13 +67,15 @@ pub(super) fn walk(
     let mut visits = 0u64;
     let mut warned_lights = HashSet::new();
     let mut warned_skin = false;
-    let mut stack: Vec<(usize, DMat4)> = roots.iter().rev().map(|&n| (n, DMat4::IDENTITY)).collect();
+    let mut stack: Vec<(usize, DMat4)> =
+        roots.iter().rev().map(|&n| (n, DMat4::IDENTITY)).collect();
     while let Some((i, parent)) = stack.pop() {
         visits += 1;
         if visits > max_visits {
             return Err(SceneError::Limit {
                 at: crate::scene::Location::file(r.label),
-                what: "the number of node placements (shared subtrees are placed once per parent)".into(),
+                what: "the number of node placements (shared subtrees are placed once per parent)"
+                    .into(),
                 value: visits,
                 limit: max_visits,
                 flag: "--max-triangles",
@@ -131,7 +133,10 @@ fn local(r: &Reader<'_>, node: &gltf::Node<'_>, key: &str) -> Result<DMat4, Scen
             if !m.is_finite() {
                 return Err(r.error(
                     &format!("{key}.matrix"),
-                    format!("the matrix {:?} has a value that is not finite in f32", matrix),
+                    format!(
+                        "the matrix {:?} has a value that is not finite in f32",
+                        matrix
+                    ),
                     "16 finite numbers within ±3.4e38".into(),
                 ));
             }
@@ -253,7 +258,7 @@ fn place_light(
 
 /// Refuses a node that is its own descendant, naming the child reference that closes the
 /// cycle and the cycle itself.
-fn check_cycles(r: &Reader<'_>) -> Result<(), SceneError> {
+pub(super) fn check_cycles(r: &Reader<'_>) -> Result<(), SceneError> {
     let children: Vec<Vec<usize>> = r
         .document
         .nodes()
