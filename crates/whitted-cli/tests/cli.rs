@@ -408,3 +408,84 @@ fn thread_counts_far_above_the_machine_are_refused_at_once() {
     renders_tiny(&["--threads", "3"], &out);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A glTF triangle (in z = 0, facing +z) with two perspective cameras on nodes and one
+/// point light, its buffer a data URI.
+const TRIANGLE_GLTF: &str = r#"{
+  "asset": { "version": "2.0" },
+  "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": { "KHR_lights_punctual": { "lights": [{ "type": "point", "intensity": 20 }] } },
+  "buffers": [{ "byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA" }],
+  "bufferViews": [{ "buffer": 0, "byteLength": 36 }],
+  "accessors": [{ "bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0] }],
+  "meshes": [{ "primitives": [{ "attributes": { "POSITION": 0 } }] }],
+  "cameras": [
+    { "type": "perspective", "perspective": { "yfov": 0.8, "aspectRatio": 1.5, "znear": 0.1 } },
+    { "type": "perspective", "perspective": { "yfov": 0.6, "znear": 0.1 } }
+  ],
+  "nodes": [
+    { "mesh": 0 },
+    { "camera": 0, "translation": [0.3, 0.3, 3] },
+    { "camera": 1, "translation": [0.3, 0.3, 5] },
+    { "extensions": { "KHR_lights_punctual": { "light": 0 } }, "translation": [0, 0, 2] }
+  ],
+  "scenes": [{ "nodes": [0, 1, 2, 3] }]
+}"#;
+
+#[test]
+fn a_gltf_model_renders_without_a_scene_file_and_camera_picks_its_camera() {
+    let d = tmp("gltf");
+    let model = d.join("tri.gltf");
+    std::fs::write(&model, TRIANGLE_GLTF).unwrap();
+    let out = d.join("tri.png");
+    let o = whitted()
+        .args(["render", "--spp", "1", "-o"])
+        .arg(&out)
+        .arg(&model)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("note: camera: cameras[0] on nodes[1]"),
+        "{err}"
+    );
+    assert!(
+        err.contains("the model has 2 cameras; --camera N picks another"),
+        "{err}"
+    );
+    assert!(
+        err.contains("note: lights: the model's 1 point light(s)"),
+        "{err}"
+    );
+    // aspectRatio 1.5 at 480 rows.
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (720, 480));
+
+    let o = whitted()
+        .args(["info", "--camera", "1"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("cameras[1] on nodes[2]"), "{err}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("640"));
+
+    let o = whitted()
+        .args(["info", "--camera", "2"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--camera 2 asks for a camera the model does not have (it has 2)"),
+        "{err}"
+    );
+    assert_eq!(
+        err.lines().filter(|l| !l.trim().is_empty()).count(),
+        1,
+        "{err}"
+    );
+}
