@@ -544,6 +544,10 @@ fn cameras_come_from_their_nodes_and_camera_n_picks_one() {
     assert!(((c.look_at - c.position).normalize() - Vec3::NEG_X).length() < 1e-6);
     assert_eq!((c.width, c.height), (640, 480));
 
+    assert_has(
+        &l.warnings.join("\n"),
+        &["orthographic cameras are not supported; not used: cameras[0]"],
+    );
     let e = load_err(&path, &ModelOptions { camera: Some(0) });
     assert_has(
         &e,
@@ -592,8 +596,49 @@ fn a_model_without_a_camera_is_framed_whole() {
     let _ = frame;
     assert_has(
         &l.notes.join("\n"),
-        &["the model has no camera: framing its bounds"],
+        &["the model has no usable camera: framing its bounds"],
     );
+}
+
+#[test]
+fn a_model_whose_only_camera_is_orthographic_is_framed_with_a_warning() {
+    let (d, m) = square(Some(U8));
+    let l = load(&gltf(
+        "ortho",
+        &d,
+        json!({
+            "meshes": [m],
+            "cameras": [{ "type": "orthographic", "orthographic": { "xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10 } }],
+            "nodes": [{ "mesh": 0 }, { "camera": 0, "translation": [0, 0, 5] }],
+            "scenes": [{ "nodes": [0, 1] }]
+        }),
+    ));
+    assert_has(
+        &l.warnings.join("\n"),
+        &["orthographic cameras are not supported; not used: cameras[0]"],
+    );
+    assert_has(&l.notes.join("\n"), &["no usable camera: framing"]);
+}
+
+#[test]
+fn accessor_counts_are_bounded_before_anything_is_allocated() {
+    let (mut d, m) = square(Some(U8));
+    // The gltf crate refuses an accessor without a buffer view (the specification's "all
+    // zeros"), whose count nothing else would bound.
+    d.accessors.push(json!({ "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0] }));
+    let rest = json!({
+        "meshes": [m, mesh(2, None, None)],
+        "nodes": [{ "mesh": 0 }, { "mesh": 1 }],
+        "scenes": [{ "nodes": [0, 1] }]
+    });
+    let e = load_err(&gltf("zeros", &d, rest.clone()), &ModelOptions::default());
+    assert_has(&e, &["`accessors[2].bufferView`", "required but missing"]);
+    // A count of 10^12 is refused as a resource limit, before its view is even looked at.
+    d.accessors.pop();
+    d.accessors[0]["count"] = json!(1_000_000_000_000u64);
+    let rest = json!({ "meshes": [mesh(0, None, None)], "nodes": [{ "mesh": 0 }], "scenes": [{ "nodes": [0] }] });
+    let e = load_err(&gltf("huge-count", &d, rest), &ModelOptions::default());
+    assert_has(&e, &["element count of accessors[0]", "--max-triangles"]);
 }
 
 #[test]

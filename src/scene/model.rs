@@ -141,7 +141,15 @@ pub(crate) fn assemble(
             1.0
         }
     };
-    let view = choose_camera(&model, label, options, (centre, radius), &mut notes)?;
+    let mut camera_warnings = Vec::new();
+    let view = choose_camera(
+        &model,
+        label,
+        options,
+        (centre, radius),
+        (&mut notes, &mut camera_warnings),
+    )?;
+    model.warnings.extend(camera_warnings);
     let mut bounds = Bounds::default();
     bounds.grow(lo);
     bounds.grow(hi);
@@ -332,13 +340,14 @@ struct View {
     height: u32,
 }
 
-/// The camera the options ask for, the model's first, or the framing camera.
+/// The camera the options ask for, the model's first perspective camera, or the framing
+/// camera.
 fn choose_camera(
     model: &Model,
     label: &str,
     options: &ModelOptions,
     (centre, radius): (DVec3, f64),
-    notes: &mut Vec<String>,
+    (notes, warnings): (&mut Vec<String>, &mut Vec<String>),
 ) -> Result<View, SceneError> {
     let error = |path: Option<String>, problem: String, expected: String| SceneError::Model {
         at: Location::file(label),
@@ -362,24 +371,43 @@ fn choose_camera(
             )
         }
     };
-    let index = match options.camera {
-        Some(n) if n >= model.cameras.len() => {
-            return Err(error(
-                None,
-                format!(
-                    "--camera {n} asks for a camera the model does not have (it has {})",
-                    model.cameras.len()
-                ),
-                others(),
-            ))
-        }
-        Some(n) => Some(n),
-        None => model.camera_order.first().copied(),
-    };
+    let index =
+        match options.camera {
+            Some(n) if n >= model.cameras.len() => {
+                return Err(error(
+                    None,
+                    format!(
+                        "--camera {n} asks for a camera the model does not have (it has {})",
+                        model.cameras.len()
+                    ),
+                    others(),
+                ))
+            }
+            Some(n) => Some(n),
+            None => {
+                // Orthographic cameras are passed over (and named); asking for one is an error.
+                let ortho: Vec<&str> = model
+                    .camera_order
+                    .iter()
+                    .map(|&i| &model.cameras[i])
+                    .filter(|c| matches!(c.projection, Projection::Orthographic))
+                    .map(|c| c.label.as_str())
+                    .collect();
+                if !ortho.is_empty() {
+                    warnings.push(format!(
+                        "{label}: orthographic cameras are not supported; not used: {}",
+                        ortho.join(", ")
+                    ));
+                }
+                model.camera_order.iter().copied().find(|&i| {
+                    matches!(model.cameras[i].projection, Projection::Perspective { .. })
+                })
+            }
+        };
     let Some(index) = index else {
         let view = framing_view(centre, radius);
         notes.push(format!(
-            "the model has no camera: framing its bounds (centre {}, radius {}) from the front (+z) and {FRAMING_ELEVATION}° above, vertical field of view {FRAMING_FOV}°, {WIDTH}×{HEIGHT}",
+            "the model has no usable camera: framing its bounds (centre {}, radius {}) from the front (+z) and {FRAMING_ELEVATION}° above, vertical field of view {FRAMING_FOV}°, {WIDTH}×{HEIGHT}",
             fmt_vec3(centre.as_vec3()),
             short(radius)
         ));

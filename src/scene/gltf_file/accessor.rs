@@ -10,7 +10,8 @@ use gltf::accessor::{DataType, Dimensions};
 
 /// One accessor's elements as raw bytes, checked to lie within the data.
 struct Elements<'b> {
-    /// `None` for an accessor without a buffer view (all zeros).
+    /// `None` for an accessor without a buffer view (all zeros; the gltf crate's validation
+    /// refuses those today, so this is for when it allows them).
     bytes: Option<&'b [u8]>,
     stride: usize,
     count: usize,
@@ -64,6 +65,15 @@ impl Reader<'_> {
             ));
         }
         let count = accessor.count();
+        if count as u64 > self.max_elements {
+            return Err(SceneError::Limit {
+                at: crate::scene::Location::file(self.label),
+                what: format!("the element count of {label} (used by `{at}`)"),
+                value: count as u64,
+                limit: self.max_elements,
+                flag: "--max-triangles",
+            });
+        }
         let size = accessor.data_type().size() * accessor.dimensions().multiplicity();
         let Some(view) = accessor.view() else {
             return Ok(Elements {

@@ -17,7 +17,6 @@ use super::validate::Limits;
 use base64::Engine;
 use gltf::mesh::Mode;
 use std::path::Path;
-use std::time::Instant;
 
 /// The extensions this reader understands (the others get one warning each).
 const UNDERSTOOD: &[&str] = &[
@@ -33,6 +32,9 @@ pub(super) struct Reader<'d> {
     label: &'d str,
     document: &'d gltf::Document,
     buffers: Vec<Vec<u8>>,
+    /// The most elements an accessor may have (three per allowed triangle), checked before
+    /// anything is allocated for it: a count is only a number in the JSON.
+    max_elements: u64,
 }
 
 impl Reader<'_> {
@@ -69,7 +71,6 @@ impl Reader<'_> {
 /// Reads a `.gltf` or `.glb` file and everything it refers to (buffers relative to its
 /// folder), bounded by `limits`.
 pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, SceneError> {
-    let start = Instant::now();
     let label = path.display().to_string();
     let bytes = disk.read_scene(path).map_err(|e| SceneError::Model {
         at: Location::file(&label),
@@ -89,6 +90,7 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
         label: &label,
         document: &gltf.document,
         buffers,
+        max_elements: limits.max_triangles.saturating_mul(3),
     };
     for ext in gltf.document.extensions_used() {
         if !UNDERSTOOD.contains(&ext) {
@@ -128,7 +130,6 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
     }
     nodes::walk(&reader, &by_mesh, limits, &mut model, &mut warnings)?;
     model.warnings = warnings;
-    model.stats.obj_parse_time = start.elapsed();
     Ok(model)
 }
 
