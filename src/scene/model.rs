@@ -9,7 +9,7 @@
 //! and only then are they rounded to f32, as the scene-file loader does.
 
 use super::error::{Location, SceneError};
-use super::file::{unique_name, LoadStats, LoadedScene};
+use super::file::{unique_name, validate_whole, LoadStats, LoadedScene};
 use super::obj;
 use super::recentre::{shifted, Bounds};
 use super::validate::{fmt_vec3, Limits};
@@ -240,22 +240,7 @@ pub(crate) fn assemble(
             reason: "the model has no triangle of non-zero area".into(),
         });
     }
-    scene.validate_with(limits).map_err(|e| match e {
-        SceneError::Limit {
-            what,
-            value,
-            limit,
-            flag,
-            ..
-        } => SceneError::Limit {
-            at: Location::file(label),
-            what,
-            value,
-            limit,
-            flag,
-        },
-        other => other,
-    })?;
+    validate_whole(&scene, limits, label)?;
     let mut stats = model.stats;
     stats.meshes = scene.meshes.len();
     stats.triangles = scene.triangle_count();

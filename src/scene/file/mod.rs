@@ -226,8 +226,12 @@ fn scene_warnings(scene: &Scene, label: &str) -> Vec<String> {
 }
 
 /// The final safety net: everything the renderer relies on, with the same rules; a broken
-/// resource cap names the scene file.
-fn validate_whole(scene: &Scene, limits: &Limits, label: &str) -> Result<(), SceneError> {
+/// resource cap names the scene (or model) file.
+pub(crate) fn validate_whole(
+    scene: &Scene,
+    limits: &Limits,
+    label: &str,
+) -> Result<(), SceneError> {
     scene.validate_with(limits).map_err(|e| match e {
         SceneError::Limit {
             what,
