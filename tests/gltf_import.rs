@@ -719,5 +719,9 @@ fn limits_bound_placed_triangles_and_node_placements() {
         json!({ "meshes": [m], "nodes": nodes, "scenes": [{ "nodes": [0] }] }),
     );
     let e = load_err(&path, &ModelOptions::default());
-    assert_has(&e, &["node placements", "--max-triangles"]);
+    // Counted before the walk: 2^41 − 1 placements, refused at once.
+    assert_has(
+        &e,
+        &["node placements", "is 2199023255551", "--max-triangles"],
+    );
 }

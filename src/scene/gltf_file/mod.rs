@@ -100,7 +100,7 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
             ));
         }
     }
-    nodes::check_cycles(&reader)?;
+    let post_order = nodes::check_cycles(&reader)?;
     let materials = material::map_all(&reader, &mut warnings)?;
     let (parts, by_mesh) = read_meshes(&reader, &mut warnings)?;
     let mut model = Model {
@@ -128,7 +128,14 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
     {
         model.materials.push(material::default_material());
     }
-    nodes::walk(&reader, &by_mesh, limits, &mut model, &mut warnings)?;
+    nodes::walk(
+        &reader,
+        &post_order,
+        &by_mesh,
+        limits,
+        &mut model,
+        &mut warnings,
+    )?;
     model.warnings = warnings;
     Ok(model)
 }

@@ -14,9 +14,10 @@ use std::collections::HashSet;
 
 /// Places every mesh, camera and light of the file's scene (its `scene`, else its first,
 /// else every root node, with a warning) into `model`. The tree must have passed
-/// [`check_cycles`].
+/// [`check_cycles`], which gives `post_order`.
 pub(super) fn walk(
     r: &Reader<'_>,
+    post_order: &[usize],
     by_mesh: &[Vec<usize>],
     limits: &Limits,
     model: &mut Model,
@@ -63,24 +64,32 @@ pub(super) fn walk(
         }
     };
     let nodes: Vec<gltf::Node<'_>> = r.document.nodes().collect();
-    let max_visits = limits.max_triangles.max(nodes.len() as u64);
-    let mut visits = 0u64;
+    // How many times each node is placed (once per path from a root), counted in post-order
+    // before anything is walked: a file of shared subtrees can ask for 2^40 placements.
+    let mut below = vec![0u64; nodes.len()];
+    for &n in post_order {
+        below[n] = nodes[n]
+            .children()
+            .fold(1u64, |sum, c| sum.saturating_add(below[c.index()]));
+    }
+    let placements = roots
+        .iter()
+        .fold(0u64, |sum, &n| sum.saturating_add(below[n]));
+    let max_placements = limits.max_triangles.max(nodes.len() as u64);
+    if placements > max_placements {
+        return Err(SceneError::Limit {
+            at: crate::scene::Location::file(r.label),
+            what: "the number of node placements (a subtree shared by several parents is placed once per parent)".into(),
+            value: placements,
+            limit: max_placements,
+            flag: "--max-triangles",
+        });
+    }
     let mut warned_lights = HashSet::new();
     let mut warned_skin = false;
     let mut stack: Vec<(usize, DMat4)> =
         roots.iter().rev().map(|&n| (n, DMat4::IDENTITY)).collect();
     while let Some((i, parent)) = stack.pop() {
-        visits += 1;
-        if visits > max_visits {
-            return Err(SceneError::Limit {
-                at: crate::scene::Location::file(r.label),
-                what: "the number of node placements (shared subtrees are placed once per parent)"
-                    .into(),
-                value: visits,
-                limit: max_visits,
-                flag: "--max-triangles",
-            });
-        }
         let node = &nodes[i];
         let key = format!("nodes[{i}]");
         let world = parent * local(r, node, &key)?;
@@ -257,8 +266,8 @@ fn place_light(
 }
 
 /// Refuses a node that is its own descendant, naming the child reference that closes the
-/// cycle and the cycle itself.
-pub(super) fn check_cycles(r: &Reader<'_>) -> Result<(), SceneError> {
+/// cycle and the cycle itself; returns every node in post-order (children before parents).
+pub(super) fn check_cycles(r: &Reader<'_>) -> Result<Vec<usize>, SceneError> {
     let children: Vec<Vec<usize>> = r
         .document
         .nodes()
@@ -266,6 +275,7 @@ pub(super) fn check_cycles(r: &Reader<'_>) -> Result<(), SceneError> {
         .collect();
     // 0: not seen, 1: on the current path, 2: done.
     let mut state = vec![0u8; children.len()];
+    let mut order = Vec::with_capacity(children.len());
     for start in 0..children.len() {
         if state[start] != 0 {
             continue;
@@ -301,9 +311,10 @@ pub(super) fn check_cycles(r: &Reader<'_>) -> Result<(), SceneError> {
                 }
             } else {
                 state[n] = 2;
+                order.push(n);
                 path.pop();
             }
         }
     }
-    Ok(())
+    Ok(order)
 }
