@@ -3,9 +3,10 @@
 //!
 //! Everything downstream (backends, integrator, renderer) reads these types and nothing
 //! else. A `Scene` is either loaded from a scene file (TOML + OBJ/MTL, see
-//! `docs/scene-format.md`) with [`load`] or [`load_str`], built in code (then it should pass
-//! [`Scene::validate`] before it is rendered), or the built-in Cornell box,
-//! [`default_scene`].
+//! `docs/scene-format.md`) with [`load`] or [`load_str`], from a model file alone (glTF 2.0
+//! or OBJ, with its own or a default camera and light) with [`load_model`], built in code
+//! (then it should pass [`Scene::validate`] before it is rendered), or the built-in Cornell
+//! box, [`default_scene`].
 
 mod bom;
 mod builtin;
