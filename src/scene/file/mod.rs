@@ -15,7 +15,8 @@ mod spans;
 mod syntax;
 mod tables;
 
-pub(crate) use sources::{kind_of, Disk, Embedded, InMemory};
+pub(crate) use meshes::unique_name;
+pub(crate) use sources::{kind_of, Disk, Embedded, Files, InMemory};
 
 use super::error::{Location, SceneError};
 use super::excerpt::escape_controls;
@@ -24,7 +25,7 @@ use super::validate::{self, Limits};
 use super::Scene;
 use glam::DVec3;
 use schema::SceneFile;
-use sources::Files;
+
 use spans::{syntax_error, Spans};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -57,6 +58,10 @@ pub struct LoadedScene {
     /// Things worth telling the user that did not stop the load (a missing MTL, dropped
     /// degenerate triangles, ignored normals, ...). Each names its file and line where known.
     pub warnings: Vec<String>,
+    /// What the loader chose where the input left it open: the camera and lights of a model
+    /// rendered without a scene file ([`load_model`](super::load_model)). Empty for scene
+    /// files, which state everything.
+    pub notes: Vec<String>,
     /// Counts and timings.
     pub stats: LoadStats,
     /// Where the scene's origin is in the file's coordinates: every position in `scene` is
@@ -181,6 +186,7 @@ pub(crate) fn load_with(
     Ok(LoadedScene {
         scene,
         warnings,
+        notes: Vec::new(),
         stats,
         origin,
     })
@@ -211,8 +217,12 @@ fn scene_warnings(scene: &Scene, label: &str) -> Vec<String> {
 }
 
 /// The final safety net: everything the renderer relies on, with the same rules; a broken
-/// resource cap names the scene file.
-fn validate_whole(scene: &Scene, limits: &Limits, label: &str) -> Result<(), SceneError> {
+/// resource cap names the scene (or model) file.
+pub(crate) fn validate_whole(
+    scene: &Scene,
+    limits: &Limits,
+    label: &str,
+) -> Result<(), SceneError> {
     scene.validate_with(limits).map_err(|e| match e {
         SceneError::Limit {
             what,
