@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::str::FromStr;
 use std::time::Duration;
+use whitted_tools::bench::plot::Chart;
 use whitted_tools::bench::{self, report, BenchOptions, BenchReport, Environment, Subject};
 
 /// The scenes measured when none are named, relative to the current directory.
@@ -18,8 +19,19 @@ const DEFAULT_SCENES: [&str; 5] = [
     "scenes/kitchen.toml",
 ];
 
-/// The default procedural series: triangle counts from 1e3 to 4e6.
+/// The default scattered series: triangle counts from 1e3 to 4e6.
 const DEFAULT_SERIES: &str = "1e3,3e3,1e4,3e4,1e5,3e5,1e6,4e6";
+
+/// The default sizes of the tessellation series' sphere: about 1e3 to 1.6e7 triangles, 4×
+/// apart.
+const DEFAULT_SPHERE: &str = "1e3,4e3,1.6e4,6.4e4,2.6e5,1e6,4e6,1.6e7";
+
+/// The default subdivision levels of the tessellation series' bunny: 69 453 to about 1.8e7
+/// triangles.
+const DEFAULT_BUNNY_LEVELS: &str = "0,1,2,3,4";
+
+/// The scene the bunny series refines.
+const BUNNY_SCENE: &str = "scenes/bunny.toml";
 
 /// Benchmark arguments.
 #[derive(clap::Args, Debug)]
@@ -27,15 +39,38 @@ pub struct BenchArgs {
     /// Scene files; default: the five shipped scenes (Cornell box, bunny, dragon, buddha,
     /// kitchen). Scenes whose meshes are missing are skipped with a message.
     pub scenes: Vec<PathBuf>,
-    /// Measure only the procedural series, no scene files.
+    /// Measure only the procedural series (the scattered one, and with --tessellation the
+    /// tessellation series), no scene files.
     #[arg(long)]
     pub series_only: bool,
+    /// Also measure the tessellation series, in which only the triangle count changes: a
+    /// bumpy sphere tessellated from about 1e3 to 1.6e7 triangles and the bunny scene refined
+    /// by midpoint subdivision to about 1.8e7 (about 22 minutes more on 2 cores; the bunny is
+    /// skipped with a message when the shared meshes are absent).
+    #[arg(long)]
+    pub tessellation: bool,
+    /// Triangle counts of the tessellation series' sphere, comma-separated (1e3 style
+    /// allowed), or "none".
+    #[arg(long, default_value = DEFAULT_SPHERE)]
+    pub sphere_sizes: String,
+    /// Subdivision levels of the tessellation series' bunny (0: the scene as it is; each
+    /// level 4× the triangles), comma-separated, or "none".
+    #[arg(long, default_value = DEFAULT_BUNNY_LEVELS)]
+    pub bunny_levels: String,
+    /// The scene the bunny series refines.
+    #[arg(long, default_value = BUNNY_SCENE)]
+    pub bunny_scene: PathBuf,
     /// Tiny sizes and one repetition: checks that everything runs, measures nothing useful.
     #[arg(long)]
     pub quick: bool,
     /// Repetitions of every throughput figure (interleaved; the median is reported).
     #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub reps: usize,
+    /// Attempts per timed sample and render: one whose threads waited for a CPU more than 3%
+    /// of their time (another process held a core) is taken again, up to this many times in
+    /// all, and the least disturbed kept; 1 takes every sample once.
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole::<usize>)]
+    pub tries: usize,
     /// Repetitions of every build.
     #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub build_reps: usize,
@@ -46,8 +81,8 @@ pub struct BenchArgs {
     /// (default: embree low, medium, high, medium-robust, obvhs BVH2 and CWBVH medium).
     #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
     pub render_configs: Option<Vec<Subject>>,
-    /// Configurations that also render on one thread (default: embree-medium,
-    /// obvhs-cwbvh-medium).
+    /// Configurations that also render on one thread, for the renders' thread scaling
+    /// (default: every render configuration).
     #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
     pub render_single_thread: Option<Vec<Subject>>,
     /// Renders are scaled down to at most this many pixels (aspect kept; depth, spp and
@@ -60,32 +95,42 @@ pub struct BenchArgs {
     /// Camera rays per scene at most (the scene's image is scaled down to fit).
     #[arg(long, default_value_t = 256 * 512, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub rays: usize,
-    /// Triangle counts of the procedural series, comma-separated (1e3 style allowed), or
+    /// Triangle counts of the scattered series, comma-separated (1e3 style allowed), or
     /// "none".
     #[arg(long, default_value = DEFAULT_SERIES)]
     pub series: String,
-    /// Camera rays per size of the procedural series.
+    /// Camera rays per size of the scattered series.
     #[arg(long, default_value_t = 256 * 256, allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub series_rays: usize,
     /// Configurations for the scenes, comma-separated labels such as embree-medium,
     /// embree-high-robust, raw-embree-medium, obvhs-cwbvh-fast (default: the full set).
     #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
     pub configs: Option<Vec<Subject>>,
-    /// Configurations for the procedural series.
+    /// Configurations for the scattered series.
     #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
     pub series_configs: Option<Vec<Subject>>,
+    /// Configurations for the tessellation series (default: embree low, medium, high with
+    /// and without robust, obvhs BVH2 and CWBVH medium).
+    #[arg(long, value_delimiter = ',', value_parser = Subject::from_str)]
+    pub tessellation_configs: Option<Vec<Subject>>,
+    /// Camera rays per size of the tessellation series.
+    #[arg(long, default_value_t = 256 * 256, allow_negative_numbers = true, value_parser = whole::<usize>)]
+    pub tessellation_rays: usize,
     /// Folder for CSV, SVG and the markdown report (created if missing).
     #[arg(long, default_value = "docs/benchmarks")]
     pub out: PathBuf,
     /// A markdown file whose `<!-- BEGIN RESULTS -->` … `<!-- END RESULTS -->` section is
-    /// replaced by the report (appended when the markers are missing).
+    /// replaced by the report of the scenes and the scattered series, and whose
+    /// `<!-- BEGIN TESSELLATION -->` … `<!-- END TESSELLATION -->` section by that of the
+    /// tessellation series, each only when the run measured it (appended when the markers
+    /// are missing).
     #[arg(long)]
     pub doc: Option<PathBuf>,
 }
 
-/// The series' triangle counts from `--series`: comma-separated numbers, `1e5` style allowed,
-/// or `none`.
-fn parse_series(s: &str) -> anyhow::Result<Vec<usize>> {
+/// Triangle counts from a `--series`-style list: comma-separated numbers, `1e5` style
+/// allowed, or `none`; `flag` names the option in errors.
+fn parse_sizes(flag: &str, s: &str) -> anyhow::Result<Vec<usize>> {
     if s.trim() == "none" || s.trim().is_empty() {
         return Ok(Vec::new());
     }
@@ -94,14 +139,40 @@ fn parse_series(s: &str) -> anyhow::Result<Vec<usize>> {
             let v: f64 = x
                 .trim()
                 .parse()
-                .with_context(|| format!("--series: '{x}' is not a number (e.g. 1e5)"))?;
+                .with_context(|| format!("{flag}: '{x}' is not a number (e.g. 1e5)"))?;
             anyhow::ensure!(
                 (1.0..=1e8).contains(&v),
-                "--series: {x} is outside 1 to 1e8 triangles"
+                "{flag}: {x} is outside 1 to 1e8 triangles"
             );
             Ok(v as usize)
         })
         .collect()
+}
+
+/// Subdivision levels from `--bunny-levels`: comma-separated whole numbers up to 6, or
+/// `none`.
+fn parse_levels(s: &str) -> anyhow::Result<Vec<u32>> {
+    if s.trim() == "none" || s.trim().is_empty() {
+        return Ok(Vec::new());
+    }
+    s.split(',')
+        .map(|x| {
+            let v: u32 = x
+                .trim()
+                .parse()
+                .with_context(|| format!("--bunny-levels: '{x}' is not a whole number"))?;
+            // Level 6 is 69 453 · 4096 ≈ 2.8e8 triangles, far past any machine's memory.
+            anyhow::ensure!(v <= 6, "--bunny-levels: {v} is above 6");
+            Ok(v)
+        })
+        .collect()
+}
+
+/// The sizes of every series a run measures.
+struct Sizes {
+    scattered: Vec<usize>,
+    sphere: Vec<usize>,
+    bunny: Vec<u32>,
 }
 
 /// `git describe` of the working directory, when it is a repository.
@@ -133,7 +204,7 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 }
 
 /// The options `args` ask for, and the series' sizes.
-fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Vec<usize>)> {
+fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Sizes)> {
     let mut opts = BenchOptions {
         reps: args.reps,
         build_reps: args.build_reps,
@@ -141,9 +212,19 @@ fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Vec<usize>)> {
         render_max_pixels: args.render_pixels,
         max_camera_rays: args.rays,
         series_camera_rays: args.series_rays,
+        tessellation_camera_rays: args.tessellation_rays,
+        tries: args.tries,
         ..Default::default()
     };
-    let mut series = parse_series(&args.series)?;
+    let mut sizes = Sizes {
+        scattered: parse_sizes("--series", &args.series)?,
+        sphere: parse_sizes("--sphere-sizes", &args.sphere_sizes)?,
+        bunny: parse_levels(&args.bunny_levels)?,
+    };
+    if !args.tessellation {
+        sizes.sphere.clear();
+        sizes.bunny.clear();
+    }
     if let Some(t) = &args.threads {
         anyhow::ensure!(
             !t.is_empty() && !t.contains(&0),
@@ -156,6 +237,7 @@ fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Vec<usize>)> {
     let given = [
         (&args.configs, &mut opts.subjects),
         (&args.series_configs, &mut opts.series_subjects),
+        (&args.tessellation_configs, &mut opts.tessellation_subjects),
         (&args.render_configs, &mut opts.render_subjects),
         (&args.render_single_thread, &mut opts.render_single_thread),
     ];
@@ -167,22 +249,29 @@ fn options(args: &BenchArgs) -> anyhow::Result<(BenchOptions, Vec<usize>)> {
     if args.quick {
         make_quick(&mut opts);
         if args.series == DEFAULT_SERIES {
-            series = vec![1000, 5000];
+            sizes.scattered = vec![1000, 5000];
+        }
+        if args.tessellation && args.sphere_sizes == DEFAULT_SPHERE {
+            sizes.sphere = vec![500, 2000];
+        }
+        if args.tessellation && args.bunny_levels == DEFAULT_BUNNY_LEVELS {
+            sizes.bunny = vec![0];
         }
     }
     anyhow::ensure!(
-        opts.reps > 0 && opts.build_reps > 0,
-        "--reps and --build-reps must be at least 1"
+        opts.reps > 0 && opts.build_reps > 0 && opts.tries > 0,
+        "--reps, --build-reps and --tries must be at least 1"
     );
     // Thread counts are refused here, before anything is measured, as `render` refuses them.
     opts.check()?;
-    Ok((opts, series))
+    Ok((opts, sizes))
 }
 
 /// `--quick`: one repetition, tiny sizes, no minimum sample time, no single-thread renders.
 fn make_quick(opts: &mut BenchOptions) {
     opts.reps = 1;
     opts.build_reps = 1;
+    opts.tries = 1;
     opts.render_reps = opts.render_reps.min(1);
     opts.max_camera_rays = opts.max_camera_rays.min(32 * 32);
     // 0 means the scene's own size, which is not quick.
@@ -191,6 +280,7 @@ fn make_quick(opts: &mut BenchOptions) {
         n => n.min(32 * 32),
     };
     opts.series_camera_rays = opts.series_camera_rays.min(16 * 16);
+    opts.tessellation_camera_rays = opts.tessellation_camera_rays.min(16 * 16);
     opts.min_sample = Duration::ZERO;
     opts.render_single_thread.clear();
 }
@@ -228,16 +318,20 @@ fn scene_paths(args: &BenchArgs) -> Vec<PathBuf> {
 /// Measures the scene files (skipping those that do not load) and the series into `rep`.
 fn measure(
     rep: &mut BenchReport,
-    scene_paths: &[PathBuf],
-    series: &[usize],
+    args: &BenchArgs,
+    sizes: &Sizes,
     opts: &BenchOptions,
 ) -> anyhow::Result<()> {
-    let log = |s: &str| eprintln!("bench: {s}");
-    for path in scene_paths {
+    let start = std::time::Instant::now();
+    let log = |s: &str| {
+        let t = start.elapsed().as_secs();
+        eprintln!("bench: [{}:{:02}] {s}", t / 60, t % 60);
+    };
+    for path in scene_paths(args) {
         let name = path
             .file_stem()
             .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
-        let loaded = match whitted::scene::load(path) {
+        let loaded = match whitted::scene::load(&path) {
             Ok(l) => l,
             Err(e) => {
                 // Usually the shared meshes beside the repository are absent.
@@ -256,64 +350,103 @@ fn measure(
         )?;
         rep.scenes.push(r);
     }
-    if !series.is_empty() {
-        rep.series = bench::run_series(series, opts, &log)?;
+    if !sizes.scattered.is_empty() {
+        rep.series
+            .push(bench::run_series(&sizes.scattered, opts, &log)?);
+    }
+    if !sizes.sphere.is_empty() || !sizes.bunny.is_empty() {
+        // Where the caches end, as the series' structures see it: dependent loads over
+        // buffers up to 1 GiB (16 KiB only with --quick), a few seconds.
+        let max = if args.quick { 16 << 10 } else { 1 << 30 };
+        log("memory latency against buffer size");
+        rep.env.latency = whitted_tools::machine::latency_profile(max);
+    }
+    if !sizes.sphere.is_empty() {
+        rep.series
+            .push(bench::run_sphere_series(&sizes.sphere, opts, &log)?);
+    }
+    if !sizes.bunny.is_empty() {
+        rep.series.push(bench::run_bunny_series(
+            &args.bunny_scene,
+            &sizes.bunny,
+            opts,
+            &log,
+        )?);
     }
     Ok(())
 }
 
 /// Writes the report, the CSV files and the charts into `out`; returns the charts written.
-fn write_files(out: &Path, rep: &BenchReport, md: &str) -> anyhow::Result<Vec<PathBuf>> {
+fn write_files(out: &Path, rep: &BenchReport, md: &str) -> anyhow::Result<Vec<Chart>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write(&out.join("results.md"), md)?;
     write(&out.join("throughput.csv"), &report::throughput_csv(rep))?;
     write(&out.join("builds.csv"), &report::builds_csv(rep))?;
     write(&out.join("paired.csv"), &report::paired_csv(rep))?;
     write(&out.join("renders.csv"), &report::renders_csv(rep))?;
+    write(&out.join("scaling.csv"), &report::scaling_csv(rep))?;
+    write(&out.join("slopes.csv"), &report::slopes_csv(rep))?;
     let plots = bench::plot::write_all(rep, out)?;
     for p in &plots {
-        eprintln!("bench: wrote {}", p.display());
+        eprintln!("bench: wrote {}", p.path.display());
     }
     Ok(plots)
 }
 
-/// Replaces the results section of `doc` by the report and links to the charts.
-fn update_doc(doc: &Path, md: &str, plots: &[PathBuf]) -> anyhow::Result<()> {
-    let old = std::fs::read_to_string(doc).unwrap_or_default();
-    let mut section = md.to_string();
-    if !plots.is_empty() {
+/// `section` followed by links to `charts`.
+fn with_charts(doc: &Path, section: &str, charts: &[&Chart]) -> String {
+    let mut section = section.to_string();
+    if !charts.is_empty() {
         section.push_str("### Charts\n\n");
-        for p in plots {
-            let rel = crate::paths::link_from(doc, p);
+        for c in charts {
+            let rel = crate::paths::link_from(doc, &c.path);
             section.push_str(&format!(
                 "![{}]({})\n\n",
-                p.file_stem().unwrap_or_default().to_string_lossy(),
+                c.path.file_stem().unwrap_or_default().to_string_lossy(),
                 rel
             ));
         }
     }
-    write(doc, &report::splice(&old, "RESULTS", &section))?;
+    section
+}
+
+/// Replaces the sections of `doc` that the run measured by the report and links to the
+/// charts: RESULTS (named scenes, scattered series), TESSELLATION (the tessellation series).
+fn update_doc(doc: &Path, rep: &BenchReport, plots: &[Chart]) -> anyhow::Result<()> {
+    let mut text = std::fs::read_to_string(doc).unwrap_or_default();
+    let main = report::main_section(rep);
+    if !main.is_empty() {
+        let charts: Vec<&Chart> = plots.iter().filter(|c| !c.tessellation).collect();
+        text = report::splice(&text, "RESULTS", &with_charts(doc, &main, &charts));
+    }
+    let tess = report::tessellation_section(rep);
+    if !tess.is_empty() {
+        let charts: Vec<&Chart> = plots.iter().filter(|c| c.tessellation).collect();
+        text = report::splice(&text, "TESSELLATION", &with_charts(doc, &tess, &charts));
+    }
+    write(doc, &text)?;
     eprintln!("bench: updated {}", doc.display());
     Ok(())
 }
 
 /// `whitted bench`: measures, prints the markdown report and writes the files.
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
-    let (opts, series) = options(&args)?;
+    let (opts, sizes) = options(&args)?;
     let mut rep = BenchReport {
         env: environment(),
         reps: (opts.reps, opts.build_reps, opts.render_reps),
         ..Default::default()
     };
-    measure(&mut rep, &scene_paths(&args), &series, &opts)?;
+    measure(&mut rep, &args, &sizes, &opts)?;
+    rep.env.load.1 = whitted_tools::machine::load_average();
     let md = report::markdown(&rep);
     print!("{md}");
     let plots = write_files(&args.out, &rep, &md)?;
     if let Some(doc) = &args.doc {
-        update_doc(doc, &md, &plots)?;
+        update_doc(doc, &rep, &plots)?;
     }
     eprintln!(
-        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv}}",
+        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv,scaling.csv,slopes.csv}}",
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)

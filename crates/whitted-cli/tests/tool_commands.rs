@@ -20,11 +20,9 @@ fn scratch(name: &str) -> PathBuf {
 fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
     let dir = scratch("bench-cli");
     let doc = dir.join("doc.md");
-    std::fs::write(
-        &doc,
-        "# Title\n\n<!-- BEGIN RESULTS -->\nold\n<!-- END RESULTS -->\n\nkept\n",
-    )
-    .unwrap();
+    let before = "# Title\n\n<!-- BEGIN RESULTS -->\nold\n<!-- END RESULTS -->\n\nkept\n\
+                  <!-- BEGIN TESSELLATION -->\nold tessellation\n<!-- END TESSELLATION -->\n";
+    std::fs::write(&doc, before).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
         .args(["bench", "--quick", "--series-only", "--series", "300,2000"])
         .args([
@@ -43,20 +41,56 @@ fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
         String::from_utf8_lossy(&out.stderr)
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("### Scaling"), "{stdout}");
+    assert!(stdout.contains("### Scaling, scattered"), "{stdout}");
     for f in [
         "results.md",
         "throughput.csv",
         "builds.csv",
         "renders.csv",
-        "series_build_time.svg",
+        "scaling.csv",
+        "slopes.csv",
+        "scattered_build_time.svg",
+        "scattered_ray_cost_shadow.svg",
     ] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
     let d = std::fs::read_to_string(&doc).unwrap();
     assert!(d.starts_with("# Title\n"));
     assert!(d.contains("kept") && !d.contains("\nold\n"));
-    assert!(d.contains("](series_build_time.svg)"), "{d}");
+    assert!(d.contains("](scattered_build_time.svg)"), "{d}");
+    // The tessellation section was not measured, so it is left as it was.
+    assert!(d.contains("\nold tessellation\n"), "{d}");
+
+    // Now the tessellation series alone: its section is replaced, the main one kept.
+    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(["bench", "--quick", "--series-only", "--series", "none"])
+        .args([
+            "--tessellation",
+            "--sphere-sizes",
+            "200,800",
+            "--bunny-levels",
+            "none",
+        ])
+        .args(["--tessellation-configs", "embree-low,obvhs-bvh2-fastest"])
+        .arg("--out")
+        .arg(&dir)
+        .arg("--doc")
+        .arg(&doc)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e = std::fs::read_to_string(&doc).unwrap();
+    assert!(!e.contains("old tessellation"), "{e}");
+    assert!(e.contains("### Scaling, one bumpy sphere"), "{e}");
+    assert!(e.contains("](sphere_ray_cost_camera.svg)"), "{e}");
+    let main =
+        |t: &str| t[t.find("BEGIN RESULTS").unwrap()..t.find("END RESULTS").unwrap()].to_string();
+    assert_eq!(main(&d), main(&e));
+    assert!(dir.join("sphere_build_time.svg").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

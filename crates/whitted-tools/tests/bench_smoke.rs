@@ -37,6 +37,7 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
     let subjects = [medium, raw, cw];
     let opts = BenchOptions {
         render_subjects: subjects.to_vec(),
+        render_single_thread: subjects.to_vec(),
         ..tiny()
     };
     let r = bench::run_scene("builtin", &scene, &subjects, &opts, 24 * 24, &|_| {}).unwrap();
@@ -67,7 +68,7 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
             assert!(a > 0.0 && c > 0.0, "{w:?}: embree {a}, obvhs {c}");
         }
     }
-    // Renders: every wrapped subject on all threads, embree-medium also on one.
+    // Renders: every wrapped subject on all threads and on one.
     assert!(r
         .render(medium, whitted_tools::machine::default_threads())
         .is_some());
@@ -77,30 +78,77 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
     assert!(r
         .render(raw, whitted_tools::machine::default_threads())
         .is_none());
+    assert!(r.render(medium, 1).is_some() && r.render(cw, 1).is_some());
+    // Thread scaling: every case and render has one ratio per repetition, from the samples;
+    // the machine check ran once per repetition.
+    for c in [medium, raw, cw] {
+        for w in Workload::ALL {
+            let k = r.thread_scaling(c, w, Mode::Batch).unwrap();
+            assert_eq!((k.threads, k.pairs), ((1, 2), 1));
+            let one = r.find(c, w, Mode::Batch, 1).unwrap().seconds;
+            let two = r.find(c, w, Mode::Batch, 2).unwrap().seconds;
+            assert!((k.median - one / two).abs() < 1e-9 * k.median.max(1.0));
+        }
+    }
+    assert_eq!(r.cpu_scaling.len(), 1);
+    assert!(r.render_scaling(medium).is_some() && r.render_scaling(raw).is_none());
+    assert!(r.load.is_some());
     for x in &r.renders {
         assert!(x.rays > 0 && (0.0..=1.0).contains(&x.trace_share), "{x:?}");
     }
 
+    let tess = BenchOptions {
+        tessellation_subjects: vec![medium, cw],
+        ..opts.clone()
+    };
     let rep = BenchReport {
+        env: bench::Environment::detect(),
         scenes: vec![r],
-        series: bench::run_series(&[500], &opts, &|_| {}).unwrap(),
+        series: vec![
+            bench::run_series(&[500], &opts, &|_| {}).unwrap(),
+            bench::run_sphere_series(&[300, 1200], &tess, &|_| {}).unwrap(),
+        ],
         ..Default::default()
     };
+    let sphere = &rep.series[1];
+    assert_eq!(sphere.kind, bench::SeriesKind::Sphere);
+    assert_eq!(
+        sphere.sizes.iter().map(|s| s.triangles).collect::<Vec<_>>(),
+        [320, 1280]
+    );
+    assert_eq!(sphere.sizes[1].name, "sphere-1280");
+    // Batched calls only; both sizes see the same camera rays.
+    for s in &sphere.sizes {
+        assert_eq!(s.throughput.len(), 2 * 2 * 3);
+        assert!(s.builds.iter().all(|b| b.memory_bytes > 0));
+    }
     let md = report::markdown(&rep);
     assert!(md.contains("### builtin"), "{md}");
     assert!(md.contains("Wrapper over raw Embree"));
-    assert!(md.contains("### Scaling"));
+    assert!(md.contains("### Thread scaling (2 threads over 1)"));
+    assert!(md.contains("### Scaling, scattered icospheres"));
+    assert!(md.contains("### Scaling, one bumpy sphere"));
+    assert!(md.contains("Fitted slope of per-ray cost against log2(triangles)"));
+    // The main section has the scenes and the scattered series; the tessellation section the
+    // sphere.
+    let main = report::main_section(&rep);
+    assert!(main.contains("scattered") && !main.contains("bumpy sphere"));
+    let t = report::tessellation_section(&rep);
+    assert!(t.contains("bumpy sphere") && !t.contains("### builtin"));
     let csv = report::throughput_csv(&rep);
     assert_eq!(
         csv.lines().count(),
-        1 + rep.scenes[0].throughput.len() + rep.series[0].throughput.len()
+        1 + rep.all_scenes().map(|s| s.throughput.len()).sum::<usize>()
     );
+    assert!(report::slopes_csv(&rep).contains("\nsphere,embree-medium,camera,1,all,2,"));
+    assert!(report::scaling_csv(&rep).contains(",machine-check,arithmetic,"));
     let dir = scratch("bench-plots");
     let files = bench::plot::write_all(&rep, &dir).unwrap();
-    assert_eq!(files.len(), 3 + 4);
+    assert_eq!(files.len(), 3 + 4 + 4);
+    assert_eq!(files.iter().filter(|c| c.tessellation).count(), 4);
     for f in files {
-        let text = std::fs::read_to_string(&f).unwrap();
-        assert!(text.starts_with("<svg"), "{}", f.display());
+        let text = std::fs::read_to_string(&f.path).unwrap();
+        assert!(text.starts_with("<svg"), "{}", f.path.display());
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

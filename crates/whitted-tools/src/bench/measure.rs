@@ -5,13 +5,15 @@
 //! from the last, so that machine drift and a noisy neighbour hit them all
 //! alike; the figure reported is the median over repetitions.
 
-use super::pass::{outputs, pass, sample, Built, ChunkOutput, Mode};
+use super::pass::{least_disturbed, outputs, pass, sample, Built, ChunkOutput, Mode, Retry};
 use super::rays::{render_size, scaled};
 use super::{
     make_rays, BenchError, BenchOptions, BuildResult, PairedRatio, RaySet, RenderResult,
     RenderSample, SceneResult, Subject, ThroughputResult, Workload,
 };
-use crate::machine::default_threads;
+use crate::machine::{
+    default_threads, load_average, reset_peak_rss, rss, sched_totals, wait_share,
+};
 use crate::stats::median;
 use rayon::ThreadPool;
 use std::time::{Duration, Instant};
@@ -81,6 +83,7 @@ pub fn run_scene(
     log: &dyn Fn(&str),
 ) -> Result<SceneResult, BenchError> {
     opts.check()?;
+    let load = load_average();
     let run = SceneRun {
         name,
         scene,
@@ -93,7 +96,7 @@ pub fn run_scene(
     let set = run.rays(&built, max_camera_rays)?;
     // One set of output buffers per workload, shared by the throughput and paired phases.
     let mut outs: Vec<Vec<ChunkOutput>> = Workload::ALL.iter().map(|&w| outputs(&set, w)).collect();
-    let throughput = run.throughput(&built, &set, &mut outs);
+    let (throughput, cpu_scaling) = run.throughput(&built, &set, &mut outs);
     let paired = run.paired(&built, &set, &mut outs);
     let renders = run.renders(&built)?;
     Ok(SceneResult {
@@ -108,22 +111,39 @@ pub fn run_scene(
         throughput,
         renders,
         paired,
+        cpu_scaling,
+        load,
     })
 }
 
 impl SceneRun<'_> {
     /// Builds every subject `build_reps` times, interleaved; the last build of each is kept
-    /// for the ray measurements.
+    /// for the ray measurements. Around each build the process's resident memory is read
+    /// (its peak reset first), for the build's peak and what it keeps.
     fn builds(&self) -> Result<(Vec<Built>, Vec<BuildResult>), BenchError> {
         let n = self.subjects.len();
         let mut built: Vec<Option<Built>> = (0..n).map(|_| None).collect();
         let mut samples: Vec<Vec<f64>> = vec![Vec::new(); n];
+        let mut peaks: Vec<Option<u64>> = vec![None; n];
+        let mut resident: Vec<Option<u64>> = vec![None; n];
+        let mut waited: Vec<Vec<f64>> = vec![Vec::new(); n];
         for rep in 0..self.opts.build_reps {
             for i in rotated(&ids(n), rep) {
                 built[i] = None; // drop the previous build first: one structure alive per subject
+                let before = rss().filter(|_| reset_peak_rss()).map(|(now, _)| now);
+                let sched = sched_totals();
                 let t0 = Instant::now();
                 let b = Built::build(self.subjects[i], &self.scene.geometries(), self.name)?;
-                samples[i].push(t0.elapsed().as_secs_f64());
+                let secs = t0.elapsed().as_secs_f64();
+                samples[i].push(secs);
+                waited[i].extend(wait_share(sched, secs, default_threads()));
+                if let (Some(before), Some((now, peak))) = (before, rss()) {
+                    let p = peak.saturating_sub(before);
+                    peaks[i] = Some(peaks[i].map_or(p, |q: u64| q.max(p)));
+                    if rep == 0 {
+                        resident[i] = Some(now.saturating_sub(before));
+                    }
+                }
                 built[i] = Some(b);
             }
         }
@@ -133,11 +153,15 @@ impl SceneRun<'_> {
             .iter()
             .zip(&built)
             .zip(&samples)
-            .map(|((&subject, b), s)| BuildResult {
+            .enumerate()
+            .map(|(i, ((&subject, b), s))| BuildResult {
                 subject,
                 build_time: Duration::from_secs_f64(median(s)),
                 memory_bytes: b.memory_bytes(),
                 reps: s.len(),
+                peak_bytes: peaks[i],
+                resident_bytes: resident[i],
+                waited: (!waited[i].is_empty()).then(|| median(&waited[i])),
             })
             .collect();
         (self.log)(&format!(
@@ -195,7 +219,10 @@ impl SceneRun<'_> {
         let mut cases = Vec::new();
         for (subject, &s) in self.subjects.iter().enumerate() {
             for workload in Workload::ALL {
-                for mode in Mode::ALL.into_iter().filter(|m| m.measured_for(s)) {
+                let modes = Mode::ALL
+                    .into_iter()
+                    .filter(|&m| m.measured_for(s) && (self.opts.single_rays || m == Mode::Batch));
+                for mode in modes {
                     cases.push(Case {
                         subject,
                         workload,
@@ -205,6 +232,13 @@ impl SceneRun<'_> {
             }
         }
         cases
+    }
+
+    /// How disturbed samples are retried.
+    fn retry(&self) -> Retry {
+        Retry {
+            tries: self.opts.tries,
+        }
     }
 
     /// One untimed pass of every case on the largest pool (caches, page faults, lazy
@@ -227,35 +261,48 @@ impl SceneRun<'_> {
     }
 
     /// Ray throughput of every case on every pool: `reps` interleaved samples each, after a
-    /// [warm-up](Self::warm_up).
+    /// [warm-up](Self::warm_up). Within a repetition each case is sampled on every pool back
+    /// to back (the pools' order alternating from one repetition to the next), so that the
+    /// per-repetition ratio of one thread count to another sees the same state of the
+    /// machine; each repetition also measures [`cpu_scaling`].
     fn throughput(
         &self,
         built: &[Built],
         set: &RaySet,
         outs: &mut [Vec<ChunkOutput>],
-    ) -> Vec<ThroughputResult> {
+    ) -> (Vec<ThroughputResult>, Vec<f64>) {
         let cases = self.cases();
         self.warm_up(&cases, built, set, outs);
         let mut samples: Vec<Vec<Vec<f64>>> = vec![vec![Vec::new(); cases.len()]; self.pools.len()];
         let mut hits = vec![vec![0u64; cases.len()]; self.pools.len()];
+        let mut waited: Vec<Vec<Vec<f64>>> = vec![vec![Vec::new(); cases.len()]; self.pools.len()];
+        let retry = self.retry();
+        let mut cpu = Vec::new();
         for rep in 0..self.opts.reps {
-            for (pi, (_, pool)) in self.pools.iter().enumerate() {
-                pool.install(|| {
-                    for k in rotated(&ids(cases.len()), rep * 7) {
-                        let c = cases[k];
-                        let out = &mut outs[c.workload as usize];
-                        let (s, h) = sample(
+            let mut order: Vec<usize> = ids(self.pools.len());
+            if rep % 2 == 1 {
+                order.reverse();
+            }
+            cpu.extend(cpu_scaling(&self.pools, rep % 2 == 1));
+            for k in rotated(&ids(cases.len()), rep * 7) {
+                let c = cases[k];
+                for &pi in &order {
+                    let out = &mut outs[c.workload as usize];
+                    let x = self.pools[pi].1.install(|| {
+                        sample(
                             &built[c.subject],
                             set,
                             c.workload,
                             c.mode,
                             out,
                             self.opts.min_sample,
-                        );
-                        samples[pi][k].push(s);
-                        hits[pi][k] = h;
-                    }
-                });
+                            retry,
+                        )
+                    });
+                    samples[pi][k].push(x.seconds);
+                    hits[pi][k] = x.hits;
+                    waited[pi][k].extend(x.waited);
+                }
             }
             (self.log)(&format!(
                 "{}: throughput rep {}/{}",
@@ -276,10 +323,11 @@ impl SceneRun<'_> {
                     seconds: median(&samples[pi][k]),
                     samples: samples[pi][k].clone(),
                     hits: hits[pi][k],
+                    waited: waited[pi][k].clone(),
                 });
             }
         }
-        results
+        (results, cpu)
     }
 
     /// Wrapper against raw Embree, paired: for each wrapped Embree subject whose raw
@@ -321,52 +369,70 @@ impl SceneRun<'_> {
         paired
     }
 
-    /// The render cases: each rendering subject on all threads, and on one thread too where
-    /// asked (and where that is a different count).
-    fn render_cases(&self) -> Vec<(usize, usize)> {
+    /// The render cases, by subject: each rendering subject on all threads, and on one
+    /// thread too where asked (and where that is a different count).
+    fn render_cases(&self) -> Vec<(usize, Vec<usize>)> {
         let all = default_threads();
         let mut cases = Vec::new();
         for (i, s) in self.subjects.iter().enumerate() {
             if s.is_raw() || !self.opts.render_subjects.contains(s) {
                 continue;
             }
-            cases.push((i, all));
+            let mut threads = vec![all];
             if all != 1 && self.opts.render_single_thread.contains(s) {
-                cases.push((i, 1));
+                threads.push(1);
             }
+            cases.push((i, threads));
         }
         cases
     }
 
-    /// Renders of the scene's own Whitted frame, `render_reps` interleaved renders per case;
-    /// the figures of the median render (by time) are reported.
+    /// Renders of the scene's own Whitted frame, `render_reps` interleaved renders per case
+    /// (a subject's thread counts back to back, their order alternating); the figures of the
+    /// median render (by time) are reported, with every render's time.
     fn renders(&self, built: &[Built]) -> Result<Vec<RenderResult>, BenchError> {
         if self.opts.render_reps == 0 {
             return Ok(Vec::new());
         }
         let cases = self.render_cases();
-        let mut samples: Vec<Vec<RenderSample>> = vec![Vec::new(); cases.len()];
+        let mut samples: Vec<Vec<Vec<RenderSample>>> = cases
+            .iter()
+            .map(|(_, t)| vec![Vec::new(); t.len()])
+            .collect();
         let render_scene = scaled(self.scene, self.opts.render_max_pixels);
         for rep in 0..self.opts.render_reps {
             for k in rotated(&ids(cases.len()), rep * 3) {
-                let (i, threads) = cases[k];
-                let Some(accel) = built[i].intersector() else {
+                let (i, threads) = &cases[k];
+                let Some(accel) = built[*i].intersector() else {
                     continue;
                 };
-                let out = render(
-                    &render_scene,
-                    accel,
-                    &RenderOptions {
-                        threads: Some(threads),
-                        ..Default::default()
-                    },
-                )
-                .map_err(|source| BenchError::Render {
-                    subject: self.subjects[i].label(),
-                    scene: self.name.into(),
-                    source,
-                })?;
-                samples[k].push(RenderSample::of(&out));
+                let mut order = ids(threads.len());
+                if rep % 2 == 1 {
+                    order.reverse();
+                }
+                for ti in order {
+                    let t = threads[ti];
+                    let (out, waited) = least_disturbed(self.opts.tries, || {
+                        let sched = sched_totals();
+                        let t0 = Instant::now();
+                        let out = render(
+                            &render_scene,
+                            accel,
+                            &RenderOptions {
+                                threads: Some(t),
+                                ..Default::default()
+                            },
+                        );
+                        let waited = wait_share(sched, t0.elapsed().as_secs_f64(), t);
+                        (out, waited)
+                    });
+                    let out = out.map_err(|source| BenchError::Render {
+                        subject: self.subjects[*i].label(),
+                        scene: self.name.into(),
+                        source,
+                    })?;
+                    samples[k][ti].push(RenderSample::of(&out, waited));
+                }
             }
             (self.log)(&format!(
                 "{}: render rep {}/{}",
@@ -378,9 +444,68 @@ impl SceneRun<'_> {
         Ok(cases
             .iter()
             .zip(samples)
-            .filter_map(|(&(i, threads), s)| median_render(self.subjects[i], threads, s))
+            .flat_map(|((i, threads), s)| {
+                threads
+                    .iter()
+                    .zip(s)
+                    .filter_map(|(&t, s)| median_render(self.subjects[*i], t, s))
+                    .collect::<Vec<_>>()
+            })
             .collect())
     }
+}
+
+/// Iterations of the arithmetic loop of [`cpu_scaling`] (about 10 ms on a 2020s core).
+const SPIN: u64 = 4_000_000;
+
+/// A fixed loop of dependent integer arithmetic that touches no memory: what a core does
+/// when nothing but the core limits it.
+fn spin(seed: u64) -> u64 {
+    let mut x = seed | 1;
+    for _ in 0..SPIN {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        x ^= x >> 29;
+    }
+    x
+}
+
+/// What the machine gives in parallel right now: one copy of [`spin`] on the smallest pool
+/// against one copy per thread on the largest, back to back (`reverse`: largest first),
+/// as the speed-up `threads · t(one) / t(all)`; `None` with a single pool.
+fn cpu_scaling(pools: &[(usize, ThreadPool)], reverse: bool) -> Option<f64> {
+    let (lo, hi) = (pools.first()?, pools.last()?);
+    if lo.0 >= hi.0 {
+        return None;
+    }
+    let one = || {
+        let t0 = Instant::now();
+        std::hint::black_box(lo.1.install(|| spin(std::hint::black_box(1))));
+        t0.elapsed().as_secs_f64()
+    };
+    let all = || {
+        let t0 = Instant::now();
+        hi.1.install(|| {
+            use rayon::prelude::*;
+            let v: Vec<u64> = (0..hi.0 as u32)
+                .into_par_iter()
+                .with_max_len(1)
+                .map(|k| spin(std::hint::black_box(u64::from(k) + 1)))
+                .collect();
+            std::hint::black_box(v);
+        });
+        t0.elapsed().as_secs_f64()
+    };
+    let (t1, tn) = if reverse {
+        let tn = all();
+        (one(), tn)
+    } else {
+        let t1 = one();
+        (t1, all())
+    };
+    let speedup = hi.0 as f64 / lo.0 as f64 * t1 / tn;
+    Some(speedup)
 }
 
 /// Pairs of samples per paired case.
@@ -402,14 +527,15 @@ fn paired_ratios(
 ) -> Vec<f64> {
     let min = opts.min_sample / 3;
     let pairs = pairs(opts);
+    let retry = Retry { tries: opts.tries };
     let mut ratios = Vec::with_capacity(pairs);
     for k in 0..pairs {
         let (tw, tr) = if k % 2 == 0 {
-            let a = sample(wrapper, set, w, mode, out, min).0;
-            (a, sample(raw, set, w, mode, out, min).0)
+            let a = sample(wrapper, set, w, mode, out, min, retry).seconds;
+            (a, sample(raw, set, w, mode, out, min, retry).seconds)
         } else {
-            let b = sample(raw, set, w, mode, out, min).0;
-            (sample(wrapper, set, w, mode, out, min).0, b)
+            let b = sample(raw, set, w, mode, out, min, retry).seconds;
+            (sample(wrapper, set, w, mode, out, min, retry).seconds, b)
         };
         ratios.push(tr / tw);
     }
@@ -446,6 +572,8 @@ fn median_render(
     threads: usize,
     mut samples: Vec<RenderSample>,
 ) -> Option<RenderResult> {
+    let times: Vec<f64> = samples.iter().map(|s| s.seconds).collect();
+    let waited: Vec<f64> = samples.iter().filter_map(|s| s.waited).collect();
     samples.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
     let m = *samples.get(samples.len() / 2)?;
     Some(RenderResult {
@@ -455,12 +583,24 @@ fn median_render(
         rays: m.rays,
         trace_share: m.trace_share,
         reps: samples.len(),
+        samples: times,
+        waited,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_machine_check_runs_in_parallel() {
+        let pools = pools(&[1, 2]).unwrap();
+        let s = cpu_scaling(&pools, false).unwrap();
+        // Two threads never do two copies in less than half the time of one; on any machine
+        // with two hardware threads they are well ahead of one thread doing both.
+        assert!(s > 0.0 && s < 2.2, "{s}");
+        assert!(cpu_scaling(&pools[..1], false).is_none());
+    }
 
     #[test]
     fn rotation() {

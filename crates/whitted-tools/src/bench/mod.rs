@@ -16,7 +16,8 @@
 //! The parts: [`subject`] (what is measured, and the default sets), [`options`] (how often,
 //! at which sizes), [`rays`] (the ray sets), [`pass`] (one timed pass through a built
 //! subject), [`measure`] (one scene, phase by phase), [`series`] (the procedural scaling
-//! series), [`results`] (the figures), [`error`]; [`report`] turns the results into markdown
+//! series: scattered icospheres, and the tessellation series whose meshes [`tessellation`]
+//! makes), [`results`] (the figures), [`error`]; [`report`] turns the results into markdown
 //! and CSV, [`plot`] into SVG charts.
 
 pub mod error;
@@ -29,17 +30,20 @@ pub mod report;
 pub mod results;
 pub mod series;
 pub mod subject;
+pub mod tessellation;
 
 pub use error::BenchError;
 pub use measure::run_scene;
 pub use options::BenchOptions;
-pub use pass::{trace_raw, trace_wrapped, Built, ChunkOutput, Mode};
+pub use pass::{trace_raw, trace_wrapped, Built, ChunkOutput, Mode, Retry, Sample};
 pub use rays::{make_rays, RaySet, Workload};
 pub use results::{
-    BenchReport, BuildResult, Environment, PairedRatio, RenderResult, RenderSample, SceneResult,
-    ThroughputResult,
+    BenchReport, BuildResult, Environment, PairedRatio, RenderResult, RenderSample, Scaling,
+    SceneResult, Series, SeriesKind, ThroughputResult,
 };
-pub use series::{run_series, series_scene};
+pub use series::{
+    refined, run_bunny_series, run_series, run_sphere_series, series_scene, sphere_scene,
+};
 pub use subject::Subject;
 
 /// Rays per piece of work handed to a thread (a multiple of 16, so Embree's packets stay whole

@@ -10,8 +10,10 @@ use std::time::Duration;
 pub struct BenchOptions {
     /// Subjects for the named scenes.
     pub subjects: Vec<Subject>,
-    /// Subjects for the procedural series.
+    /// Subjects for the scattered series.
     pub series_subjects: Vec<Subject>,
+    /// Subjects for the tessellation series (the bumpy sphere and the refined bunny).
+    pub tessellation_subjects: Vec<Subject>,
     /// Thread counts to measure ray throughput with (e.g. `[1, 2]`).
     pub threads: Vec<usize>,
     /// Interleaved repetitions of every throughput figure (median reported).
@@ -30,10 +32,19 @@ pub struct BenchOptions {
     pub render_max_pixels: usize,
     /// Camera rays per scene at most (the scene's image is scaled down to fit).
     pub max_camera_rays: usize,
-    /// Camera rays per size of the procedural series.
+    /// Camera rays per size of the scattered series.
     pub series_camera_rays: usize,
+    /// Camera rays per size of the tessellation series.
+    pub tessellation_camera_rays: usize,
+    /// Whether single-ray calls are measured besides batches (for the subjects where they
+    /// are a different code path); the tessellation series measures batches only.
+    pub single_rays: bool,
     /// A timed sample repeats its pass until at least this long, then divides.
     pub min_sample: Duration,
+    /// Attempts per timed sample and render: one whose threads waited for a CPU more than
+    /// 3% of their time (another process held one of our cores) is taken again, up to this
+    /// many times in all, and the least disturbed attempt kept (1: no retries).
+    pub tries: usize,
     /// Seed for the bounce directions and the procedural scenes.
     pub seed: u64,
 }
@@ -43,6 +54,7 @@ impl Default for BenchOptions {
         Self {
             subjects: Subject::default_set(),
             series_subjects: Subject::series_set(),
+            tessellation_subjects: Subject::tessellation_set(),
             threads: vec![1, default_threads()],
             reps: 3,
             build_reps: 3,
@@ -52,7 +64,10 @@ impl Default for BenchOptions {
             render_max_pixels: 0,
             max_camera_rays: 256 * 512,
             series_camera_rays: 256 * 256,
+            tessellation_camera_rays: 256 * 256,
+            single_rays: true,
             min_sample: Duration::from_millis(30),
+            tries: 3,
             seed: 7,
         }
     }
@@ -62,9 +77,9 @@ impl BenchOptions {
     /// Fails unless every repetition count that must be and every thread count is at least 1,
     /// and every thread count is one the renderer accepts ([`whitted::render::check_threads`]).
     pub fn check(&self) -> Result<(), BenchError> {
-        if self.reps == 0 || self.build_reps == 0 || self.threads.contains(&0) {
+        if self.reps == 0 || self.build_reps == 0 || self.tries == 0 || self.threads.contains(&0) {
             return Err(BenchError::Option(
-                "reps, build reps and thread counts must be at least 1".into(),
+                "reps, build reps, tries and thread counts must be at least 1".into(),
             ));
         }
         for &n in &self.threads {

@@ -193,7 +193,51 @@ pub(super) fn pass(
     }
 }
 
-/// A sample: passes repeated until `min` has elapsed; seconds per pass, and the hit count.
+/// A timed sample: seconds per pass, the hit count, and the share of the threads' time they
+/// waited for a CPU that another process held (`None` where `/proc` does not tell).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Wall-clock seconds per pass.
+    pub seconds: f64,
+    /// Hits (or occluded rays) in one pass.
+    pub hits: u64,
+    /// [`crate::machine::wait_share`] over the sample.
+    pub waited: Option<f64>,
+}
+
+/// A sample is taken again (up to [`Retry::tries`] times in all) when its threads waited for a
+/// CPU for more than this share of their time: a neighbour held one of our cores.
+pub const DISTURBED: f64 = 0.03;
+
+/// How often a disturbed sample is taken again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Retry {
+    /// Attempts in all, at least 1.
+    pub tries: usize,
+}
+
+/// Of `tries` attempts of `take` (stopping at the first undisturbed one), the least
+/// disturbed; attempts that cannot tell their disturbance are taken as they are.
+pub fn least_disturbed<T>(
+    tries: usize,
+    mut take: impl FnMut() -> (T, Option<f64>),
+) -> (T, Option<f64>) {
+    let mut best = take();
+    for _ in 1..tries.max(1) {
+        match best.1 {
+            Some(w) if w > DISTURBED => {}
+            _ => break,
+        }
+        let next = take();
+        if next.1.is_some_and(|w| w < best.1.unwrap_or(f64::INFINITY)) {
+            best = next;
+        }
+    }
+    best
+}
+
+/// A sample: passes repeated until `min` has elapsed; seconds per pass and the hit count,
+/// on the current pool (`threads` of them), taken again as [`least_disturbed`] says.
 pub(super) fn sample(
     built: &Built,
     set: &RaySet,
@@ -201,16 +245,70 @@ pub(super) fn sample(
     mode: Mode,
     out: &mut [ChunkOutput],
     min: Duration,
-) -> (f64, u64) {
-    let start = Instant::now();
-    let mut passes = 0u32;
-    let mut hits;
-    loop {
-        hits = pass(built, set, w, mode, out);
-        passes += 1;
-        if start.elapsed() >= min {
-            break;
+    retry: Retry,
+) -> Sample {
+    let threads = rayon::current_num_threads();
+    let (s, waited) = least_disturbed(retry.tries, || {
+        let sched = crate::machine::sched_totals();
+        let start = Instant::now();
+        let mut passes = 0u32;
+        let mut hits;
+        loop {
+            hits = pass(built, set, w, mode, out);
+            passes += 1;
+            if start.elapsed() >= min {
+                break;
+            }
         }
+        let wall = start.elapsed().as_secs_f64();
+        let waited = crate::machine::wait_share(sched, wall, threads);
+        ((wall / passes as f64, hits), waited)
+    });
+    Sample {
+        seconds: s.0,
+        hits: s.1,
+        waited,
     }
-    (start.elapsed().as_secs_f64() / passes as f64, hits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_least_disturbed_attempt_is_kept() {
+        // Disturbed, more disturbed, quiet: stops at the quiet one.
+        let mut waits = [0.2, 0.5, 0.01, 0.0].into_iter();
+        let mut n = 0;
+        let (v, w) = least_disturbed(5, || {
+            n += 1;
+            (n, waits.next())
+        });
+        assert_eq!((v, w, n), (3, Some(0.01), 3));
+        // Never quiet: the least disturbed of the three attempts.
+        let mut waits = [0.2, 0.1, 0.4].into_iter();
+        let mut n = 0;
+        let (v, w) = least_disturbed(3, || {
+            n += 1;
+            (n, waits.next())
+        });
+        assert_eq!((v, w), (2, Some(0.1)));
+        // Quiet at once, or no way to tell: one attempt.
+        let mut n = 0;
+        assert_eq!(
+            least_disturbed(3, || {
+                n += 1;
+                (n, Some(0.0))
+            }),
+            (1, Some(0.0))
+        );
+        let mut n = 0;
+        assert_eq!(
+            least_disturbed(3, || {
+                n += 1;
+                (n, None)
+            }),
+            (1, None)
+        );
+    }
 }

@@ -1,12 +1,20 @@
 //! SVG charts of a [`BenchReport`] with `plotters`: ray throughput per subject per
-//! scene (one chart per workload), and build time and per-ray cost against triangle count
-//! (log-log) for the procedural series. SVG keeps text as text, so no font files are needed.
+//! scene (one chart per workload); for each procedural series, per-ray cost against triangle
+//! count (log x axis, linear cost, so that a logarithmic growth is a straight line; Embree
+//! and obvhs in separate panels, each line with its fitted slope in the legend and the
+//! triangle counts where the structures outgrow the caches marked) and build time against
+//! triangle count (log-log, with the fitted exponent). SVG keeps text as text, so no font
+//! files are needed.
 
-use super::{BenchError, BenchReport, Mode, SceneResult, Subject, Workload};
+use super::report::series::{build_fit, cost_fit, crossing};
+use super::{BenchError, BenchReport, Mode, SceneResult, Series, Subject, Workload};
+use crate::machine::{bytes_text, outer_caches, Cache};
 use crate::palette::colour;
+use crate::stats::median;
 use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> BenchError {
@@ -104,75 +112,143 @@ fn legend(
     Ok(())
 }
 
-/// The points of one subject's line over the series: (triangles, `y`) where `y` is positive
-/// and finite, as a log scale needs.
-fn points(
-    r: &BenchReport,
-    c: Subject,
-    y: &dyn Fn(&SceneResult, Subject) -> Option<f64>,
-) -> Vec<(f64, f64)> {
-    r.series
-        .iter()
-        .filter_map(|s| {
-            y(s, c)
-                .filter(|v| *v > 0.0 && v.is_finite())
-                .map(|v| (s.triangles as f64, v))
-        })
-        .collect()
+/// The colour of a subject in the series' charts: by its place in `all`, so that a subject
+/// keeps its colour across panels and charts.
+fn colour_of(all: &[Subject], c: Subject) -> RGBColor {
+    colour(all.iter().position(|&x| x == c).unwrap_or(0))
 }
 
-/// Log-log lines over the series: `y(s, c)` for each subject.
-fn series_chart(
-    r: &BenchReport,
+/// The log-scaled x range around the series' triangle counts.
+fn x_range(s: &Series) -> Option<(f64, f64)> {
+    let lo = s.sizes.first()?.triangles as f64;
+    let hi = s.sizes.last()?.triangles as f64;
+    Some((lo / 1.4, hi * 1.4))
+}
+
+/// "1e3", "1.6e7" tick labels.
+fn count_label(x: f64) -> String {
+    super::report::series::short_count(x)
+}
+
+/// One panel of a cost chart: the subjects' lines (one thread, batched), their fits dashed,
+/// the cache crossings of their structures as vertical lines.
+#[allow(clippy::too_many_arguments)]
+fn cost_panel(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    s: &Series,
+    all: &[Subject],
+    subjects: &[Subject],
+    w: Workload,
+    threads: usize,
+    caches: &[Cache],
     title: &str,
-    y_desc: &str,
     path: &Path,
-    y: &dyn Fn(&SceneResult, Subject) -> Option<f64>,
 ) -> Result<(), BenchError> {
-    let subjects = r.series_subjects();
-    let pts: Vec<Vec<(f64, f64)>> = subjects.iter().map(|&c| points(r, c, y)).collect();
-    let all: Vec<(f64, f64)> = pts.iter().flatten().copied().collect();
-    if all.is_empty() {
+    let Some((xmin, xmax)) = x_range(s) else {
         return Ok(());
-    }
-    let (xmin, xmax) = all
+    };
+    let pts: Vec<Vec<(f64, f64)>> = subjects
         .iter()
-        .fold((f64::INFINITY, 0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (ymin, ymax) = all
+        .map(|&c| s.cost_points(c, w, threads))
+        .collect();
+    let ymax = pts
         .iter()
-        .fold((f64::INFINITY, 0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
-        .build_cartesian_2d(
-            (xmin / 1.5..xmax * 1.5).log_scale(),
-            (ymin / 1.5..ymax * 1.5).log_scale(),
-        )
+        .flatten()
+        .map(|p| p.1)
+        .fold(0.0, f64::max)
+        .max(1e-3)
+        * 1.15;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 17))
+        .margin(10)
+        .x_label_area_size(38)
+        .y_label_area_size(56)
+        .build_cartesian_2d((xmin..xmax).log_scale(), 0f64..ymax)
         .map_err(|e| plot_err(path, e))?;
     chart
         .configure_mesh()
-        .x_desc("triangles")
-        .y_desc(y_desc)
-        .x_label_formatter(&|x| format!("{x:.0e}"))
-        .y_label_formatter(&|y| {
-            if *y >= 1.0 {
-                format!("{y:.0}")
-            } else {
-                format!("{y:.2}")
-            }
-        })
+        .x_desc("triangles (log scale)")
+        .y_desc("ns per ray")
+        .x_label_formatter(&|x| count_label(*x))
+        .y_label_formatter(&|y| format!("{y:.0}"))
         .draw()
         .map_err(|e| plot_err(path, e))?;
-    for (ci, (c, p)) in subjects.iter().zip(&pts).enumerate() {
-        let col = colour(ci);
+    // Where the panel's structures outgrow each cache: the median over its subjects.
+    for (k, cache) in caches.iter().enumerate() {
+        let xs: Vec<f64> = subjects
+            .iter()
+            .filter_map(|&c| crossing(s, c, cache.bytes))
+            .collect();
+        if xs.is_empty() {
+            continue;
+        }
+        let x = median(&xs);
+        if !(xmin..=xmax).contains(&x) {
+            continue;
+        }
+        let grey = RGBColor(120, 120, 120);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(x, 0.0), (x, ymax)],
+                5,
+                4,
+                grey.stroke_width(1),
+            ))
+            .map_err(|e| plot_err(path, e))?;
+        // The label right of the line, or left of it near the right edge.
+        let text = format!(
+            "structures pass L{} ({})",
+            cache.level,
+            bytes_text(cache.bytes)
+        );
+        let right = (xmax / x).log2() > 0.45 * (xmax / xmin).log2();
+        let style = ("sans-serif", 12).into_font().color(&grey);
+        let style = if right {
+            style
+        } else {
+            style.pos(Pos::new(HPos::Right, VPos::Top))
+        };
+        let at = if right { x * 1.05 } else { x / 1.05 };
+        chart
+            .draw_series(std::iter::once(Text::new(
+                text,
+                (at, ymax * (0.97 - 0.06 * k as f64)),
+                style,
+            )))
+            .map_err(|e| plot_err(path, e))?;
+    }
+    for (&c, p) in subjects.iter().zip(&pts) {
+        if p.is_empty() {
+            continue;
+        }
+        let col = colour_of(all, c);
+        let label = match cost_fit(s, c, w, threads) {
+            Some(f) => {
+                // Sampled geometrically, so that the line is straight on the log axis (a dashed
+                // series interpolates between its points in data space).
+                let line: Vec<(f64, f64)> = (0..=64)
+                    .map(|k| {
+                        let x = xmin * (xmax / xmin).powf(k as f64 / 64.0);
+                        (x, f.at(x.log2()))
+                    })
+                    .filter(|p| (0.0..=ymax).contains(&p.1))
+                    .collect();
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        line,
+                        4,
+                        4,
+                        col.mix(0.6).stroke_width(1),
+                    ))
+                    .map_err(|e| plot_err(path, e))?;
+                format!("{c}: {:+.1} ns/doubling", f.slope)
+            }
+            None => c.label(),
+        };
         chart
             .draw_series(LineSeries::new(p.clone(), col.stroke_width(2)))
             .map_err(|e| plot_err(path, e))?
-            .label(c.label())
+            .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
         chart
             .draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))
@@ -183,46 +259,195 @@ fn series_chart(
         .position(SeriesLabelPosition::UpperLeft)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    Ok(())
+}
+
+/// Per-ray cost of one ray kind against triangle count for a series: an Embree panel and an
+/// obvhs panel (where both are measured).
+fn cost_chart(r: &BenchReport, s: &Series, w: Workload, path: &Path) -> Result<(), BenchError> {
+    let all = s.subjects();
+    let threads = s.thread_counts().first().copied().unwrap_or(1);
+    let caches = outer_caches(&r.env.caches);
+    let groups: Vec<(&str, Vec<Subject>)> = [
+        (
+            "Embree",
+            all.iter()
+                .copied()
+                .filter(Subject::is_embree)
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "obvhs",
+            all.iter().copied().filter(|c| !c.is_embree()).collect(),
+        ),
+    ]
+    .into_iter()
+    .filter(|(_, v)| !v.is_empty())
+    .collect();
+    if groups.is_empty() {
+        return Ok(());
+    }
+    let height = 440 * groups.len() as u32 + 40;
+    let root = SVGBackend::new(path, (980, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let cache_text = if caches.is_empty() {
+        "caches unknown".to_string()
+    } else {
+        caches
+            .iter()
+            .map(Cache::describe)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let root = root
+        .titled(
+            &format!(
+                "{} series, {} rays: cost per ray against triangles ({threads} thread, batched); {cache_text}",
+                s.kind.name(),
+                w.name()
+            ),
+            ("sans-serif", 18),
+        )
+        .map_err(|e| plot_err(path, e))?;
+    let panels = root.split_evenly((groups.len(), 1));
+    for ((name, subjects), area) in groups.iter().zip(&panels) {
+        cost_panel(
+            area,
+            s,
+            &all,
+            subjects,
+            w,
+            threads,
+            &caches,
+            &format!("{name} (dashed: fitted a + b·log2 triangles)"),
+            path,
+        )?;
+    }
+    root.present().map_err(|e| plot_err(path, e))?;
+    Ok(())
+}
+
+/// Build time against triangle count for a series, log-log, with each line's fitted
+/// exponent.
+fn build_chart(s: &Series, path: &Path) -> Result<(), BenchError> {
+    let all = s.subjects();
+    let pts: Vec<Vec<(f64, f64)>> = all
+        .iter()
+        .map(|&c| {
+            s.points(|x| x.build(c).map(|b| b.build_ms()))
+                .into_iter()
+                .filter(|p| p.1 > 0.0)
+                .collect()
+        })
+        .collect();
+    let Some((xmin, xmax)) = x_range(s) else {
+        return Ok(());
+    };
+    let ys: Vec<f64> = pts.iter().flatten().map(|p| p.1).collect();
+    if ys.is_empty() {
+        return Ok(());
+    }
+    let ymin = ys.iter().copied().fold(f64::INFINITY, f64::min) / 1.5;
+    let ymax = ys.iter().copied().fold(0.0, f64::max) * 1.5;
+    let root = SVGBackend::new(path, (980, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{} series: build time against triangles (all threads; fitted exponent e of time ∝ triangles^e)",
+                s.kind.name()
+            ),
+            ("sans-serif", 17),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d((xmin..xmax).log_scale(), (ymin..ymax).log_scale())
+        .map_err(|e| plot_err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc("triangles (log scale)")
+        .y_desc("build time, ms (log scale)")
+        .x_label_formatter(&|x| count_label(*x))
+        .y_label_formatter(&|y| {
+            if *y >= 1.0 {
+                format!("{y:.0}")
+            } else {
+                format!("{y:.2}")
+            }
+        })
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    for (&c, p) in all.iter().zip(&pts) {
+        if p.is_empty() {
+            continue;
+        }
+        let col = colour_of(&all, c);
+        let label = build_fit(s, c).map_or(c.label(), |f| format!("{c}: e = {:.2}", f.slope));
+        chart
+            .draw_series(LineSeries::new(p.clone(), col.stroke_width(2)))
+            .map_err(|e| plot_err(path, e))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        chart
+            .draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))
+            .map_err(|e| plot_err(path, e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
         .draw()
         .map_err(|e| plot_err(path, e))?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }
 
-/// Writes every chart into `dir` (which must exist); returns the files written.
-pub fn write_all(r: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>, BenchError> {
+/// A chart written, and whether it belongs to the tessellation section of the document.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Chart {
+    /// The SVG file.
+    pub path: PathBuf,
+    /// Whether it shows a tessellation series (else the named scenes or the scattered series).
+    pub tessellation: bool,
+}
+
+/// Writes every chart into `dir` (which must exist): the named scenes' throughput, then for
+/// each series with sizes its build-time chart and one cost chart per ray kind
+/// (`{series}_build_time.svg`, `{series}_ray_cost_{workload}.svg`); returns the charts
+/// written.
+pub fn write_all(r: &BenchReport, dir: &Path) -> Result<Vec<Chart>, BenchError> {
     let mut out = Vec::new();
     if !r.scenes.is_empty() {
         for w in Workload::ALL {
             let p = dir.join(format!("throughput_{}.svg", w.name()));
             throughput_chart(r, w, &p)?;
-            out.push(p);
+            out.push(Chart {
+                path: p,
+                tessellation: false,
+            });
         }
     }
-    if !r.series.is_empty() {
-        let p = dir.join("series_build_time.svg");
-        series_chart(
-            r,
-            "build time against triangle count (all threads)",
-            "build time, ms",
-            &p,
-            &|s, c| s.build(c).map(|b| b.build_ms()),
-        )?;
-        out.push(p);
-        let t = r.series_threads();
+    for s in r.series.iter().filter(|s| !s.sizes.is_empty()) {
+        let tessellation = s.kind.is_tessellation();
+        let p = dir.join(format!("{}_build_time.svg", s.kind.name()));
+        build_chart(s, &p)?;
+        out.push(Chart {
+            path: p,
+            tessellation,
+        });
         for w in Workload::ALL {
-            let p = dir.join(format!("series_ray_cost_{}.svg", w.name()));
-            series_chart(
-                r,
-                &format!(
-                    "{} rays: cost per ray against triangle count ({t} thread, batched)",
-                    w.name()
-                ),
-                "ns per ray",
-                &p,
-                &|s, c| s.find(c, w, Mode::Batch, t).map(|x| x.ns_per_ray()),
-            )?;
-            out.push(p);
+            let p = dir.join(format!("{}_ray_cost_{}.svg", s.kind.name(), w.name()));
+            cost_chart(r, s, w, &p)?;
+            out.push(Chart {
+                path: p,
+                tessellation,
+            });
         }
     }
     Ok(out)

@@ -3,7 +3,8 @@
 //! ([`BenchReport`]) with the machine they were measured on ([`Environment`]).
 
 use super::{Mode, Subject, Workload};
-use crate::machine::{cpu_model, default_threads};
+use crate::machine::{caches, cpu_model, default_threads, load_average, mem_total, Cache};
+use crate::stats::{median, quartiles};
 use std::time::Duration;
 use whitted::render::RenderOutput;
 
@@ -19,6 +20,16 @@ pub struct BuildResult {
     pub memory_bytes: usize,
     /// How many builds the median is over.
     pub reps: usize,
+    /// How far the process's resident memory rose above its level before the build, at the
+    /// build's peak (structure plus the builder's scratch), the largest over the repetitions;
+    /// `None` where `/proc` does not tell.
+    pub peak_bytes: Option<u64>,
+    /// How far it stayed above that level once the build was done (the structure as the
+    /// allocator holds it), from the first build; `None` where `/proc` does not tell.
+    pub resident_bytes: Option<u64>,
+    /// Median over the builds of the share of the machine's thread time the process waited
+    /// for a CPU another process held (`machine::wait_share`); `None` where unknown.
+    pub waited: Option<f64>,
 }
 
 impl BuildResult {
@@ -47,6 +58,9 @@ pub struct ThroughputResult {
     pub samples: Vec<f64>,
     /// Hits (or occluded rays) in one pass: a cross-check between backends.
     pub hits: u64,
+    /// Per kept sample, the share of its threads' time they waited for a CPU another process
+    /// held (`machine::wait_share`; empty where unknown).
+    pub waited: Vec<f64>,
 }
 
 impl ThroughputResult {
@@ -70,15 +84,18 @@ pub struct RenderSample {
     pub trace_share: f64,
     /// Rays traced.
     pub rays: u64,
+    /// The share of the threads' time they waited for a CPU, if known.
+    pub waited: Option<f64>,
 }
 
 impl RenderSample {
-    /// The figures of one render's output.
-    pub fn of(out: &RenderOutput) -> Self {
+    /// The figures of one render's output (`waited` as measured around it).
+    pub fn of(out: &RenderOutput, waited: Option<f64>) -> Self {
         Self {
             seconds: out.render_time.as_secs_f64(),
             trace_share: out.trace_share(),
             rays: out.counts.total(),
+            waited,
         }
     }
 }
@@ -99,6 +116,11 @@ pub struct RenderResult {
     pub trace_share: f64,
     /// How many renders the median is over.
     pub reps: usize,
+    /// Every render's wall-clock seconds, in the order of the repetitions.
+    pub samples: Vec<f64>,
+    /// Per render, the share of the threads' time they waited for a CPU (empty where
+    /// unknown).
+    pub waited: Vec<f64>,
 }
 
 impl RenderResult {
@@ -154,6 +176,162 @@ pub struct SceneResult {
     pub renders: Vec<RenderResult>,
     /// Wrapper-over-raw ratios from paired passes (empty without a raw subject).
     pub paired: Vec<PairedRatio>,
+    /// Per repetition of the throughput phase, how much faster the largest thread pool ran
+    /// a fixed arithmetic loop (one copy per thread) than one thread ran one copy, scaled to
+    /// the same work: what the machine itself gave in parallel at that moment (2.0 is two
+    /// free cores).
+    pub cpu_scaling: Vec<f64>,
+    /// Load averages (1, 5, 15 minutes) when this scene's measurement began.
+    pub load: Option<[f64; 3]>,
+}
+
+/// A thread-scaling figure: how many times faster the most threads measured ran than one
+/// thread, from samples taken back to back.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scaling {
+    /// The fewest and the most threads.
+    pub threads: (usize, usize),
+    /// Median over repetitions of `t(fewest) / t(most)` per unit of work.
+    pub median: f64,
+    /// Quartiles of the per-repetition ratios.
+    pub quartiles: (f64, f64),
+    /// How many repetitions.
+    pub pairs: usize,
+}
+
+impl Scaling {
+    /// The scaling of per-repetition ratios; `None` when there are none.
+    pub fn of(threads: (usize, usize), ratios: &[f64]) -> Option<Self> {
+        let ratios: Vec<f64> = ratios.iter().copied().filter(|r| r.is_finite()).collect();
+        Some(Self {
+            threads,
+            median: median(&ratios),
+            quartiles: quartiles(&ratios)?,
+            pairs: ratios.len(),
+        })
+    }
+}
+
+/// What a procedural series varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SeriesKind {
+    /// More and more 1280-triangle icospheres scattered in a cube: the triangle count and the
+    /// depth complexity (how many surfaces a ray passes near) grow together.
+    Scattered,
+    /// One bumpy sphere tessellated ever finer: only the triangle count changes.
+    Sphere,
+    /// The Stanford bunny scene refined by midpoint subdivision: only the triangle count
+    /// changes.
+    Bunny,
+}
+
+impl SeriesKind {
+    /// Every kind, in report order.
+    pub const ALL: [SeriesKind; 3] = [Self::Scattered, Self::Sphere, Self::Bunny];
+
+    /// Short name: the prefix of its scenes' names and of its chart files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scattered => "scattered",
+            Self::Sphere => "sphere",
+            Self::Bunny => "bunny",
+        }
+    }
+
+    /// The heading of its section of the report.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::Scattered => {
+                "Scaling, scattered icospheres: triangle count and depth complexity together"
+            }
+            Self::Sphere => "Scaling, one bumpy sphere tessellated ever finer: triangle count only",
+            Self::Bunny => {
+                "Scaling, the bunny refined by midpoint subdivision: triangle count only"
+            }
+        }
+    }
+
+    /// What changes from size to size, for the report.
+    pub fn varies(self) -> &'static str {
+        match self {
+            Self::Scattered => {
+                "More and more icospheres of 1280 triangles scattered in the cube [-1, 1]³ \
+                 (`mesh::procedural::scattered_spheres`), one light, the same camera: the \
+                 triangle count grows and, with it, the depth complexity (how many surfaces a \
+                 ray passes near), so per-ray cost shows both."
+            }
+            Self::Sphere => {
+                "One closed surface, a sphere with gentle bumps (radius 1 ± 0.1), sampled by \
+                 geodesic spheres of rising frequency (each icosahedron face cut into f² \
+                 triangles, every vertex moved onto the surface), with the same camera, light \
+                 and rays at every size: the silhouette, the bounds and the surfaces each ray \
+                 passes stay the same; only the triangle count changes. The object is nearly \
+                 convex: bounce rays leave it (almost none hits it again) after passing the \
+                 triangles around their origin, and shadow rays are occluded where the surface \
+                 faces away from the light."
+            }
+            Self::Bunny => {
+                "`scenes/bunny.toml` (the Stanford bunny on its floor, its camera and lights) \
+                 with every mesh cut by midpoint subdivision, each triangle into four coplanar \
+                 ones: exactly the same surfaces, 4× the triangles per level. Unlike the \
+                 sphere it is not convex: bounce rays from the floor hit the bunny and the \
+                 bunny's hit its own folds and the floor."
+            }
+        }
+    }
+
+    /// Whether it belongs to the tessellation section (behind `--tessellation`) rather than
+    /// to the main results.
+    pub fn is_tessellation(self) -> bool {
+        self != Self::Scattered
+    }
+}
+
+/// One procedural series: what it varies, its sizes, and what was skipped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Which series.
+    pub kind: SeriesKind,
+    /// One result per size, smallest first.
+    pub sizes: Vec<SceneResult>,
+    /// Sizes or subjects left out, with why (memory, missing meshes).
+    pub skipped: Vec<String>,
+}
+
+impl Series {
+    /// The subjects measured at some size, in the order of the first size that has each.
+    pub fn subjects(&self) -> Vec<Subject> {
+        let mut v: Vec<Subject> = Vec::new();
+        for s in &self.sizes {
+            for c in s.subjects() {
+                if !v.contains(&c) {
+                    v.push(c);
+                }
+            }
+        }
+        v
+    }
+
+    /// The thread counts measured, ascending.
+    pub fn thread_counts(&self) -> Vec<usize> {
+        distinct(self.sizes.iter().flat_map(|s| s.thread_counts()).collect())
+    }
+
+    /// `(triangles, y)` over the sizes where `y` is known and finite.
+    pub fn points(&self, y: impl Fn(&SceneResult) -> Option<f64>) -> Vec<(f64, f64)> {
+        self.sizes
+            .iter()
+            .filter_map(|s| {
+                y(s).filter(|v| v.is_finite())
+                    .map(|v| (s.triangles as f64, v))
+            })
+            .collect()
+    }
+
+    /// `(triangles, ns per ray)` of a subject's batched calls on `threads`.
+    pub fn cost_points(&self, c: Subject, w: Workload, threads: usize) -> Vec<(f64, f64)> {
+        self.points(|s| s.find(c, w, Mode::Batch, threads).map(|t| t.ns_per_ray()))
+    }
 }
 
 /// `v` sorted ascending without repeats.
@@ -193,6 +371,67 @@ impl SceneResult {
         self.paired.iter().find(|p| {
             p.wrapper == wrapper && p.workload == workload && p.mode == mode && p.threads == threads
         })
+    }
+
+    /// How much faster batched calls ran on the most threads than on one, from the samples
+    /// of each repetition (taken back to back).
+    pub fn thread_scaling(
+        &self,
+        subject: Subject,
+        workload: Workload,
+        mode: Mode,
+    ) -> Option<Scaling> {
+        let t = self.thread_counts();
+        let (&lo, &hi) = (t.first()?, t.last()?);
+        if lo == hi {
+            return None;
+        }
+        let a = self.find(subject, workload, mode, lo)?;
+        let b = self.find(subject, workload, mode, hi)?;
+        // Seconds per pass of the same rays: the ratio is the speed-up.
+        let ratios: Vec<f64> = a
+            .samples
+            .iter()
+            .zip(&b.samples)
+            .map(|(x, y)| x / y)
+            .collect();
+        Scaling::of((lo, hi), &ratios)
+    }
+
+    /// How much faster a subject rendered on the most threads than on one, per repetition.
+    pub fn render_scaling(&self, subject: Subject) -> Option<Scaling> {
+        let t = self.render_thread_counts();
+        let (&hi, &lo) = (t.first()?, t.last()?);
+        if lo == hi {
+            return None;
+        }
+        let a = self.render(subject, lo)?;
+        let b = self.render(subject, hi)?;
+        let ratios: Vec<f64> = a
+            .samples
+            .iter()
+            .zip(&b.samples)
+            .map(|(x, y)| x / y)
+            .collect();
+        Scaling::of((lo, hi), &ratios)
+    }
+
+    /// The median share of their time that the threads of the samples on `threads` waited
+    /// for a CPU another process held (0: undisturbed); `None` where unknown.
+    pub fn waited(&self, threads: usize) -> Option<f64> {
+        let v: Vec<f64> = self
+            .throughput
+            .iter()
+            .filter(|t| t.threads == threads)
+            .flat_map(|t| t.waited.iter().copied())
+            .collect();
+        (!v.is_empty()).then(|| median(&v))
+    }
+
+    /// What the machine gave in parallel during the throughput phase ([`cpu_scaling`](Self::cpu_scaling)).
+    pub fn cpu_check(&self) -> Option<Scaling> {
+        let t = self.thread_counts();
+        Scaling::of((*t.first()?, *t.last()?), &self.cpu_scaling)
     }
 
     /// The render figure of a subject at a thread count.
@@ -235,6 +474,15 @@ pub struct Environment {
     pub command: String,
     /// When (UTC, as the caller formats it).
     pub date: String,
+    /// The CPU's caches (CPU 0's, from `/sys`).
+    pub caches: Vec<Cache>,
+    /// Installed memory, bytes.
+    pub memory: Option<u64>,
+    /// Load averages (1, 5, 15 minutes) when the run began and when it ended.
+    pub load: (Option<[f64; 3]>, Option<[f64; 3]>),
+    /// Latency of a dependent load against the size of the buffer walked
+    /// (`machine::latency_profile`), where the run measured it: `(bytes, ns)`.
+    pub latency: Vec<(u64, f64)>,
 }
 
 impl Environment {
@@ -255,6 +503,9 @@ impl Environment {
             cpu,
             threads: default_threads(),
             embree,
+            caches: caches(),
+            memory: mem_total(),
+            load: (load_average(), None),
             ..Default::default()
         }
     }
@@ -267,8 +518,8 @@ pub struct BenchReport {
     pub env: Environment,
     /// The named scenes.
     pub scenes: Vec<SceneResult>,
-    /// The procedural series, smallest first.
-    pub series: Vec<SceneResult>,
+    /// The procedural series, in the order they were measured.
+    pub series: Vec<Series>,
     /// Repetitions used (throughput, builds, renders).
     pub reps: (usize, usize, usize),
     /// Scenes skipped, with the reason.
@@ -276,9 +527,11 @@ pub struct BenchReport {
 }
 
 impl BenchReport {
-    /// The named scenes, then the series.
+    /// The named scenes, then every size of every series.
     pub fn all_scenes(&self) -> impl Iterator<Item = &SceneResult> {
-        self.scenes.iter().chain(&self.series)
+        self.scenes
+            .iter()
+            .chain(self.series.iter().flat_map(|s| &s.sizes))
     }
 
     /// The subjects of the named scenes (those of the first; every scene has the same).
@@ -289,19 +542,19 @@ impl BenchReport {
             .unwrap_or_default()
     }
 
-    /// The subjects of the series (those of its first size; every size has the same).
-    pub fn series_subjects(&self) -> Vec<Subject> {
-        self.series
-            .first()
-            .map(SceneResult::subjects)
-            .unwrap_or_default()
+    /// The series of a kind, if it was measured.
+    pub fn series_of(&self, kind: SeriesKind) -> Option<&Series> {
+        self.series.iter().find(|s| s.kind == kind)
     }
 
-    /// The thread count the series' per-ray costs are compared at: the fewest measured.
-    pub fn series_threads(&self) -> usize {
-        self.series
-            .first()
-            .and_then(|s| s.thread_counts().first().copied())
-            .unwrap_or(1)
+    /// Whether the run measured what the main results section holds: named scenes or the
+    /// scattered series.
+    pub fn has_main_results(&self) -> bool {
+        !self.scenes.is_empty() || self.series_of(SeriesKind::Scattered).is_some()
+    }
+
+    /// Whether the run measured a tessellation series.
+    pub fn has_tessellation(&self) -> bool {
+        self.series.iter().any(|s| s.kind.is_tessellation())
     }
 }

@@ -106,6 +106,17 @@ impl Subject {
         ]
     }
 
+    /// The default set for the tessellation series: what the renderer can run, Embree at
+    /// every quality with and without robust, obvhs BVH2 and CWBVH at the medium preset.
+    pub fn tessellation_set() -> Vec<Subject> {
+        let mut v: Vec<Subject> = EmbreeOptions::every()
+            .into_iter()
+            .map(|o| Backend::embree(o).into())
+            .collect();
+        v.extend([Self::BVH2_MEDIUM, Self::CWBVH_MEDIUM]);
+        v
+    }
+
     /// The default subjects that render each scene on all threads: Embree low, medium, high
     /// and medium-robust, obvhs BVH2 and CWBVH medium.
     pub fn render_set() -> Vec<Subject> {
@@ -123,10 +134,10 @@ impl Subject {
         ]
     }
 
-    /// The default subjects that also render on one thread: Embree medium, obvhs CWBVH
-    /// medium.
+    /// The default subjects that also render on one thread, for the renders' thread
+    /// scaling: all of [`render_set`](Self::render_set).
     pub fn render_single_thread_set() -> Vec<Subject> {
-        vec![Self::EMBREE_MEDIUM, Self::CWBVH_MEDIUM]
+        Self::render_set()
     }
 
     /// Whether this is raw Embree.
@@ -229,9 +240,11 @@ mod tests {
              obvhs-cwbvh-medium"
         );
         assert_eq!(
-            labels(&Subject::render_single_thread_set()).join(","),
-            "embree-medium,obvhs-cwbvh-medium"
+            labels(&Subject::tessellation_set()).join(","),
+            "embree-low,embree-medium,embree-high,embree-low-robust,embree-medium-robust,\
+             embree-high-robust,obvhs-bvh2-medium,obvhs-cwbvh-medium"
         );
+        assert_eq!(Subject::render_single_thread_set(), Subject::render_set());
     }
 
     #[test]

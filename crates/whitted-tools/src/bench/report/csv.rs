@@ -2,7 +2,9 @@
 //! renders. Named scenes and the series share the files (the scene column tells them apart),
 //! except renders, which the series has none of.
 
-use crate::bench::BenchReport;
+use super::series::{cost_fit, region_fits};
+use crate::bench::{BenchReport, Mode, Workload};
+use crate::machine::outer_caches;
 use std::fmt::Write;
 
 /// Ray throughput as CSV, one row per (scene, configuration, workload, calls, threads), for
@@ -37,17 +39,22 @@ pub fn throughput_csv(r: &BenchReport) -> String {
 
 /// Builds as CSV.
 pub fn builds_csv(r: &BenchReport) -> String {
-    let mut o = String::from("scene,triangles,config,build_ms,memory_bytes,reps\n");
+    let mut o = String::from(
+        "scene,triangles,config,build_ms,memory_bytes,peak_rss_bytes,resident_rss_bytes,reps\n",
+    );
+    let opt = |v: Option<u64>| v.map_or(String::new(), |v| v.to_string());
     for s in r.all_scenes() {
         for b in &s.builds {
             let _ = writeln!(
                 o,
-                "{},{},{},{:.3},{},{}",
+                "{},{},{},{:.3},{},{},{},{}",
                 s.name,
                 s.triangles,
                 b.subject,
                 b.build_ms(),
                 b.memory_bytes,
+                opt(b.peak_bytes),
+                opt(b.resident_bytes),
                 b.reps
             );
         }
@@ -84,13 +91,15 @@ pub fn paired_csv(r: &BenchReport) -> String {
 
 /// Renders as CSV.
 pub fn renders_csv(r: &BenchReport) -> String {
-    let mut o =
-        String::from("scene,triangles,config,threads,render_s,rays,mrays_per_s,trace_share,reps\n");
+    let mut o = String::from(
+        "scene,triangles,config,threads,render_s,rays,mrays_per_s,trace_share,reps,samples_s\n",
+    );
     for s in &r.scenes {
         for x in &s.renders {
+            let samples: Vec<String> = x.samples.iter().map(|v| format!("{v:.4}")).collect();
             let _ = writeln!(
                 o,
-                "{},{},{},{},{:.4},{},{:.2},{:.4},{}",
+                "{},{},{},{},{:.4},{},{:.2},{:.4},{},{}",
                 s.name,
                 s.triangles,
                 x.subject,
@@ -99,8 +108,102 @@ pub fn renders_csv(r: &BenchReport) -> String {
                 x.rays,
                 x.mrays(),
                 x.trace_share,
-                x.reps
+                x.reps,
+                samples.join(";")
             );
+        }
+    }
+    o
+}
+
+/// Thread scaling as CSV: one row per (scene, configuration, workload, calls) of ray
+/// throughput, per (scene, configuration) of renders (workload `render`), and the machine
+/// check per scene (configuration `machine-check`); the median and quartiles of the
+/// per-repetition ratios.
+pub fn scaling_csv(r: &BenchReport) -> String {
+    let mut o = String::from(
+        "scene,triangles,config,workload,calls,threads_lo,threads_hi,pairs,median,q1,q3\n",
+    );
+    let mut line =
+        |s: &crate::bench::SceneResult, c: &str, w: &str, m: &str, k: crate::bench::Scaling| {
+            let _ = writeln!(
+                o,
+                "{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4}",
+                s.name,
+                s.triangles,
+                c,
+                w,
+                m,
+                k.threads.0,
+                k.threads.1,
+                k.pairs,
+                k.median,
+                k.quartiles.0,
+                k.quartiles.1
+            );
+        };
+    for s in r.all_scenes() {
+        for c in s.subjects() {
+            for m in [Mode::Batch, Mode::Single] {
+                for w in Workload::ALL {
+                    if let Some(k) = s.thread_scaling(c, w, m) {
+                        line(s, &c.label(), w.name(), m.name(), k);
+                    }
+                }
+            }
+            if let Some(k) = s.render_scaling(c) {
+                line(s, &c.label(), "render", "render", k);
+            }
+        }
+        if let Some(k) = s.cpu_check() {
+            line(s, "machine-check", "arithmetic", "", k);
+        }
+    }
+    o
+}
+
+/// The series' fitted slopes of per-ray cost against log2(triangles) as CSV: per series,
+/// configuration, workload and thread count, over every size (`region` `all`) and within
+/// each cache level (`in L2`, `L2→L3`, `past L3`).
+pub fn slopes_csv(r: &BenchReport) -> String {
+    let mut o = String::from(
+        "series,config,workload,threads,region,points,slope_ns_per_doubling,intercept_ns,r2\n",
+    );
+    let caches = outer_caches(&r.env.caches);
+    let mut names: Vec<String> = Vec::new();
+    if !caches.is_empty() {
+        names.push(format!("in L{}", caches[0].level));
+        for k in 1..caches.len() {
+            names.push(format!("L{}->L{}", caches[k - 1].level, caches[k].level));
+        }
+        names.push(format!("past L{}", caches[caches.len() - 1].level));
+    }
+    for s in &r.series {
+        for c in s.subjects() {
+            for w in Workload::ALL {
+                for t in s.thread_counts() {
+                    let mut fits = vec![("all".to_string(), cost_fit(s, c, w, t))];
+                    if !caches.is_empty() {
+                        fits.extend(names.iter().cloned().zip(region_fits(s, c, w, t, &caches)));
+                    }
+                    for (region, f) in fits {
+                        let Some(f) = f else { continue };
+                        let _ = writeln!(
+                            o,
+                            "{},{},{},{},{},{},{:.3},{:.3},{:.4}",
+                            s.kind.name(),
+                            c,
+                            w.name(),
+                            t,
+                            region,
+                            f.points,
+                            f.slope,
+                            f.intercept,
+                            f.r2
+                        );
+                    }
+                }
+            }
         }
     }
     o

@@ -146,5 +146,76 @@ pub fn findings(r: &BenchReport) -> String {
          {all} threads, the scenes' own Whitted renders): {}.",
         fmt_range(range(&g.share), 0, "%")
     );
+    thread_scaling(&mut o, r);
     o
+}
+
+/// The thread-scaling finding over the named scenes: throughput and renders, the share at
+/// the 1.9× goal, the weakest cases, and what the machine check gave.
+fn thread_scaling(o: &mut String, r: &BenchReport) {
+    let (mut rays, mut renders, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
+    let mut cases: Vec<(f64, String)> = Vec::new();
+    for s in &r.scenes {
+        for c in s.subjects() {
+            for m in [Mode::Batch, Mode::Single] {
+                for w in Workload::ALL {
+                    if let Some(k) = s.thread_scaling(c, w, m) {
+                        rays.push(k.median);
+                        cases.push((
+                            k.median,
+                            format!("{} {} {} {}", s.name, c, m.name(), w.name()),
+                        ));
+                    }
+                }
+            }
+            if let Some(k) = s.render_scaling(c) {
+                renders.push(k.median);
+            }
+        }
+        if let Some(k) = s.cpu_check() {
+            cpu.push(k.median);
+        }
+    }
+    let waits = |t: usize| -> Vec<f64> { r.scenes.iter().filter_map(|s| s.waited(t)).collect() };
+    let (w1, wn) = (waits(1), waits(r.env.threads.max(1)));
+    if rays.is_empty() {
+        return;
+    }
+    cases.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let worst: Vec<String> = cases
+        .iter()
+        .take(3)
+        .map(|(x, what)| format!("{what} {x:.2}"))
+        .collect();
+    let at_goal = |v: &[f64]| v.iter().filter(|&&x| x >= 1.9).count();
+    let _ = writeln!(
+        o,
+        "- **Thread scaling** ({} threads over 1, back-to-back samples): ray throughput \
+         median {} ({}) over every scene, configuration, calls and ray kind, {} of {} at the \
+         1.9× goal or better, lowest {}; renders median {} ({}), {} of {} at the goal; the \
+         machine check (register arithmetic) gave {} over the scenes; the kept samples' \
+         threads waited for a CPU another process held {} of their time on one thread and \
+         {} on all (per-scene medians).",
+        r.env.threads.max(1),
+        fmt_opt(Some(median(&rays)), 2),
+        fmt_range(range(&rays), 2, ""),
+        at_goal(&rays),
+        rays.len(),
+        worst.join(", "),
+        fmt_opt(Some(median(&renders)), 2),
+        fmt_range(range(&renders), 2, ""),
+        at_goal(&renders),
+        renders.len(),
+        fmt_range(range(&cpu), 2, ""),
+        fmt_range(
+            range(&w1.iter().map(|x| 100.0 * x).collect::<Vec<_>>()),
+            1,
+            "%"
+        ),
+        fmt_range(
+            range(&wn.iter().map(|x| 100.0 * x).collect::<Vec<_>>()),
+            1,
+            "%"
+        )
+    );
 }

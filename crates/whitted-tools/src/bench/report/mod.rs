@@ -7,12 +7,14 @@
 
 pub mod csv;
 pub mod findings;
+pub mod series;
 pub mod tables;
 
-pub use csv::{builds_csv, paired_csv, renders_csv, throughput_csv};
+pub use csv::{builds_csv, paired_csv, renders_csv, scaling_csv, slopes_csv, throughput_csv};
 pub use findings::findings;
 
-use super::{BenchReport, Mode, SceneResult, Subject, Workload};
+use super::{BenchReport, Mode, SceneResult, SeriesKind, Subject, Workload};
+use crate::machine::{bytes_text, Cache};
 use std::fmt::Write;
 
 /// `v` with the given digits, or a dash when it is missing or not finite.
@@ -36,6 +38,13 @@ fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     }
 }
 
+/// Load averages as "0.82 / 1.58 / 1.70".
+fn load_text(l: Option<[f64; 3]>) -> String {
+    l.map_or("–".into(), |l| {
+        format!("{:.2} / {:.2} / {:.2}", l[0], l[1], l[2])
+    })
+}
+
 /// The machine and the run, as a two-column table, then the scenes skipped.
 fn machine(o: &mut String, r: &BenchReport) {
     let e = &r.env;
@@ -43,9 +52,22 @@ fn machine(o: &mut String, r: &BenchReport) {
     let _ = writeln!(o, "| | |\n|---|---|");
     let _ = writeln!(o, "| CPU | {} |", e.cpu);
     let _ = writeln!(o, "| hardware threads | {} |", e.threads);
+    if !e.caches.is_empty() {
+        let caches: Vec<String> = e.caches.iter().map(Cache::describe).collect();
+        let _ = writeln!(o, "| caches (/sys) | {} |", caches.join(", "));
+    }
+    if let Some(m) = e.memory {
+        let _ = writeln!(o, "| memory | {} |", bytes_text(m));
+    }
     let _ = writeln!(o, "| Embree | {} |", e.embree);
     let _ = writeln!(o, "| whitted | {} |", e.whitted);
     let _ = writeln!(o, "| date | {} |", e.date);
+    let _ = writeln!(
+        o,
+        "| load average (1 / 5 / 15 min, as `uptime`) | {} at the start, {} at the end |",
+        load_text(e.load.0),
+        load_text(e.load.1)
+    );
     let _ = writeln!(
         o,
         "| repetitions | {} per throughput figure, {} per build, {} per render (medians, interleaved) |",
@@ -60,9 +82,13 @@ fn machine(o: &mut String, r: &BenchReport) {
     }
 }
 
-/// The markdown report: machine, findings, per-scene tables, ratio tables, the series.
-pub fn markdown(r: &BenchReport) -> String {
+/// The main results: machine, findings, the comparison tables, thread scaling, per-scene
+/// tables, the scattered series. Empty when the run measured none of them.
+pub fn main_section(r: &BenchReport) -> String {
     let mut o = String::new();
+    if !r.has_main_results() {
+        return o;
+    }
     machine(&mut o, r);
     let _ = writeln!(o, "### Findings (computed from the tables below)\n");
     o.push_str(&findings(r));
@@ -70,13 +96,43 @@ pub fn markdown(r: &BenchReport) -> String {
     if !r.scenes.is_empty() {
         tables::wrapper_table(&mut o, r);
         tables::obvhs_table(&mut o, r);
+        tables::scaling_table(&mut o, r);
     }
     for s in &r.scenes {
         tables::scene_tables(&mut o, s);
     }
-    if !r.series.is_empty() {
-        tables::series_table(&mut o, r);
+    if let Some(s) = r.series_of(SeriesKind::Scattered) {
+        series::section(&mut o, r, s);
     }
+    o
+}
+
+/// The tessellation series: machine, findings, the sphere's and the bunny's sections. Empty
+/// when the run measured neither.
+pub fn tessellation_section(r: &BenchReport) -> String {
+    let mut o = String::new();
+    if !r.has_tessellation() {
+        return o;
+    }
+    machine(&mut o, r);
+    let _ = writeln!(
+        o,
+        "### Findings of the tessellation series (computed from the tables below)\n"
+    );
+    series::findings(&mut o, r);
+    o.push('\n');
+    series::latency(&mut o, r);
+    for s in r.series.iter().filter(|s| s.kind.is_tessellation()) {
+        series::section(&mut o, r, s);
+    }
+    o
+}
+
+/// The markdown report: the [main section](main_section), then the
+/// [tessellation section](tessellation_section), each where measured.
+pub fn markdown(r: &BenchReport) -> String {
+    let mut o = main_section(r);
+    o.push_str(&tessellation_section(r));
     o
 }
 

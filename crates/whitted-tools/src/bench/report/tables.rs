@@ -6,7 +6,7 @@ use crate::bench::{BenchReport, Mode, SceneResult, Subject, Workload};
 use std::fmt::Write;
 
 /// A table's header row and its rule: `| a | b |` and `|---|---|`.
-fn head(o: &mut String, columns: impl IntoIterator<Item = String>) {
+pub(super) fn head(o: &mut String, columns: impl IntoIterator<Item = String>) {
     let (mut head, mut rule) = (String::from("|"), String::from("|"));
     for c in columns {
         let _ = write!(head, " {c} |");
@@ -16,7 +16,7 @@ fn head(o: &mut String, columns: impl IntoIterator<Item = String>) {
 }
 
 /// One table row: `| a | b |`.
-fn row(o: &mut String, cells: impl IntoIterator<Item = String>) {
+pub(super) fn row(o: &mut String, cells: impl IntoIterator<Item = String>) {
     o.push('|');
     for c in cells {
         let _ = write!(o, " {c} |");
@@ -203,39 +203,100 @@ fn throughput_table(o: &mut String, s: &SceneResult) {
     o.push('\n');
 }
 
-/// Build time and per-ray cost per subject against triangle count.
-pub(super) fn series_table(o: &mut String, r: &BenchReport) {
-    let t = r.series_threads();
+/// Thread scaling on the named scenes: for every configuration and kind of call, the speed-up
+/// of the most threads over one per ray kind and scene; then the renders'; then the machine
+/// check and the load of each scene.
+pub(super) fn scaling_table(o: &mut String, r: &BenchReport) {
+    let Some(first) = r.scenes.first() else {
+        return;
+    };
+    let t = first.thread_counts();
+    let (Some(&lo), Some(&hi)) = (t.first(), t.last()) else {
+        return;
+    };
+    if lo == hi {
+        return;
+    }
     let _ = writeln!(
         o,
-        "### Scaling: procedural spheres\n\nBuild time (ms, all threads) and per-ray cost \
-         (ns per ray on {t} thread, batched calls) against triangle count.\n"
+        "### Thread scaling ({hi} threads over {lo})\n\nHow many times faster {hi} threads ran \
+         than {lo}: for ray throughput, the median over repetitions of the ratio of the two \
+         samples taken back to back (camera / incoherent / shadow rays); for renders, of the \
+         scene's Whitted frame rendered on both counts back to back. The goal is 1.9× or \
+         better. \"machine check\": the same ratio for a loop of register arithmetic, one copy \
+         per thread, in every repetition, what the cores themselves gave at the time; \
+         \"waited\": the median share of their time the threads of the kept samples spent \
+         runnable but waiting for a CPU another process held (a sample above 3% is taken \
+         again, up to the `--tries` limit, and the least disturbed kept); \"load\": the \
+         1-minute load average when the scene began.\n"
     );
-    let subjects = r.series_subjects();
-    let labels = subjects.iter().map(Subject::label);
+    let scene_cols = r.scenes.iter().map(|s| s.name.clone());
     head(
         o,
-        ["triangles".to_string(), "measure".to_string()]
+        ["configuration".to_string(), "calls".to_string()]
             .into_iter()
-            .chain(labels),
+            .chain(scene_cols),
     );
-    for s in &r.series {
-        let mut cells = vec![s.triangles.to_string(), "build ms".to_string()];
-        cells.extend(
-            subjects
+    for c in r.scene_subjects() {
+        for m in [Mode::Batch, Mode::Single] {
+            if !first
+                .throughput
                 .iter()
-                .map(|&c| fmt_opt(s.build(c).map(|b| b.build_ms()), 1)),
-        );
-        row(o, cells);
-        for w in Workload::ALL {
-            let mut cells = vec![s.triangles.to_string(), format!("{} ns/ray", w.name())];
-            cells.extend(
-                subjects
+                .any(|t| t.subject == c && t.mode == m)
+            {
+                continue;
+            }
+            let cells = r.scenes.iter().map(|s| {
+                Workload::ALL
                     .iter()
-                    .map(|&c| fmt_opt(s.find(c, w, Mode::Batch, t).map(|x| x.ns_per_ray()), 0)),
+                    .map(|&w| fmt_opt(s.thread_scaling(c, w, m).map(|k| k.median), 2))
+                    .collect::<Vec<_>>()
+                    .join(" / ")
+            });
+            row(
+                o,
+                [c.label(), calls(c, m).to_string()]
+                    .into_iter()
+                    .chain(cells),
             );
-            row(o, cells);
         }
     }
+    for c in r.scene_subjects() {
+        if !r.scenes.iter().any(|s| s.render_scaling(c).is_some()) {
+            continue;
+        }
+        let cells = r
+            .scenes
+            .iter()
+            .map(|s| fmt_opt(s.render_scaling(c).map(|k| k.median), 2));
+        row(
+            o,
+            [c.label(), "render".to_string()].into_iter().chain(cells),
+        );
+    }
+    row(
+        o,
+        ["machine check".to_string(), "arithmetic".to_string()]
+            .into_iter()
+            .chain(
+                r.scenes
+                    .iter()
+                    .map(|s| fmt_opt(s.cpu_check().map(|k| k.median), 2)),
+            ),
+    );
+    for t in [lo, hi] {
+        row(
+            o,
+            ["waited".to_string(), format!("{t} thr")]
+                .into_iter()
+                .chain(r.scenes.iter().map(|s| super::series::percent(s.waited(t)))),
+        );
+    }
+    row(
+        o,
+        ["load".to_string(), "1 min".to_string()]
+            .into_iter()
+            .chain(r.scenes.iter().map(|s| fmt_opt(s.load.map(|l| l[0]), 2))),
+    );
     o.push('\n');
 }
