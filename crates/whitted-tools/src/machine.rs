@@ -175,32 +175,60 @@ pub fn reset_peak_rss() -> bool {
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
-/// This process's threads together, from `/proc/self/task/*/schedstat`: nanoseconds spent
-/// running, and nanoseconds spent runnable but waiting for a CPU (another process had it).
-/// `None` where the kernel does not say.
-pub fn sched_totals() -> Option<(u64, u64)> {
-    let mut total = (0u64, 0u64);
-    let mut any = false;
+/// Per thread of this process, from `/proc/self/task/*/schedstat`: nanoseconds spent running
+/// and nanoseconds spent runnable but waiting for a CPU (another process had it).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SchedStats {
+    /// `(thread id, run ns, wait ns)`, by thread id.
+    pub threads: Vec<(u32, u64, u64)>,
+}
+
+impl SchedStats {
+    /// Running and waiting nanoseconds since `before`, over the threads alive now (those that
+    /// started since count from zero; those that ended are gone from both).
+    pub fn since(&self, before: &SchedStats) -> (u64, u64) {
+        self.threads
+            .iter()
+            .fold((0, 0), |(r, w), &(tid, run, wait)| {
+                let (r0, w0) = before
+                    .threads
+                    .binary_search_by_key(&tid, |t| t.0)
+                    .map_or((0, 0), |k| (before.threads[k].1, before.threads[k].2));
+                (r + run.saturating_sub(r0), w + wait.saturating_sub(w0))
+            })
+    }
+}
+
+/// This process's threads' scheduler statistics now; `None` where the kernel does not say.
+pub fn sched_totals() -> Option<SchedStats> {
+    let mut threads = Vec::new();
     for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
+        let Some(tid) = task
+            .file_name()
+            .to_str()
+            .and_then(|t| t.parse::<u32>().ok())
+        else {
+            continue;
+        };
         let Ok(text) = std::fs::read_to_string(task.path().join("schedstat")) else {
             continue; // the thread ended meanwhile
         };
         let mut it = text.split_whitespace().map(|v| v.parse::<u64>().ok());
         if let (Some(Some(run)), Some(Some(wait))) = (it.next(), it.next()) {
-            total.0 += run;
-            total.1 += wait;
-            any = true;
+            threads.push((tid, run, wait));
         }
     }
-    any.then_some(total)
+    threads.sort_unstable();
+    (!threads.is_empty()).then_some(SchedStats { threads })
 }
 
 /// Nanoseconds this process's threads waited for a CPU since `before` (a reading of
 /// [`sched_totals`]), as a share of `threads · wall_seconds`: 0 when nothing else wanted our
-/// cores, 0.5 when our threads got half of the time they asked for.
-pub fn wait_share(before: Option<(u64, u64)>, wall_seconds: f64, threads: usize) -> Option<f64> {
+/// cores, 0.5 when our threads got half of the time they asked for (more than 1 when more of
+/// our threads were runnable than `threads`).
+pub fn wait_share(before: Option<SchedStats>, wall_seconds: f64, threads: usize) -> Option<f64> {
     let (b, a) = (before?, sched_totals()?);
-    let wait = a.1.saturating_sub(b.1) as f64 * 1e-9;
+    let wait = a.since(&b).1 as f64 * 1e-9;
     (wall_seconds > 0.0).then(|| wait / (wall_seconds * threads.max(1) as f64))
 }
 
@@ -316,10 +344,26 @@ mod tests {
             let t0 = std::time::Instant::now();
             std::hint::black_box((0..30_000_000u64).fold(1u64, |a, b| a.wrapping_mul(b | 1)));
             let after = sched_totals().unwrap();
-            assert!(after.0 >= before.0 && after.1 >= before.1);
+            let me = std::fs::read_to_string("/proc/thread-self/stat").unwrap();
+            let me: u32 = me.split_whitespace().next().unwrap().parse().unwrap();
+            assert!(after.threads.iter().any(|t| t.0 == me));
+            let (run, _) = after.since(&before);
+            assert!(run <= after.threads.iter().map(|t| t.1).sum::<u64>());
             let w = wait_share(Some(before), t0.elapsed().as_secs_f64(), 1).unwrap();
             assert!(w >= 0.0, "{w}");
         }
+    }
+
+    #[test]
+    fn deltas_count_threads_that_started_and_drop_those_that_ended() {
+        let before = SchedStats {
+            threads: vec![(1, 100, 10), (2, 50, 5)],
+        };
+        // Thread 2 ended, thread 3 started.
+        let after = SchedStats {
+            threads: vec![(1, 160, 30), (3, 40, 7)],
+        };
+        assert_eq!(after.since(&before), (60 + 40, 20 + 7));
     }
 
     #[test]
