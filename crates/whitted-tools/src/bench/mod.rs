@@ -47,5 +47,8 @@ pub use series::{
 pub use subject::Subject;
 
 /// Rays per piece of work handed to a thread (a multiple of 16, so Embree's packets stay whole
-/// and keep the 4×4 pixel blocks of camera rays together).
-pub const CHUNK: usize = 4096;
+/// and keep the 4×4 pixel blocks of camera rays together). Small enough that the series'
+/// sets of some 40 000 bounce and shadow rays make 40 pieces, so that two threads finish
+/// together (with 4096 they made 10, and one thread could wait most of a piece for the
+/// other); one thread's figures are the same either way.
+pub const CHUNK: usize = 1024;
