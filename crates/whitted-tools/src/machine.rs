@@ -292,6 +292,18 @@ pub fn latency_profile(max_bytes: u64) -> Vec<(u64, f64)> {
     out
 }
 
+/// The buffer sizes after which the latency of a [`latency_profile`] steps up by at least
+/// `factor` at the next size: the largest buffers that still fit a level of the memory
+/// hierarchy as this process sees it (on a shared or virtual machine, the last level can be
+/// far smaller than the cache `/sys` names).
+pub fn latency_steps(profile: &[(u64, f64)], factor: f64) -> Vec<u64> {
+    profile
+        .windows(2)
+        .filter(|w| w[0].1 > 0.0 && w[1].1 >= factor * w[0].1)
+        .map(|w| w[0].0)
+        .collect()
+}
+
 /// Memory [`latency_profile`] leaves available.
 pub const LATENCY_RESERVE: u64 = 2 << 30;
 
@@ -352,6 +364,22 @@ mod tests {
             let w = wait_share(Some(before), t0.elapsed().as_secs_f64(), 1).unwrap();
             assert!(w >= 0.0, "{w}");
         }
+    }
+
+    #[test]
+    fn latency_steps_are_where_the_latency_jumps() {
+        let p = [
+            (16 << 10, 1.4),
+            (32 << 10, 1.4),
+            (64 << 10, 4.5),
+            (1 << 20, 5.9),
+            (2 << 20, 22.6),
+            (16 << 20, 48.6),
+            (32 << 20, 169.4),
+            (1 << 30, 402.8),
+        ];
+        assert_eq!(latency_steps(&p, 2.5), vec![32 << 10, 1 << 20, 16 << 20]);
+        assert!(latency_steps(&p[..2], 2.5).is_empty());
     }
 
     #[test]

@@ -6,9 +6,9 @@
 //! triangle count (log-log, with the fitted exponent). SVG keeps text as text, so no font
 //! files are needed.
 
-use super::report::series::{build_fit, cost_fit, crossing};
+use super::report::series::{boundaries, build_fit, cost_fit, crossing, Boundary};
 use super::{BenchError, BenchReport, Mode, SceneResult, Series, Subject, Workload};
-use crate::machine::{bytes_text, outer_caches, Cache};
+use crate::machine::Cache;
 use crate::palette::colour;
 use crate::stats::median;
 use plotters::coord::combinators::IntoLogRange;
@@ -140,7 +140,7 @@ fn cost_panel(
     subjects: &[Subject],
     w: Workload,
     threads: usize,
-    caches: &[Cache],
+    bounds: &[Boundary],
     title: &str,
     path: &Path,
 ) -> Result<(), BenchError> {
@@ -174,10 +174,10 @@ fn cost_panel(
         .draw()
         .map_err(|e| plot_err(path, e))?;
     // Where the panel's structures outgrow each cache: the median over its subjects.
-    for (k, cache) in caches.iter().enumerate() {
+    for (k, bound) in bounds.iter().enumerate() {
         let xs: Vec<f64> = subjects
             .iter()
-            .filter_map(|&c| crossing(s, c, cache.bytes))
+            .filter_map(|&c| crossing(s, c, bound.bytes))
             .collect();
         if xs.is_empty() {
             continue;
@@ -196,11 +196,7 @@ fn cost_panel(
             ))
             .map_err(|e| plot_err(path, e))?;
         // The label right of the line, or left of it near the right edge.
-        let text = format!(
-            "structures pass L{} ({})",
-            cache.level,
-            bytes_text(cache.bytes)
-        );
+        let text = format!("structures pass {}", bound.name);
         let right = (xmax / x).log2() > 0.45 * (xmax / xmin).log2();
         let style = ("sans-serif", 12).into_font().color(&grey);
         let style = if right {
@@ -270,7 +266,7 @@ fn cost_panel(
 fn cost_chart(r: &BenchReport, s: &Series, w: Workload, path: &Path) -> Result<(), BenchError> {
     let all = s.subjects();
     let threads = s.thread_counts().first().copied().unwrap_or(1);
-    let caches = outer_caches(&r.env.caches);
+    let bounds = boundaries(r);
     let groups: Vec<(&str, Vec<Subject>)> = [
         (
             "Embree",
@@ -293,11 +289,13 @@ fn cost_chart(r: &BenchReport, s: &Series, w: Workload, path: &Path) -> Result<(
     let height = 440 * groups.len() as u32 + 40;
     let root = SVGBackend::new(path, (980, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-    let cache_text = if caches.is_empty() {
+    let cache_text = if r.env.caches.is_empty() {
         "caches unknown".to_string()
     } else {
-        caches
+        r.env
+            .caches
             .iter()
+            .filter(|c| c.holds_data())
             .map(Cache::describe)
             .collect::<Vec<_>>()
             .join(", ")
@@ -321,7 +319,7 @@ fn cost_chart(r: &BenchReport, s: &Series, w: Workload, path: &Path) -> Result<(
             subjects,
             w,
             threads,
-            &caches,
+            &bounds,
             &format!("{name} (dashed: fitted a + b·log2 triangles)"),
             path,
         )?;

@@ -2,9 +2,8 @@
 //! renders. Named scenes and the series share the files (the scene column tells them apart),
 //! except renders, which the series has none of.
 
-use super::series::{cost_fit, region_fits};
+use super::series::{boundaries, cost_fit, region_fits, region_names};
 use crate::bench::{BenchReport, Mode, Workload};
-use crate::machine::outer_caches;
 use std::fmt::Write;
 
 /// Ray throughput as CSV, one row per (scene, configuration, workload, calls, threads), for
@@ -164,27 +163,20 @@ pub fn scaling_csv(r: &BenchReport) -> String {
 
 /// The series' fitted slopes of per-ray cost against log2(triangles) as CSV: per series,
 /// configuration, workload and thread count, over every size (`region` `all`) and within
-/// each cache level (`in L2`, `L2→L3`, `past L3`).
+/// each region of structure size (`≤ 2 MiB`, `2 MiB–16 MiB`, …; see `series::boundaries`).
 pub fn slopes_csv(r: &BenchReport) -> String {
     let mut o = String::from(
         "series,config,workload,threads,region,points,slope_ns_per_doubling,intercept_ns,r2\n",
     );
-    let caches = outer_caches(&r.env.caches);
-    let mut names: Vec<String> = Vec::new();
-    if !caches.is_empty() {
-        names.push(format!("in L{}", caches[0].level));
-        for k in 1..caches.len() {
-            names.push(format!("L{}->L{}", caches[k - 1].level, caches[k].level));
-        }
-        names.push(format!("past L{}", caches[caches.len() - 1].level));
-    }
+    let bounds: Vec<u64> = boundaries(r).iter().map(|b| b.bytes).collect();
+    let names = region_names(&bounds);
     for s in &r.series {
         for c in s.subjects() {
             for w in Workload::ALL {
                 for t in s.thread_counts() {
                     let mut fits = vec![("all".to_string(), cost_fit(s, c, w, t))];
-                    if !caches.is_empty() {
-                        fits.extend(names.iter().cloned().zip(region_fits(s, c, w, t, &caches)));
+                    if !bounds.is_empty() {
+                        fits.extend(names.iter().cloned().zip(region_fits(s, c, w, t, &bounds)));
                     }
                     for (region, f) in fits {
                         let Some(f) = f else { continue };

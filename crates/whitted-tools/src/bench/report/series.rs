@@ -6,7 +6,7 @@
 use super::fmt_opt;
 use super::tables::{head, row};
 use crate::bench::{BenchReport, Mode, SceneResult, Series, SeriesKind, Subject, Workload};
-use crate::machine::{bytes_text, outer_caches, Cache};
+use crate::machine::{bytes_text, latency_steps, outer_caches, Cache};
 use crate::stats::{fit_log2, fit_power, median, LineFit};
 use std::fmt::Write;
 
@@ -40,27 +40,84 @@ pub fn crossing(s: &Series, c: Subject, cache_bytes: u64) -> Option<f64> {
     bytes_per_triangle(s, c).map(|b| cache_bytes as f64 / b)
 }
 
-/// Which cache level a structure of `bytes` fits in: 0 for the first of `caches` (L2), 1
-/// for the next (L3), `caches.len()` when it fits in none.
-fn region(bytes: usize, caches: &[Cache]) -> usize {
-    caches
-        .iter()
-        .position(|c| bytes as u64 <= c.bytes)
-        .unwrap_or(caches.len())
+/// A size a structure can outgrow: a cache as `/sys` names it, or a step of the measured load
+/// latency (`machine::latency_steps`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Boundary {
+    /// Bytes.
+    pub bytes: u64,
+    /// What it is, e.g. "L2 (2 MiB)" or "latency step (16 MiB)".
+    pub name: String,
 }
 
-/// The fits of cost against log2(triangles) within each cache region (see [`region`]): the
-/// sizes whose structure fits in that level but not the one before, together with the last
-/// size of the region before (so that a region's slope includes the step into it). `None`
-/// where fewer than two sizes fall in.
+/// A latency step counts where the latency at the next size is at least this many times
+/// that of the size before.
+pub const LATENCY_STEP: f64 = 2.5;
+
+/// The boundaries of the report's cache regions, ascending: the outer caches of `/sys` (L2,
+/// L3) and every step of the measured latency from half the smallest of them up that is not
+/// within a factor of 2.5 of one already there (on this virtual machine the latency steps
+/// after 16 MiB although `/sys` says L3 is 480 MiB).
+pub fn boundaries(r: &BenchReport) -> Vec<Boundary> {
+    let mut v: Vec<Boundary> = outer_caches(&r.env.caches)
+        .iter()
+        .map(|c| Boundary {
+            bytes: c.bytes,
+            name: format!("L{} ({})", c.level, bytes_text(c.bytes)),
+        })
+        .collect();
+    let floor = v.first().map_or(0, |b| b.bytes / 2);
+    for s in latency_steps(&r.env.latency, LATENCY_STEP) {
+        let near = v.iter().any(|b| {
+            let (a, c) = (b.bytes.min(s) as f64, b.bytes.max(s) as f64);
+            c / a < 2.5
+        });
+        if s >= floor && !near {
+            v.push(Boundary {
+                bytes: s,
+                name: format!("latency step ({})", bytes_text(s)),
+            });
+        }
+    }
+    v.sort_by_key(|b| b.bytes);
+    v
+}
+
+/// The names of the regions `bounds` cut sizes into: "≤ 2 MiB", "2 MiB–16 MiB", …, "> 480 MiB".
+pub fn region_names(bounds: &[u64]) -> Vec<String> {
+    let mut v = Vec::new();
+    if let Some(&b) = bounds.first() {
+        v.push(format!("≤ {}", bytes_text(b)));
+    }
+    for w in bounds.windows(2) {
+        v.push(format!("{}–{}", bytes_text(w[0]), bytes_text(w[1])));
+    }
+    if let Some(&b) = bounds.last() {
+        v.push(format!("> {}", bytes_text(b)));
+    }
+    v
+}
+
+/// Which region a structure of `bytes` falls in: 0 at or below the first of `bounds`, …,
+/// `bounds.len()` above them all.
+fn region(bytes: usize, bounds: &[u64]) -> usize {
+    bounds
+        .iter()
+        .position(|&c| bytes as u64 <= c)
+        .unwrap_or(bounds.len())
+}
+
+/// The fits of cost against log2(triangles) within each region (see [`region`]): the sizes
+/// whose structure falls in it, together with the last size of the region before (so that a
+/// region's slope includes the step into it). `None` where fewer than two sizes fall in.
 pub fn region_fits(
     s: &Series,
     c: Subject,
     w: Workload,
     threads: usize,
-    caches: &[Cache],
+    bounds: &[u64],
 ) -> Vec<Option<LineFit>> {
-    let mut by_region: Vec<Vec<(f64, f64)>> = vec![Vec::new(); caches.len() + 1];
+    let mut by_region: Vec<Vec<(f64, f64)>> = vec![Vec::new(); bounds.len() + 1];
     for x in &s.sizes {
         let (Some(b), Some(t)) = (x.build(c), x.find(c, w, Mode::Batch, threads)) else {
             continue;
@@ -68,7 +125,7 @@ pub fn region_fits(
         if b.memory_bytes == 0 {
             continue;
         }
-        by_region[region(b.memory_bytes, caches)].push((x.triangles as f64, t.ns_per_ray()));
+        by_region[region(b.memory_bytes, bounds)].push((x.triangles as f64, t.ns_per_ray()));
     }
     (0..by_region.len())
         .map(|k| {
@@ -310,26 +367,20 @@ fn slopes(o: &mut String, r: &BenchReport, s: &Series) {
         row(o, cells);
     }
     o.push('\n');
-    let caches = outer_caches(&r.env.caches);
-    if caches.is_empty() {
+    let bounds = boundaries(r);
+    if bounds.is_empty() {
         return;
     }
-    let names: Vec<String> = caches.iter().map(|c| format!("L{}", c.level)).collect();
-    let mut regions: Vec<String> = vec![format!("in {}", names[0])];
-    for k in 1..caches.len() {
-        regions.push(format!("{}→{}", names[k - 1], names[k]));
-    }
-    regions.push(format!("past {}", names[caches.len() - 1]));
+    let bytes: Vec<u64> = bounds.iter().map(|b| b.bytes).collect();
+    let regions = region_names(&bytes);
     let _ = writeln!(
         o,
-        "The same slope ({t1} thread) within each cache level: over the sizes whose structure \
-         fits in {} ({}), then over those that fit only in the next level, or in none, each \
-         with the last size before (so that the step over the boundary counts); – where fewer \
-         than two sizes fall in.\n",
-        names[0],
-        caches
+        "The same slope ({t1} thread) within each region of structure size, cut at {}: over \
+         the sizes whose structure falls in the region, each with the last size before it (so \
+         that the step over the boundary counts); – where fewer than two sizes fall in.\n",
+        bounds
             .iter()
-            .map(Cache::describe)
+            .map(|b| b.name.clone())
             .collect::<Vec<_>>()
             .join(", ")
     );
@@ -341,7 +392,7 @@ fn slopes(o: &mut String, r: &BenchReport, s: &Series) {
     for &c in &subjects {
         let mut cells = vec![c.label()];
         for w in Workload::ALL {
-            for f in region_fits(s, c, w, t1, &caches) {
+            for f in region_fits(s, c, w, t1, &bytes) {
                 cells.push(f.map_or("–".into(), |f| format!("{:+.1}", f.slope)));
             }
         }
@@ -357,40 +408,42 @@ pub fn growth(s: &Series, c: Subject, w: Workload, threads: usize) -> Option<f64
     (p.len() >= 2 && a.1 > 0.0).then(|| b.1 / a.1)
 }
 
-/// Where each structure grows past each cache, with the machine's caches.
+/// Where each structure outgrows each boundary, with the machine's caches.
 fn caches_table(o: &mut String, r: &BenchReport, s: &Series) {
-    let caches = outer_caches(&r.env.caches);
-    if caches.is_empty() {
+    let bounds = boundaries(r);
+    if bounds.is_empty() {
         let _ = writeln!(o, "The CPU's cache sizes are not known here (no /sys).\n");
         return;
     }
     let _ = writeln!(
         o,
-        "Where each structure outgrows the caches. This CPU (from `/sys/devices/system/cpu/cpu0/cache`): {}. \
-         The triangle count at which the structure's size (its bytes per triangle at the \
-         largest size measured, times the count) passes each cache:\n",
+        "Where each structure outgrows the caches. This CPU (from \
+         `/sys/devices/system/cpu/cpu0/cache`): {}{}. The triangle count at which the \
+         structure's size (its bytes per triangle at the largest size measured, times the \
+         count) passes each:\n",
         r.env
             .caches
             .iter()
             .map(Cache::describe)
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        if bounds.iter().any(|b| b.name.starts_with("latency")) {
+            "; and where the measured load latency steps up (see the memory latency table)"
+        } else {
+            ""
+        }
     );
     head(
         o,
         ["configuration".to_string(), "bytes / triangle".to_string()]
             .into_iter()
-            .chain(
-                caches
-                    .iter()
-                    .map(|c| format!("past L{} ({})", c.level, bytes_text(c.bytes))),
-            ),
+            .chain(bounds.iter().map(|b| format!("past {}", b.name))),
     );
     for c in s.subjects() {
         let Some(b) = bytes_per_triangle(s, c) else {
             continue;
         };
-        let cells = caches
+        let cells = bounds
             .iter()
             .map(|k| crossing(s, c, k.bytes).map_or("–".into(), short_count));
         row(o, [c.label(), format!("{b:.0}")].into_iter().chain(cells));
@@ -800,8 +853,7 @@ mod tests {
         assert_eq!(crossing(&s, c, 2 << 20), Some((2 << 20) as f64 / 100.0));
         // Structures of 100 kB … 102 MB against caches of 2 MiB and 64 MiB: the first two
         // sizes (100 kB, 400 kB) and 1.6 MB fit in L2, 6.4 and 25.6 MB in L3, 102 MB in none.
-        let caches = [cache(2, 2 << 20), cache(3, 64 << 20)];
-        let fits = region_fits(&s, c, Workload::Camera, 1, &caches);
+        let fits = region_fits(&s, c, Workload::Camera, 1, &[2 << 20, 64 << 20]);
         assert_eq!(fits.len(), 3);
         let counts: Vec<usize> = fits.iter().map(|f| f.map_or(0, |f| f.points)).collect();
         assert_eq!(counts, vec![3, 3, 2]);
@@ -811,6 +863,37 @@ mod tests {
         assert_eq!(short_count(16_000_000.0), "1.6e7");
         assert_eq!(short_count(1000.0), "1e3");
         assert_eq!(short_count(999.0), "999");
+    }
+
+    #[test]
+    fn boundaries_add_the_measured_latency_steps() {
+        let mut r = BenchReport::default();
+        r.env.caches = vec![cache(2, 2 << 20), cache(3, 480 << 20)];
+        // Steps after 32 KiB (below L2: no boundary), 1 MiB (L2's own), 16 MiB (new).
+        r.env.latency = vec![
+            (32 << 10, 1.4),
+            (64 << 10, 4.5),
+            (1 << 20, 5.9),
+            (2 << 20, 22.6),
+            (16 << 20, 48.6),
+            (32 << 20, 169.4),
+        ];
+        let b: Vec<(u64, String)> = boundaries(&r)
+            .into_iter()
+            .map(|b| (b.bytes, b.name))
+            .collect();
+        assert_eq!(
+            b,
+            vec![
+                (2 << 20, "L2 (2 MiB)".to_string()),
+                (16 << 20, "latency step (16 MiB)".to_string()),
+                (480 << 20, "L3 (480 MiB)".to_string()),
+            ]
+        );
+        assert_eq!(
+            region_names(&[2 << 20, 16 << 20, 480 << 20]),
+            ["≤ 2 MiB", "2 MiB–16 MiB", "16 MiB–480 MiB", "> 480 MiB"]
+        );
     }
 
     #[test]
@@ -832,7 +915,8 @@ mod tests {
             "camera hit",
             "| 1000 | camera 1 thr | 50 |",
             "| embree-medium | +3.0 | 1.",
-            "camera in L2 | camera L2→L3 | camera past L3",
+            "camera ≤ 2 MiB | camera 2 MiB–64 MiB | camera > 64 MiB",
+            "| configuration | bytes / triangle | past L2 (2 MiB) | past L3 (64 MiB) |",
             "| embree-medium | 100 | 2.1e4 | 6.7e5 |",
         ] {
             assert!(o.contains(part), "{part}\n{o}");
