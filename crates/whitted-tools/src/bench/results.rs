@@ -398,6 +398,34 @@ impl SceneResult {
         Scaling::of((lo, hi), &ratios)
     }
 
+    /// Whether the samples of a throughput case were undisturbed on every thread count: the
+    /// median share of their time that their threads waited for a CPU another process held
+    /// is under `pass::DISTURBED` on each; `None` where that is unknown.
+    pub fn undisturbed(&self, subject: Subject, workload: Workload, mode: Mode) -> Option<bool> {
+        let mut all = true;
+        for t in self.thread_counts() {
+            let r = self.find(subject, workload, mode, t)?;
+            if r.waited.is_empty() {
+                return None;
+            }
+            all &= median(&r.waited) < super::pass::DISTURBED;
+        }
+        Some(all)
+    }
+
+    /// [`undisturbed`](Self::undisturbed) for a subject's renders.
+    pub fn render_undisturbed(&self, subject: Subject) -> Option<bool> {
+        let mut all = true;
+        for t in self.render_thread_counts() {
+            let r = self.render(subject, t)?;
+            if r.waited.is_empty() {
+                return None;
+            }
+            all &= median(&r.waited) < super::pass::DISTURBED;
+        }
+        Some(all)
+    }
+
     /// How much faster a subject rendered on the most threads than on one, per repetition.
     pub fn render_scaling(&self, subject: Subject) -> Option<Scaling> {
         let t = self.render_thread_counts();

@@ -150,72 +150,112 @@ pub fn findings(r: &BenchReport) -> String {
     o
 }
 
-/// The thread-scaling finding over the named scenes: throughput and renders, the share at
-/// the 1.9× goal, the weakest cases, and what the machine check gave.
+/// Thread-scaling medians split by whether their samples were undisturbed, with a
+/// description of each case.
+#[derive(Default)]
+pub(super) struct ScalingCases {
+    /// Every case: scaling, undisturbed (if known), description.
+    pub cases: Vec<(f64, Option<bool>, String)>,
+}
+
+impl ScalingCases {
+    fn values(&self, quiet: Option<bool>) -> Vec<f64> {
+        self.cases
+            .iter()
+            .filter(|c| quiet.is_none() || c.1 == quiet)
+            .map(|c| c.0)
+            .collect()
+    }
+
+    /// "median 1.84 (1.02 to 2.31), 40 of 60 at the 1.9× goal or better, lowest a 1.02, b
+    /// 1.10, c 1.20" over the cases with `quiet` (every case for `None`).
+    pub fn describe(&self, quiet: Option<bool>) -> String {
+        let v = self.values(quiet);
+        if v.is_empty() {
+            return "none".into();
+        }
+        let mut worst: Vec<&(f64, Option<bool>, String)> = self
+            .cases
+            .iter()
+            .filter(|c| quiet.is_none() || c.1 == quiet)
+            .collect();
+        worst.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let worst: Vec<String> = worst
+            .iter()
+            .take(3)
+            .map(|(x, _, what)| format!("{what} {x:.2}"))
+            .collect();
+        format!(
+            "median {} ({}), {} of {} at the 1.9× goal or better, lowest {}",
+            fmt_opt(Some(median(&v)), 2),
+            fmt_range(range(&v), 2, ""),
+            v.iter().filter(|&&x| x >= 1.9).count(),
+            v.len(),
+            worst.join(", ")
+        )
+    }
+
+    /// How many cases have `quiet`.
+    pub fn count(&self, quiet: Option<bool>) -> usize {
+        self.values(quiet).len()
+    }
+}
+
+/// The thread-scaling finding over the named scenes: throughput and renders, over every case
+/// and over the undisturbed ones, with the machine check and the waits.
 fn thread_scaling(o: &mut String, r: &BenchReport) {
-    let (mut rays, mut renders, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
-    let mut cases: Vec<(f64, String)> = Vec::new();
+    let (mut rays, mut renders) = (ScalingCases::default(), ScalingCases::default());
+    let mut cpu = Vec::new();
     for s in &r.scenes {
         for c in s.subjects() {
             for m in [Mode::Batch, Mode::Single] {
                 for w in Workload::ALL {
                     if let Some(k) = s.thread_scaling(c, w, m) {
-                        rays.push(k.median);
-                        cases.push((
+                        rays.cases.push((
                             k.median,
+                            s.undisturbed(c, w, m),
                             format!("{} {} {} {}", s.name, c, m.name(), w.name()),
                         ));
                     }
                 }
             }
             if let Some(k) = s.render_scaling(c) {
-                renders.push(k.median);
+                renders
+                    .cases
+                    .push((k.median, s.render_undisturbed(c), format!("{} {c}", s.name)));
             }
         }
         if let Some(k) = s.cpu_check() {
             cpu.push(k.median);
         }
     }
-    let waits = |t: usize| -> Vec<f64> { r.scenes.iter().filter_map(|s| s.waited(t)).collect() };
-    let (w1, wn) = (waits(1), waits(r.env.threads.max(1)));
-    if rays.is_empty() {
+    if rays.cases.is_empty() {
         return;
     }
-    cases.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let worst: Vec<String> = cases
-        .iter()
-        .take(3)
-        .map(|(x, what)| format!("{what} {x:.2}"))
-        .collect();
-    let at_goal = |v: &[f64]| v.iter().filter(|&&x| x >= 1.9).count();
+    let waits = |t: usize| -> Vec<f64> {
+        r.scenes
+            .iter()
+            .filter_map(|s| s.waited(t).map(|w| 100.0 * w))
+            .collect()
+    };
     let _ = writeln!(
         o,
-        "- **Thread scaling** ({} threads over 1, back-to-back samples): ray throughput \
-         median {} ({}) over every scene, configuration, calls and ray kind, {} of {} at the \
-         1.9× goal or better, lowest {}; renders median {} ({}), {} of {} at the goal; the \
-         machine check (register arithmetic) gave {} over the scenes; the kept samples' \
-         threads waited for a CPU another process held {} of their time on one thread and \
-         {} on all (per-scene medians).",
+        "- **Thread scaling** ({} threads over 1, back-to-back samples). Ray throughput over \
+         every scene, configuration, calls and ray kind: {}. Over the {} cases whose samples \
+         waited under 3% of their time for a CPU on both thread counts: {}; over the {} \
+         others (another process held a core): {}. Renders: {}; undisturbed: {}. The machine \
+         check (register arithmetic) gave {} over the scenes; the kept samples' threads \
+         waited {} of their time on one thread and {} on all (per-scene medians).",
         r.env.threads.max(1),
-        fmt_opt(Some(median(&rays)), 2),
-        fmt_range(range(&rays), 2, ""),
-        at_goal(&rays),
-        rays.len(),
-        worst.join(", "),
-        fmt_opt(Some(median(&renders)), 2),
-        fmt_range(range(&renders), 2, ""),
-        at_goal(&renders),
-        renders.len(),
+        rays.describe(None),
+        rays.count(Some(true)),
+        rays.describe(Some(true)),
+        rays.count(Some(false)),
+        rays.describe(Some(false)),
+        renders.describe(None),
+        renders.describe(Some(true)),
         fmt_range(range(&cpu), 2, ""),
-        fmt_range(
-            range(&w1.iter().map(|x| 100.0 * x).collect::<Vec<_>>()),
-            1,
-            "%"
-        ),
-        fmt_range(
-            range(&wn.iter().map(|x| 100.0 * x).collect::<Vec<_>>()),
-            1,
-            "%"
-        )
+        fmt_range(range(&waits(1)), 1, "%"),
+        fmt_range(range(&waits(r.env.threads.max(1))), 1, "%")
     );
 }

@@ -7,7 +7,7 @@ use super::fmt_opt;
 use super::tables::{head, row};
 use crate::bench::{BenchReport, Mode, SceneResult, Series, SeriesKind, Subject, Workload};
 use crate::machine::{bytes_text, latency_steps, outer_caches, Cache};
-use crate::stats::{fit_log2, fit_power, median, LineFit};
+use crate::stats::{fit_log2, fit_power, LineFit};
 use std::fmt::Write;
 
 /// The fit of `ns per ray = a + b · log2(triangles)` for a subject's batched calls on
@@ -615,21 +615,6 @@ pub fn latency(o: &mut String, r: &BenchReport) {
     o.push('\n');
 }
 
-/// Every thread-scaling median of a series (subjects, ray kinds, sizes).
-pub fn scaling_values(s: &Series) -> Vec<f64> {
-    let mut v = Vec::new();
-    for x in &s.sizes {
-        for c in x.subjects() {
-            for w in Workload::ALL {
-                if let Some(k) = x.thread_scaling(c, w, Mode::Batch) {
-                    v.push(k.median);
-                }
-            }
-        }
-    }
-    v
-}
-
 /// The range of `v`'s finite values as "a to b", or "not measured".
 fn span(v: &[f64], digits: usize, suffix: &str) -> String {
     let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
@@ -736,15 +721,27 @@ pub fn findings(o: &mut String, r: &BenchReport) {
                 parts.join("; ")
             );
         }
-        let v = scaling_values(s);
-        if !v.is_empty() {
-            let good = v.iter().filter(|&&x| x >= 1.9).count();
+        let mut cases = super::findings::ScalingCases::default();
+        for x in &s.sizes {
+            for c in x.subjects() {
+                for w in Workload::ALL {
+                    if let Some(k) = x.thread_scaling(c, w, Mode::Batch) {
+                        cases.cases.push((
+                            k.median,
+                            x.undisturbed(c, w, Mode::Batch),
+                            format!("{} {c} {}", x.name, w.name()),
+                        ));
+                    }
+                }
+            }
+        }
+        if cases.count(None) > 0 {
+            let tn = s.thread_counts().last().copied().unwrap_or(1);
             let cpu: Vec<f64> = s
                 .sizes
                 .iter()
                 .filter_map(|x| x.cpu_check().map(|k| k.median))
                 .collect();
-            let tn = s.thread_counts().last().copied().unwrap_or(1);
             let waits = |t: usize| -> Vec<f64> {
                 s.sizes
                     .iter()
@@ -753,14 +750,17 @@ pub fn findings(o: &mut String, r: &BenchReport) {
             };
             let _ = writeln!(
                 o,
-                "- **{}: thread scaling** ({tn} threads over {t1}): median {:.2}, {} over every \
-                 configuration, ray kind and size; {good} of {} cases at 1.9× or better; the \
-                 machine check gave {} over the sizes; the kept samples' threads waited for a \
-                 CPU {} of their time on {t1} thread and {} on {tn} (per-size medians).",
+                "- **{}: thread scaling** ({tn} threads over {t1}) over every configuration, ray \
+                 kind and size: {}. Over the {} cases whose samples waited under 3% of their \
+                 time for a CPU on both thread counts: {}; over the {} others: {}. The machine \
+                 check gave {} over the sizes; the kept samples' threads waited {} of their \
+                 time on {t1} thread and {} on {tn} (per-size medians).",
                 s.kind.name(),
-                median(&v),
-                span(&v, 2, ""),
-                v.len(),
+                cases.describe(None),
+                cases.count(Some(true)),
+                cases.describe(Some(true)),
+                cases.count(Some(false)),
+                cases.describe(Some(false)),
                 span(&cpu, 2, ""),
                 span(&waits(t1), 1, "%"),
                 span(&waits(tn), 1, "%")
