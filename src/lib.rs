@@ -32,8 +32,8 @@
 //! | 4 | [`scene`] | the scene model, scene files (TOML, OBJ/MTL), camera, validation, the built-in scene |
 //! | 5 | [`shading`] | the Phong and Blinn-Phong terms, attenuation, reflect / refract, the robust ray offset |
 //! | 6 | [`integrator`] | the effects analysis, the wavefront Whitted integrator, area lights, ray counts |
-//! | 7 | [`film`] | the image: linear RGB and its layers, PNG / EXR output |
-//! | 8 | [`render`] | tiles in parallel, cancellation and progress, assembly into the film |
+//! | 7 | [`film`] | the image: linear RGB and its layers, PNG / EXR output, parts of frames and their merge |
+//! | 8 | [`render`] | tiles in parallel, cancellation and progress, assembly into the film, parts, the frame's fingerprint |
 //!
 //! Above the library, in their own crates of the workspace: `whitted-tools` (the backend
 //! benchmark, the accuracy-against-time study, the fuzzing entry points) and `whitted-cli` (the

@@ -16,8 +16,11 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Render a scene file (or the built-in Cornell box) to PNG or EXR.
+    /// Render a scene file (or the built-in Cornell box) to PNG or EXR, or one part of it
+    /// (--part K/N, --crop) to an EXR part file.
     Render(RenderArgs),
+    /// Put part files together into the whole frame (byte for byte the whole-frame render).
+    Merge(crate::merge::MergeArgs),
     /// Sweep the settings that trade accuracy for time against a cached reference; write
     /// CSV, tables, Pareto plots and error images.
     Tradeoff(crate::tradeoff::TradeoffArgs),
@@ -191,6 +194,15 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Render only part K of N (0-based): every N-th tile of the image's 16-pixel tiles,
+    /// from tile K, as an EXR part file for `whitted merge` (default name
+    /// <scene>.part-K-of-N.exr).
+    #[arg(long, value_name = "K/N", conflicts_with = "crop")]
+    pub part: Option<String>,
+    /// Render only the pixels x0 <= x < x1, y0 <= y < y1, as an EXR part file for
+    /// `whitted merge` (default name <scene>.crop-x0-y0-x1-y1.exr).
+    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    pub crop: Option<String>,
     #[command(flatten)]
     pub overrides: Overrides,
 }
@@ -247,6 +259,7 @@ pub fn load_scene(path: Option<&std::path::Path>, overrides: &Overrides) -> anyh
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => crate::render::run(args),
+        Command::Merge(args) => crate::merge::run(args),
         Command::Info { scene, overrides } => crate::info::run(scene.as_deref(), &overrides),
         Command::Tradeoff(args) => crate::tradeoff::run(args),
         Command::Bench(args) => crate::bench::run(args),

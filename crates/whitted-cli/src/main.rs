@@ -1,4 +1,4 @@
-//! The `whitted` command line: `render`, `info` (and the benchmark commands).
+//! The `whitted` command line: `render`, `merge`, `info` (and the benchmark commands).
 //!
 //! Argument parsing, progress display and summaries live here; `anyhow` is used only here.
 
@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod export;
 mod info;
+mod merge;
 mod paths;
 mod render;
 mod tradeoff;

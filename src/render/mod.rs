@@ -3,10 +3,15 @@
 //! Each tile is traced independently by the wavefront integrator with its own reusable
 //! scratch buffers, and written to its own place in the film; sample jitter depends only on
 //! the seed, the pixel and the sample index. So the image is bit-identical for any number of
-//! threads and any tile schedule.
+//! threads and any tile schedule, and each pixel of a part of the frame ([`render_part`]: a
+//! `K/N` split of the tile grid or a crop, [`crate::film::part`]) is the whole frame's.
+
+mod fingerprint;
+
+pub use fingerprint::{fingerprint, Fingerprint};
 
 use crate::accel::Intersector;
-use crate::film::{Aovs, Film};
+use crate::film::{Aovs, Film, Part, PartError, PartKind, TileGrid};
 use crate::integrator::{
     Effects, IntegratorError, Isa, RayCounts, Scratch, Settings, Tile, TileIntegrator, TileOutput,
 };
@@ -48,6 +53,10 @@ pub enum RenderError {
         /// The most accepted per hardware thread.
         per_core: usize,
     },
+    /// A part the image does not have (`K/N` with `K >= N`, `K/0`, a crop that is empty or
+    /// reaches outside the image).
+    #[error(transparent)]
+    Part(PartError),
 }
 
 /// The most render threads accepted per hardware thread: [`RenderOptions::threads`] above
@@ -152,22 +161,25 @@ impl RenderOutput {
     }
 }
 
-/// The image cut into tiles of `size` pixels (smaller at the right and bottom edges), row
-/// by row.
-fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
-    let size = size.max(1);
-    let mut out = Vec::new();
-    for y0 in (0..height).step_by(size as usize) {
-        for x0 in (0..width).step_by(size as usize) {
-            out.push(Tile {
-                x0,
-                y0,
-                w: size.min(width - x0),
-                h: size.min(height - y0),
-            });
-        }
-    }
-    out
+/// The tile grid a render of `scene` with `opts` cuts the image into.
+pub fn grid(scene: &Scene, opts: &RenderOptions<'_>) -> TileGrid {
+    TileGrid::new(scene.camera.width, scene.camera.height, opts.tile_size)
+}
+
+/// The integrator's tiles for the grid's tiles `indices`.
+fn tiles(grid: &TileGrid, indices: &[usize]) -> Vec<Tile> {
+    indices
+        .iter()
+        .map(|&i| {
+            let r = grid.tile(i);
+            Tile {
+                x0: r.x0,
+                y0: r.y0,
+                w: r.width(),
+                h: r.height(),
+            }
+        })
+        .collect()
 }
 
 /// Renders `scene` with `accel`.
@@ -175,6 +187,46 @@ pub fn render(
     scene: &Scene,
     accel: &dyn Intersector,
     opts: &RenderOptions<'_>,
+) -> Result<RenderOutput, RenderError> {
+    let part = Part::whole(grid(scene, opts));
+    render_tiles(scene, accel, opts, part.tiles())
+}
+
+/// A part of a frame as rendered by [`render_part`].
+#[derive(Clone, Debug)]
+pub struct PartOutput {
+    /// The render of the part's tiles: a film of the whole image size holding the traced
+    /// tiles at their places (black elsewhere), their rays and times. `tiles_total` counts
+    /// the part's tiles.
+    pub output: RenderOutput,
+    /// The part: its tiles and the pixels it delivers.
+    pub part: Part,
+}
+
+/// Renders part `kind` of the frame: only the tiles of a `K/N` split of the tile grid, or
+/// those a crop touches (see [`crate::film::part`]); every pixel of it is bit for bit the
+/// pixel [`render`] gives. An empty part (more parts than tiles) traces nothing.
+///
+/// # Errors
+/// [`RenderError::Part`] for a part the image does not have, before anything is traced;
+/// otherwise as [`render`].
+pub fn render_part(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    opts: &RenderOptions<'_>,
+    kind: PartKind,
+) -> Result<PartOutput, RenderError> {
+    let part = Part::resolve(kind, grid(scene, opts)).map_err(RenderError::Part)?;
+    let output = render_tiles(scene, accel, opts, part.tiles())?;
+    Ok(PartOutput { output, part })
+}
+
+/// Renders the grid's tiles `indices` into a film of the whole image.
+fn render_tiles(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    opts: &RenderOptions<'_>,
+    indices: &[usize],
 ) -> Result<RenderOutput, RenderError> {
     match opts.threads {
         Some(n) => {
@@ -186,9 +238,9 @@ pub fn render(
                     threads: n,
                     reason: e.to_string(),
                 })?;
-            pool.install(|| render_in_pool(scene, accel, opts))
+            pool.install(|| render_in_pool(scene, accel, opts, indices))
         }
-        None => render_in_pool(scene, accel, opts),
+        None => render_in_pool(scene, accel, opts, indices),
     }
 }
 
@@ -196,6 +248,7 @@ fn render_in_pool(
     scene: &Scene,
     accel: &dyn Intersector,
     opts: &RenderOptions<'_>,
+    indices: &[usize],
 ) -> Result<RenderOutput, RenderError> {
     let start = Instant::now();
     let effects = if opts.gated {
@@ -215,7 +268,7 @@ fn render_in_pool(
             _ => RenderError::DegenerateCamera,
         })?;
     let isa = integrator.isa();
-    let tiles = tiles(scene.camera.width, scene.camera.height, opts.tile_size);
+    let tiles = tiles(&grid(scene, opts), indices);
     let total = tiles.len();
     let outputs = trace_tiles(&integrator, &tiles, opts);
     let assembled = assemble(scene, &effects, opts.aovs, outputs);

@@ -7,6 +7,23 @@
 //! A symbolic link is written through to its final target (as `cp` and image editors do: the
 //! link stays a link), and only a regular file is ever replaced: a device, FIFO, socket or
 //! folder at the path is refused, since a rename would put an image in its place.
+//!
+//! A whole frame's EXR ([`Film::write_frame`]) carries one header attribute of its own,
+//! `whitted:hash`: the [`FrameId`] of its scene and settings. It is the only one, so the file's
+//! bytes depend only on the pixels and that identity (the `exr` crate writes custom
+//! attributes in hash-map order, which changes from run to run once there are two): a frame
+//! merged from parts ([`merge()`]) is written by the same code with the same attribute and is
+//! byte for byte the file a whole-frame render writes. A part file ([`Film::write_part`],
+//! [`part`]) carries everything a merge checks and adds up; the merged frame drops all of it
+//! but the hash (times differ from run to run, and where the pixels came from is no property
+//! of the image).
+
+pub(crate) mod fnv;
+pub mod merge;
+pub mod part;
+
+pub use merge::{merge, MergeError, Merged, MergedPart};
+pub use part::{FrameId, Part, PartError, PartHeader, PartKind, PartTimes, PixelRect, TileGrid};
 
 use glam::Vec3;
 use std::fs;
@@ -247,33 +264,95 @@ impl Film {
 
     /// Writes the film to `path` in the format of its extension (see the module docs), via a
     /// temporary file and a rename; through symbolic links, and never over anything but a
-    /// regular file.
+    /// regular file. The EXR carries no attribute of whitted's ([`Film::write_frame`] adds
+    /// the frame's identity).
     pub fn write(&self, path: &Path, exposure: f32) -> Result<(), OutputError> {
+        self.write_as(path, exposure, None)
+    }
+
+    /// [`Film::write`] for a whole frame: an EXR also carries `frame` as its one
+    /// `whitted:hash` attribute (see the module docs); a PNG is what `write` writes.
+    pub fn write_frame(
+        &self,
+        path: &Path,
+        exposure: f32,
+        frame: FrameId,
+    ) -> Result<(), OutputError> {
+        self.write_as(path, exposure, Some(frame))
+    }
+
+    fn write_as(
+        &self,
+        path: &Path,
+        exposure: f32,
+        frame: Option<FrameId>,
+    ) -> Result<(), OutputError> {
         let format = Format::from_path(path)?;
-        // The temporary goes beside the final target, so that the rename stays in one folder
-        // (atomic) and replaces the target, not the link.
-        let target = resolve_target(path)?;
-        let tmp = temp_path(&target, "partial");
-        let fail = |reason: String| OutputError::Write {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let result = (|| -> Result<(), String> {
-            let file = new_file(&tmp).map_err(|e| e.to_string())?;
-            let mut w = BufWriter::new(file);
-            match format {
-                Format::Png => self.encode_png(&mut w, exposure)?,
-                Format::Exr => self.encode_exr(&mut w)?,
+        write_atomically(path, |w| match format {
+            Format::Png => self.encode_png(w, exposure),
+            Format::Exr => {
+                let attrs = frame
+                    .map(|f| vec![(part::attr::HASH, text(&f.to_string()))])
+                    .unwrap_or_default();
+                self.encode_exr(w, self.window(None), attrs, None)
             }
-            let file = w.into_inner().map_err(|e| e.to_string())?;
-            file.sync_all().map_err(|e| e.to_string())?;
-            fs::rename(&tmp, &target).map_err(|e| e.to_string())
-        })();
-        if let Err(e) = result {
-            let _ = fs::remove_file(&tmp);
-            return Err(fail(e));
+        })
+    }
+
+    /// Writes the pixels of `part` (this film holds them at their places in the whole image)
+    /// as an EXR part file: its data window is the part's bounds in the image's display
+    /// window (1×1 at the origin, all zero, for an empty part), pixels of the window outside
+    /// the part are zero, and the header carries `header` (see [`part`] for the attributes).
+    /// Atomic, like [`Film::write`]; the path must name an `.exr` file.
+    pub fn write_part(
+        &self,
+        path: &Path,
+        header: &PartHeader,
+        part: &Part,
+    ) -> Result<(), OutputError> {
+        if Format::from_path(path)? != Format::Exr {
+            return Err(OutputError::UnknownFormat {
+                path: path.to_path_buf(),
+                ext: format!(
+                    "{} (a part file is an EXR: use a .exr file name)",
+                    path.extension().and_then(|e| e.to_str()).unwrap_or("")
+                ),
+            });
         }
-        Ok(())
+        use exr::prelude::AttributeValue as V;
+        use part::attr;
+        let h = header;
+        let attrs = vec![
+            (attr::FORMAT, text(attr::FORMAT_VALUE)),
+            (attr::HASH, text(&h.frame.to_string())),
+            (attr::SETTINGS, text(&h.settings)),
+            (
+                attr::IMAGE,
+                text(&format!("{}x{}", h.grid.width(), h.grid.height())),
+            ),
+            (attr::TILE_SIZE, text(&h.grid.tile_size().to_string())),
+            (attr::PART, text(&h.kind.attribute())),
+            (attr::PIXELS, text(&part.regions_text())),
+            (attr::TILES, text(&part.tiles().len().to_string())),
+            (attr::EXPOSURE, V::F32(h.exposure)),
+            (attr::RAYS, text(&part::rays_text(&h.counts))),
+            (attr::LOAD_SECONDS, V::F64(h.times.load.as_secs_f64())),
+            (attr::BUILD_SECONDS, V::F64(h.times.build.as_secs_f64())),
+            (attr::RENDER_SECONDS, V::F64(h.times.render.as_secs_f64())),
+            (attr::HOST, text(&h.host)),
+        ];
+        write_atomically(path, |w| {
+            self.encode_exr(w, self.window(Some(part)), attrs, Some(part))
+        })
+    }
+
+    /// The data window of an EXR of this film: the whole image, or a part's bounds (1×1 at
+    /// the origin for an empty part, since an EXR's data window cannot be empty).
+    fn window(&self, part: Option<&Part>) -> PixelRect {
+        match part {
+            None => PixelRect::new(0, 0, self.width, self.height),
+            Some(p) => p.bounds().unwrap_or(PixelRect::new(0, 0, 1, 1)),
+        }
     }
 
     fn encode_png<W: Write>(&self, w: &mut W, exposure: f32) -> Result<(), String> {
@@ -289,16 +368,26 @@ impl Film {
             .map_err(|e| e.to_string())
     }
 
-    fn encode_exr<W: Write + std::io::Seek>(&self, w: &mut W) -> Result<(), String> {
-        use exr::prelude::*;
-        let size = (self.width as usize, self.height as usize);
-        let chan = |name: &str, f: &dyn Fn(usize) -> f32| {
-            AnyChannel::new(name, FlatSamples::F32((0..self.rgb.len()).map(f).collect()))
+    /// The EXR channels of the pixels of `window` (of the image's display window), zero
+    /// outside `part`'s pixels when one is given, sorted by name as EXR stores them.
+    fn channels(&self, window: PixelRect, part: Option<&Part>) -> Vec<(&'static str, Vec<f32>)> {
+        let (ww, wh) = (window.width() as usize, window.height() as usize);
+        let width = self.width as usize;
+        // The film index of window sample `i`, or `None` where the part delivers nothing.
+        let at = |i: usize| -> Option<usize> {
+            let (x, y) = (window.x0 as usize + i % ww, window.y0 as usize + i / ww);
+            let inside = x < width && y < self.height as usize;
+            let kept = part.is_none_or(|p| p.contains(x as u32, y as u32));
+            (inside && kept).then_some(y * width + x)
         };
-        let mut channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
-        channels.push(chan("R", &|i| self.rgb[i].x));
-        channels.push(chan("G", &|i| self.rgb[i].y));
-        channels.push(chan("B", &|i| self.rgb[i].z));
+        let chan = |name: &'static str, f: &dyn Fn(usize) -> f32| {
+            (name, (0..ww * wh).map(|i| at(i).map_or(0.0, f)).collect())
+        };
+        let mut channels = vec![
+            chan("R", &|i| self.rgb[i].x),
+            chan("G", &|i| self.rgb[i].y),
+            chan("B", &|i| self.rgb[i].z),
+        ];
         if let Some(a) = &self.aovs {
             channels.push(chan("Z", &|i| a.depth[i]));
             channels.push(chan("normal.X", &|i| a.normal[i].x));
@@ -308,23 +397,92 @@ impl Film {
             channels.push(chan("albedo.G", &|i| a.albedo[i].y));
             channels.push(chan("albedo.B", &|i| a.albedo[i].z));
         }
+        channels.sort_by_key(|(name, _)| *name);
+        channels
+    }
+
+    /// Encodes the pixels of `window` (of the image's display window), zero outside `part`'s
+    /// pixels when one is given, with the header attributes `attrs`; for a part, also the
+    /// `whitted:pixelHash` of the samples written.
+    fn encode_exr<W: Write + std::io::Seek>(
+        &self,
+        w: &mut W,
+        window: PixelRect,
+        mut attrs: Vec<(&str, exr::prelude::AttributeValue)>,
+        part: Option<&Part>,
+    ) -> Result<(), String> {
+        use exr::prelude::*;
+        let channels = self.channels(window, part);
+        if part.is_some() {
+            let h = part::pixel_hash(channels.iter().map(|(n, v)| (*n, v.as_slice())));
+            attrs.push((part::attr::PIXEL_HASH, text(&format!("{h:016x}"))));
+        }
+        let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
+            .into_iter()
+            .map(|(name, v)| AnyChannel::new(name, FlatSamples::F32(v)))
+            .collect();
         // Increasing line order: exr compresses blocks in parallel and would otherwise write
         // them in completion order, making the file's bytes differ from run to run.
         let encoding = Encoding {
             line_order: LineOrder::Increasing,
             ..Encoding::FAST_LOSSLESS
         };
-        let layer = Layer::new(
-            size,
-            LayerAttributes::named("whitted"),
-            encoding,
-            AnyChannels::sort(channels),
-        );
-        Image::from_layer(layer)
-            .write()
-            .to_buffered(w)
-            .map_err(|e| e.to_string())
+        let mut layer_attributes = LayerAttributes::named("whitted");
+        layer_attributes.layer_position = Vec2(window.x0 as i32, window.y0 as i32);
+        for (name, value) in attrs {
+            layer_attributes.other.insert(Text::from(name), value);
+        }
+        let size = (window.width() as usize, window.height() as usize);
+        let layer = Layer::new(size, layer_attributes, encoding, AnyChannels::sort(list));
+        let mut image = Image::from_layer(layer);
+        image.attributes.display_window =
+            IntegerBounds::from_dimensions((self.width as usize, self.height as usize));
+        image.write().to_buffered(w).map_err(|e| e.to_string())
     }
+}
+
+/// A text attribute; characters an EXR text cannot hold (it is bytes, read as Latin-1 by
+/// most tools) become `?`.
+fn text(s: &str) -> exr::prelude::AttributeValue {
+    let ascii: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii() && !c.is_ascii_control() {
+                c
+            } else {
+                '?'
+            }
+        })
+        .collect();
+    exr::prelude::AttributeValue::Text(exr::prelude::Text::from(ascii.as_str()))
+}
+
+/// Writes `path` through `encode` into a temporary file beside its final target, synced and
+/// renamed over the target, so that a failed or interrupted write leaves nothing behind.
+fn write_atomically(
+    path: &Path,
+    encode: impl FnOnce(&mut BufWriter<fs::File>) -> Result<(), String>,
+) -> Result<(), OutputError> {
+    // The temporary goes beside the final target, so that the rename stays in one folder
+    // (atomic) and replaces the target, not the link.
+    let target = resolve_target(path)?;
+    let tmp = temp_path(&target, "partial");
+    let result = (|| -> Result<(), String> {
+        let file = new_file(&tmp).map_err(|e| e.to_string())?;
+        let mut w = BufWriter::new(file);
+        encode(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.to_string())?;
+        file.sync_all().map_err(|e| e.to_string())?;
+        fs::rename(&tmp, &target).map_err(|e| e.to_string())
+    })();
+    if let Err(reason) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(OutputError::Write {
+            path: path.to_path_buf(),
+            reason,
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]
