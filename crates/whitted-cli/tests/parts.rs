@@ -325,7 +325,7 @@ fn an_interrupted_part_writes_nothing() {
     let d = tmp("interrupted");
     let out = d.join("part.exr");
     // Long enough (seconds) that the interrupt lands while tiles are traced.
-    let mut child = whitted()
+    let child = whitted()
         .arg("render")
         .arg(example())
         .args([
