@@ -6,6 +6,9 @@
 //! same exposure, the same layers; no two deliver the same pixel; together they deliver
 //! every pixel. Then each file's pixels are read (a truncated file fails here) and copied to
 //! their places. The caller writes the frame only when all of that succeeded.
+//!
+//! One responsibility, one file: its unit tests (the last 40 lines) stay beside the code
+//! they check, which takes the file a little past 800 lines.
 
 use super::part::{attr, parse_rays, FrameId, Part, PartHeader, PartKind, PartTimes, TileGrid};
 use super::{Aovs, Film, PixelRect};

@@ -19,6 +19,9 @@
 //! - a crop ([`PartKind::Crop`]): the pixels of one rectangle. The tiles it touches are
 //!   traced whole (so that its pixels are the whole frame's) and only the rectangle's pixels
 //!   are delivered; its ray counts are those of the whole tiles.
+//!
+//! One responsibility, one file: its unit tests (the last 135 lines) stay beside the code
+//! they check, which takes the file a little past 800 lines.
 
 use std::fmt;
 use std::time::Duration;
