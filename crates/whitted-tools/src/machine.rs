@@ -232,6 +232,42 @@ pub fn wait_share(before: Option<SchedStats>, wall_seconds: f64, threads: usize)
     (wall_seconds > 0.0).then(|| wait / (wall_seconds * threads.max(1) as f64))
 }
 
+/// Clock ticks of CPU time (`USER_HZ`, 100 per second on Linux) used so far by the whole
+/// machine (every CPU's busy time in `/proc/stat`, the hypervisor's steal included) and by
+/// this process (`/proc/self/stat`, threads that have ended included).
+pub fn cpu_ticks() -> Option<(u64, u64)> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu: Vec<u64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    // user nice system idle iowait irq softirq steal (guest time is inside user).
+    let busy = [0, 1, 2, 5, 6, 7]
+        .iter()
+        .filter_map(|&i| cpu.get(i))
+        .sum::<u64>();
+    let me = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest: Vec<&str> = me.rsplit_once(')')?.1.split_whitespace().collect();
+    // Fields after the command: state is field 3, utime 14 and stime 15.
+    let (utime, stime): (u64, u64) = (rest.get(11)?.parse().ok()?, rest.get(12)?.parse().ok()?);
+    Some((busy, utime + stime))
+}
+
+/// The CPU time other processes (and the hypervisor) took since `before` (a reading of
+/// [`cpu_ticks`]), as a share of `threads · wall_seconds`: about what [`wait_share`] measures,
+/// for work whose threads end before it can be read (a render's own pool). Tick-grained, so
+/// only meaningful over a tenth of a second or more.
+pub fn others_share(before: Option<(u64, u64)>, wall_seconds: f64, threads: usize) -> Option<f64> {
+    let ((b_all, b_me), (a_all, a_me)) = (before?, cpu_ticks()?);
+    let others = a_all
+        .saturating_sub(b_all)
+        .saturating_sub(a_me.saturating_sub(b_me));
+    (wall_seconds > 0.0).then(|| others as f64 / 100.0 / (wall_seconds * threads.max(1) as f64))
+}
+
 /// The latency of one dependent load from a random walk over a buffer of `bytes` (one
 /// pointer per 64-byte line, visited in one random cycle so that neither the prefetchers nor
 /// the order help), in nanoseconds: what a traversal whose structure is that large pays per
@@ -363,6 +399,13 @@ mod tests {
             assert!(run <= after.threads.iter().map(|t| t.1).sum::<u64>());
             let w = wait_share(Some(before), t0.elapsed().as_secs_f64(), 1).unwrap();
             assert!(w >= 0.0, "{w}");
+            let (all, me) = cpu_ticks().unwrap();
+            assert!(all >= me && me > 0, "{all} {me}");
+            let t0 = std::time::Instant::now();
+            let before = cpu_ticks();
+            std::hint::black_box((0..30_000_000u64).fold(1u64, |a, b| a.wrapping_mul(b | 1)));
+            let o = others_share(before, t0.elapsed().as_secs_f64(), 1).unwrap();
+            assert!(o >= 0.0, "{o}");
         }
     }
 

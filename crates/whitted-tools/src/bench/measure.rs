@@ -12,7 +12,8 @@ use super::{
     RenderSample, SceneResult, Subject, ThroughputResult, Workload,
 };
 use crate::machine::{
-    default_threads, load_average, reset_peak_rss, rss, sched_totals, wait_share,
+    cpu_ticks, default_threads, load_average, others_share, reset_peak_rss, rss, sched_totals,
+    wait_share,
 };
 use crate::stats::median;
 use rayon::ThreadPool;
@@ -412,8 +413,10 @@ impl SceneRun<'_> {
                 }
                 for ti in order {
                     let t = threads[ti];
+                    // A render's threads end with it, before their scheduler statistics can
+                    // be read: its disturbance is the CPU time other processes took meanwhile.
                     let (out, waited) = least_disturbed(self.opts.tries, || {
-                        let sched = sched_totals();
+                        let ticks = cpu_ticks();
                         let t0 = Instant::now();
                         let out = render(
                             &render_scene,
@@ -423,7 +426,7 @@ impl SceneRun<'_> {
                                 ..Default::default()
                             },
                         );
-                        let waited = wait_share(sched, t0.elapsed().as_secs_f64(), t);
+                        let waited = others_share(ticks, t0.elapsed().as_secs_f64(), t);
                         (out, waited)
                     });
                     let out = out.map_err(|source| BenchError::Render {

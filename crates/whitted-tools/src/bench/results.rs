@@ -84,7 +84,8 @@ pub struct RenderSample {
     pub trace_share: f64,
     /// Rays traced.
     pub rays: u64,
-    /// The share of the threads' time they waited for a CPU, if known.
+    /// The CPU time other processes took during the render, as a share of its threads'
+    /// time, if known.
     pub waited: Option<f64>,
 }
 
@@ -118,8 +119,8 @@ pub struct RenderResult {
     pub reps: usize,
     /// Every render's wall-clock seconds, in the order of the repetitions.
     pub samples: Vec<f64>,
-    /// Per render, the share of the threads' time they waited for a CPU (empty where
-    /// unknown).
+    /// Per render, the CPU time other processes took during it as a share of the render's
+    /// threads' time (`machine::others_share`; empty where unknown).
     pub waited: Vec<f64>,
 }
 

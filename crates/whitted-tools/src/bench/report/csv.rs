@@ -7,17 +7,18 @@ use crate::bench::{BenchReport, Mode, Workload};
 use std::fmt::Write;
 
 /// Ray throughput as CSV, one row per (scene, configuration, workload, calls, threads), for
-/// the named scenes and the series alike.
+/// the named scenes and the series alike, with every kept sample and its wait share.
 pub fn throughput_csv(r: &BenchReport) -> String {
     let mut o = String::from(
-        "scene,triangles,config,workload,calls,threads,rays,median_s,mrays_per_s,ns_per_ray,hits,samples_s\n",
+        "scene,triangles,config,workload,calls,threads,rays,median_s,mrays_per_s,ns_per_ray,hits,samples_s,waited\n",
     );
     for s in r.all_scenes() {
         for t in &s.throughput {
             let samples: Vec<String> = t.samples.iter().map(|x| format!("{x:.6}")).collect();
+            let waited: Vec<String> = t.waited.iter().map(|x| format!("{x:.4}")).collect();
             let _ = writeln!(
                 o,
-                "{},{},{},{},{},{},{},{:.6},{:.3},{:.1},{},{}",
+                "{},{},{},{},{},{},{},{:.6},{:.3},{:.1},{},{},{}",
                 s.name,
                 s.triangles,
                 t.subject,
@@ -29,7 +30,8 @@ pub fn throughput_csv(r: &BenchReport) -> String {
                 t.mrays(),
                 t.ns_per_ray(),
                 t.hits,
-                samples.join(";")
+                samples.join(";"),
+                waited.join(";")
             );
         }
     }
@@ -91,14 +93,15 @@ pub fn paired_csv(r: &BenchReport) -> String {
 /// Renders as CSV.
 pub fn renders_csv(r: &BenchReport) -> String {
     let mut o = String::from(
-        "scene,triangles,config,threads,render_s,rays,mrays_per_s,trace_share,reps,samples_s\n",
+        "scene,triangles,config,threads,render_s,rays,mrays_per_s,trace_share,reps,samples_s,others_share\n",
     );
     for s in &r.scenes {
         for x in &s.renders {
             let samples: Vec<String> = x.samples.iter().map(|v| format!("{v:.4}")).collect();
+            let others: Vec<String> = x.waited.iter().map(|v| format!("{v:.4}")).collect();
             let _ = writeln!(
                 o,
-                "{},{},{},{},{:.4},{},{:.2},{:.4},{},{}",
+                "{},{},{},{},{:.4},{},{:.2},{:.4},{},{},{}",
                 s.name,
                 s.triangles,
                 x.subject,
@@ -108,7 +111,8 @@ pub fn renders_csv(r: &BenchReport) -> String {
                 x.mrays(),
                 x.trace_share,
                 x.reps,
-                samples.join(";")
+                samples.join(";"),
+                others.join(";")
             );
         }
     }
