@@ -354,6 +354,10 @@ fn measure(
         rep.series
             .push(bench::run_series(&sizes.scattered, opts, &log)?);
     }
+    if rep.has_main_results() {
+        rep.run_time.main = Some(start.elapsed().as_secs_f64());
+    }
+    let tessellation_start = std::time::Instant::now();
     if !sizes.sphere.is_empty() || !sizes.bunny.is_empty() {
         // Where the caches end, as the series' structures see it: dependent loads over
         // buffers up to 1 GiB (16 KiB only with --quick), a few seconds.
@@ -372,6 +376,9 @@ fn measure(
             opts,
             &log,
         )?);
+    }
+    if rep.has_tessellation() {
+        rep.run_time.tessellation = Some(tessellation_start.elapsed().as_secs_f64());
     }
     Ok(())
 }

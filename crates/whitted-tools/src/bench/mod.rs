@@ -38,8 +38,8 @@ pub use options::BenchOptions;
 pub use pass::{trace_raw, trace_wrapped, Built, ChunkOutput, Mode, Retry, Sample};
 pub use rays::{make_rays, RaySet, Workload};
 pub use results::{
-    BenchReport, BuildResult, Environment, PairedRatio, RenderResult, RenderSample, Scaling,
-    SceneResult, Series, SeriesKind, ThroughputResult,
+    BenchReport, BuildResult, Environment, PairedRatio, RenderResult, RenderSample, RunTime,
+    Scaling, SceneResult, Series, SeriesKind, ThroughputResult,
 };
 pub use series::{
     refined, run_bunny_series, run_series, run_sphere_series, series_scene, sphere_scene,

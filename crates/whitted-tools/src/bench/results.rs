@@ -553,6 +553,17 @@ pub struct BenchReport {
     pub reps: (usize, usize, usize),
     /// Scenes skipped, with the reason.
     pub skipped: Vec<(String, String)>,
+    /// Wall-clock seconds the run spent measuring what each section of the report holds.
+    pub run_time: RunTime,
+}
+
+/// Wall-clock seconds spent on each part of a run, where the run had that part.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunTime {
+    /// The named scenes and the scattered series (the main results).
+    pub main: Option<f64>,
+    /// The tessellation series, the memory-latency profile that goes with it included.
+    pub tessellation: Option<f64>,
 }
 
 impl BenchReport {

@@ -45,8 +45,19 @@ fn load_text(l: Option<[f64; 3]>) -> String {
     })
 }
 
-/// The machine and the run, as a two-column table, then the scenes skipped.
-fn machine(o: &mut String, r: &BenchReport) {
+/// Seconds as "12 min 5 s" (or "40 s" under a minute).
+fn duration_text(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    if s < 60 {
+        format!("{s} s")
+    } else {
+        format!("{} min {} s", s / 60, s % 60)
+    }
+}
+
+/// The machine and the run, as a two-column table, then the scenes skipped. `seconds`:
+/// how long the run took to measure what the section holds.
+fn machine(o: &mut String, r: &BenchReport, seconds: Option<f64>) {
     let e = &r.env;
     let _ = writeln!(o, "### Machine and run\n");
     let _ = writeln!(o, "| | |\n|---|---|");
@@ -73,6 +84,13 @@ fn machine(o: &mut String, r: &BenchReport) {
         "| repetitions | {} per throughput figure, {} per build, {} per render (medians, interleaved) |",
         r.reps.0, r.reps.1, r.reps.2
     );
+    if let Some(t) = seconds {
+        let _ = writeln!(
+            o,
+            "| run time | {} for this section's measurements (retried samples included) |",
+            duration_text(t)
+        );
+    }
     let _ = writeln!(o, "| command | `{}` |\n", e.command);
     for (name, why) in &r.skipped {
         let _ = writeln!(o, "- skipped {name}: {why}");
@@ -89,7 +107,7 @@ pub fn main_section(r: &BenchReport) -> String {
     if !r.has_main_results() {
         return o;
     }
-    machine(&mut o, r);
+    machine(&mut o, r, r.run_time.main);
     let _ = writeln!(o, "### Findings (computed from the tables below)\n");
     o.push_str(&findings(r));
     o.push('\n');
@@ -114,7 +132,7 @@ pub fn tessellation_section(r: &BenchReport) -> String {
     if !r.has_tessellation() {
         return o;
     }
-    machine(&mut o, r);
+    machine(&mut o, r, r.run_time.tessellation);
     let _ = writeln!(
         o,
         "### Findings of the tessellation series (computed from the tables below)\n"
