@@ -9,6 +9,7 @@ use crate::ray::{
     lanes_in, packets_for, Coherence, Hit, HitPacket, LaneMask, Ray, RayPacket, LANES,
 };
 use glam::{Vec3, Vec4};
+use multiversion::multiversion;
 use std::os::raw::c_int;
 use std::time::Duration;
 
@@ -207,6 +208,112 @@ fn set_valid<const N: usize>(valid: &mut Valid<N>, lanes: usize) {
 
 // A lane that Embree reports no hit for is a miss in a `HitPacket` without translation.
 const _: () = assert!(HitPacket::MISS == sys::RTC_INVALID_GEOMETRY_ID);
+
+/// The packet loop of [`CommittedScene::intersect_packets`] (`rays` and `hits` hold exactly
+/// the packets of the `n` rays), compiled for AVX-512 and AVX2 as well as baseline x86-64
+/// and run on the best the CPU has: the copies into and out of Embree's packet and the
+/// unit-normal scaling are 16-lane loops, one instruction per field on AVX-512 and four on
+/// the baseline. Every path gives the same bits (copies, and correctly rounded square roots
+/// and divisions).
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512bw+avx512dq+avx2+fma+bmi1+bmi2+lzcnt+popcnt",
+    "x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt"
+))]
+fn intersect_packets_in(
+    scene: &CommittedScene,
+    rays: &[RayPacket],
+    n: usize,
+    hits: &mut [HitPacket],
+    coherence: Coherence,
+) {
+    let mut args = sys::intersect_arguments(coherence_flags(coherence));
+    // Embree reads but never writes time, mask and flags: set them once, not per packet.
+    let mut rh = sys::RTCRayHit16 {
+        ray: sys::RTCRay16 {
+            mask: [u32::MAX; LANES],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut valid = Valid::<LANES>([0; LANES]);
+    for (k, (p, out)) in rays.iter().zip(hits.iter_mut()).enumerate() {
+        set_valid(&mut valid, lanes_in(k, n));
+        rh.ray.org_x = p.org_x;
+        rh.ray.org_y = p.org_y;
+        rh.ray.org_z = p.org_z;
+        rh.ray.tnear = p.tmin;
+        rh.ray.dir_x = p.dir_x;
+        rh.ray.dir_y = p.dir_y;
+        rh.ray.dir_z = p.dir_z;
+        rh.ray.tfar = p.tmax;
+        rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; LANES];
+        // SAFETY: committed scene; `rh` has the installed header's layout and 64-byte
+        // alignment (see build.rs), `valid` is aligned to 64 bytes and masks off the lanes
+        // past `n`; `args` is initialised as the header's `rtcInitIntersectArguments` does.
+        unsafe { sys::rtcIntersect16(valid.0.as_ptr(), scene.scene.0, &mut rh, &mut args) };
+        let h = &rh.hit;
+        let s = unit_scales(&h.Ng_x, &h.Ng_y, &h.Ng_z);
+        out.t = rh.ray.tfar;
+        out.u = h.u;
+        out.v = h.v;
+        out.geom_id = h.geomID;
+        out.prim_id = h.primID;
+        for (i, &k) in s.iter().enumerate() {
+            out.ng_x[i] = h.Ng_x[i] * k;
+            out.ng_y[i] = h.Ng_y[i] * k;
+            out.ng_z[i] = h.Ng_z[i] * k;
+        }
+    }
+}
+
+/// The packet loop of [`CommittedScene::occluded_packets`] (`rays` and `occluded` hold the
+/// packets `active` marks), compiled as [`intersect_packets_in`] is.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512bw+avx512dq+avx2+fma+bmi1+bmi2+lzcnt+popcnt",
+    "x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt"
+))]
+fn occluded_packets_in(
+    scene: &CommittedScene,
+    rays: &[RayPacket],
+    active: &[LaneMask],
+    occluded: &mut [LaneMask],
+    coherence: Coherence,
+) {
+    let mut args = sys::occluded_arguments(coherence_flags(coherence));
+    // As above: time, mask and flags are only read by Embree.
+    let mut ray = sys::RTCRay16 {
+        mask: [u32::MAX; LANES],
+        ..Default::default()
+    };
+    let mut valid = Valid::<LANES>([0; LANES]);
+    for ((p, out), &lanes) in rays.iter().zip(occluded.iter_mut()).zip(active) {
+        if lanes == 0 {
+            *out = 0;
+            continue;
+        }
+        for (i, v) in valid.0.iter_mut().enumerate() {
+            *v = if lanes & (1 << i) != 0 { -1 } else { 0 };
+        }
+        ray.org_x = p.org_x;
+        ray.org_y = p.org_y;
+        ray.org_z = p.org_z;
+        ray.tnear = p.tmin;
+        ray.dir_x = p.dir_x;
+        ray.dir_y = p.dir_y;
+        ray.dir_z = p.dir_z;
+        ray.tfar = p.tmax;
+        // SAFETY: as for `intersect_packets`, for the ray part of the packet; `args` is
+        // initialised as the header's `rtcInitOccludedArguments` does.
+        unsafe { sys::rtcOccluded16(valid.0.as_ptr(), scene.scene.0, &mut ray, &mut args) };
+        // Embree sets tfar to -inf for occluded rays. An inactive lane keeps the caller's
+        // tmax, which may be anything (-inf too): its bit is cleared.
+        let mut mask: LaneMask = 0;
+        for (i, &t) in ray.tfar.iter().enumerate() {
+            mask |= LaneMask::from(t == f32::NEG_INFINITY) << i;
+        }
+        *out = mask & lanes;
+    }
+}
 
 macro_rules! packet_fns {
     ($intersect:ident, $occluded:ident, $n:literal, $RayHitN:ty, $RayN:ty, $rtc_i:path, $rtc_o:path) => {
@@ -415,44 +522,7 @@ impl CommittedScene {
             rays.len(),
             hits.len()
         );
-        let mut args = sys::intersect_arguments(coherence_flags(coherence));
-        // Embree reads but never writes time, mask and flags: set them once, not per packet.
-        let mut rh = sys::RTCRayHit16 {
-            ray: sys::RTCRay16 {
-                mask: [u32::MAX; LANES],
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        let mut valid = Valid::<LANES>([0; LANES]);
-        for (k, (p, out)) in rays.iter().zip(hits.iter_mut()).take(packets).enumerate() {
-            set_valid(&mut valid, lanes_in(k, n));
-            rh.ray.org_x = p.org_x;
-            rh.ray.org_y = p.org_y;
-            rh.ray.org_z = p.org_z;
-            rh.ray.tnear = p.tmin;
-            rh.ray.dir_x = p.dir_x;
-            rh.ray.dir_y = p.dir_y;
-            rh.ray.dir_z = p.dir_z;
-            rh.ray.tfar = p.tmax;
-            rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; LANES];
-            // SAFETY: committed scene; `rh` has the installed header's layout and 64-byte
-            // alignment (see build.rs), `valid` is aligned to 64 bytes and masks off the lanes
-            // past `n`; `args` is initialised as the header's `rtcInitIntersectArguments` does.
-            unsafe { sys::rtcIntersect16(valid.0.as_ptr(), self.scene.0, &mut rh, &mut args) };
-            let h = &rh.hit;
-            let s = unit_scales(&h.Ng_x, &h.Ng_y, &h.Ng_z);
-            out.t = rh.ray.tfar;
-            out.u = h.u;
-            out.v = h.v;
-            out.geom_id = h.geomID;
-            out.prim_id = h.primID;
-            for (i, &k) in s.iter().enumerate() {
-                out.ng_x[i] = h.Ng_x[i] * k;
-                out.ng_y[i] = h.Ng_y[i] * k;
-                out.ng_z[i] = h.Ng_z[i] * k;
-            }
-        }
+        intersect_packets_in(self, &rays[..packets], n, &mut hits[..packets], coherence);
     }
 
     /// Occlusion of the rays in the lanes `active` marks, packet by packet (packets need not
@@ -478,40 +548,13 @@ impl CommittedScene {
             rays.len(),
             occluded.len()
         );
-        let mut args = sys::occluded_arguments(coherence_flags(coherence));
-        // As above: time, mask and flags are only read by Embree.
-        let mut ray = sys::RTCRay16 {
-            mask: [u32::MAX; LANES],
-            ..Default::default()
-        };
-        let mut valid = Valid::<LANES>([0; LANES]);
-        for ((p, out), &lanes) in rays.iter().zip(occluded.iter_mut()).zip(active) {
-            if lanes == 0 {
-                *out = 0;
-                continue;
-            }
-            for (i, v) in valid.0.iter_mut().enumerate() {
-                *v = if lanes & (1 << i) != 0 { -1 } else { 0 };
-            }
-            ray.org_x = p.org_x;
-            ray.org_y = p.org_y;
-            ray.org_z = p.org_z;
-            ray.tnear = p.tmin;
-            ray.dir_x = p.dir_x;
-            ray.dir_y = p.dir_y;
-            ray.dir_z = p.dir_z;
-            ray.tfar = p.tmax;
-            // SAFETY: as for `intersect_packets`, for the ray part of the packet; `args` is
-            // initialised as the header's `rtcInitOccludedArguments` does.
-            unsafe { sys::rtcOccluded16(valid.0.as_ptr(), self.scene.0, &mut ray, &mut args) };
-            // Embree sets tfar to -inf for occluded rays. An inactive lane keeps the caller's
-            // tmax, which may be anything (-inf too): its bit is cleared.
-            let mut mask: LaneMask = 0;
-            for (i, &t) in ray.tfar.iter().enumerate() {
-                mask |= LaneMask::from(t == f32::NEG_INFINITY) << i;
-            }
-            *out = mask & lanes;
-        }
+        occluded_packets_in(
+            self,
+            &rays[..packets],
+            active,
+            &mut occluded[..packets],
+            coherence,
+        );
     }
 
     #[inline]

@@ -53,18 +53,37 @@ impl TileIntegrator<'_> {
             let mut cell = [[0.5f32; 2]; LANES];
             let mut corner = [[0.0f32; 2]; LANES];
             let mut id = [0u64; LANES];
-            for i in 0..len {
-                let c = &s.camera_pixels[q];
-                pixel[i] = c.pixel;
-                corner[i] = [c.x, c.y];
-                id[i] = c.id + k as u64;
-                if self.effects.antialiasing {
-                    cell[i] = self.strata_cells[k as usize];
+            let pattern = len == LANES && k == 0 && LANES % per_pixel as usize == 0;
+            if pattern {
+                // A full packet of whole pixels (1, 2, 4, 8 or 16 samples each): every lane's
+                // pixel and sample follow from its position, so the lanes fill without a
+                // counter or a branch, in vector stores.
+                let cp = &s.camera_pixels;
+                let cells = &self.strata_cells;
+                let aa = self.effects.antialiasing;
+                let fill = (&mut pixel, &mut corner, &mut id, &mut cell);
+                match per_pixel {
+                    1 => fill_lanes::<1>(cp, q, cells, aa, fill),
+                    2 => fill_lanes::<2>(cp, q, cells, aa, fill),
+                    4 => fill_lanes::<4>(cp, q, cells, aa, fill),
+                    8 => fill_lanes::<8>(cp, q, cells, aa, fill),
+                    _ => fill_lanes::<16>(cp, q, cells, aa, fill),
                 }
-                k += 1;
-                if k == per_pixel {
-                    k = 0;
-                    q += 1;
+                q += LANES / per_pixel as usize;
+            } else {
+                for i in 0..len {
+                    let c = &s.camera_pixels[q];
+                    pixel[i] = c.pixel;
+                    corner[i] = [c.x, c.y];
+                    id[i] = c.id + k as u64;
+                    if self.effects.antialiasing {
+                        cell[i] = self.strata_cells[k as usize];
+                    }
+                    k += 1;
+                    if k == per_pixel {
+                        k = 0;
+                        q += 1;
+                    }
                 }
             }
             // One hash per sample of (seed, pixel, sample): the same jitter on every thread.
@@ -134,6 +153,37 @@ impl TileIntegrator<'_> {
                     }
                 }
             }
+        }
+    }
+}
+
+/// The pixel, film corner, sample identity and stratum cell of each lane of a full packet of
+/// whole pixels of `SPP` samples each, the first of them `cp[q]`: lane `i` is sample
+/// `i mod SPP` of pixel `q + i div SPP`, as the counting loop of `push_camera_wave` makes it.
+#[inline(always)]
+fn fill_lanes<const SPP: usize>(
+    cp: &[CameraPixel],
+    q: usize,
+    cells: &[[f32; 2]],
+    antialiasing: bool,
+    (pixel, corner, id, cell): (
+        &mut [u32; LANES],
+        &mut [[f32; 2]; LANES],
+        &mut [u64; LANES],
+        &mut [[f32; 2]; LANES],
+    ),
+) {
+    let cp = &cp[q..q + LANES / SPP];
+    for i in 0..LANES {
+        let c = &cp[i / SPP];
+        pixel[i] = c.pixel;
+        corner[i] = [c.x, c.y];
+        id[i] = c.id + (i % SPP) as u64;
+    }
+    if antialiasing {
+        let cells = &cells[..SPP];
+        for i in 0..LANES {
+            cell[i] = cells[i % SPP];
         }
     }
 }

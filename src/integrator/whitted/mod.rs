@@ -435,28 +435,44 @@ fn resolve_shadows(
             }
         }
     }
-    let mut add = |k: usize, i: usize| {
-        if q.active[k] & !q.occluded[k] & (1 << i) != 0 {
-            radiance[q.pixel[k][i] as usize] += q.radiance[k].get(i);
-        }
+    // Only the lanes whose ray got through add light: their bits are visited in lane order,
+    // which is the order of the loops over every lane they replace.
+    let through = |k: usize| q.active[k] & !q.occluded[k];
+    let mut add = |k: usize, i: u32| {
+        radiance[q.pixel[k][i as usize] as usize] += q.radiance[k].get(i as usize);
     };
     for g in &q.groups {
         let packets = g.start as usize..(g.start + g.len) as usize;
         if g.lane_major {
-            for i in 0..crate::ray::LANES {
+            let lanes = packets.clone().fold(0, |m, k| m | through(k));
+            for i in set_bits(lanes) {
                 for k in packets.clone() {
-                    add(k, i);
+                    if through(k) & (1 << i) != 0 {
+                        add(k, i);
+                    }
                 }
             }
         } else {
             for k in packets {
-                for i in 0..crate::ray::LANES {
+                for i in set_bits(through(k)) {
                     add(k, i);
                 }
             }
         }
     }
     q.clear();
+}
+
+/// The indices of the bits set in `m`, lowest first.
+#[inline(always)]
+fn set_bits(mut m: crate::ray::LaneMask) -> impl Iterator<Item = u32> {
+    std::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let i = m.trailing_zeros();
+            m &= m - 1;
+            i
+        })
+    })
 }
 
 /// Why a [`TileIntegrator`] cannot be made.
