@@ -157,6 +157,14 @@ impl TileIntegrator<'_> {
     }
 }
 
+/// Per lane of a packet: the pixel, the film corner, the sample identity and the stratum cell.
+type LaneSamples<'a> = (
+    &'a mut [u32; LANES],
+    &'a mut [[f32; 2]; LANES],
+    &'a mut [u64; LANES],
+    &'a mut [[f32; 2]; LANES],
+);
+
 /// The pixel, film corner, sample identity and stratum cell of each lane of a full packet of
 /// whole pixels of `SPP` samples each, the first of them `cp[q]`: lane `i` is sample
 /// `i mod SPP` of pixel `q + i div SPP`, as the counting loop of `push_camera_wave` makes it.
@@ -166,12 +174,7 @@ fn fill_lanes<const SPP: usize>(
     q: usize,
     cells: &[[f32; 2]],
     antialiasing: bool,
-    (pixel, corner, id, cell): (
-        &mut [u32; LANES],
-        &mut [[f32; 2]; LANES],
-        &mut [u64; LANES],
-        &mut [[f32; 2]; LANES],
-    ),
+    (pixel, corner, id, cell): LaneSamples<'_>,
 ) {
     let cp = &cp[q..q + LANES / SPP];
     for i in 0..LANES {
