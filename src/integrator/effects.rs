@@ -199,22 +199,44 @@ impl Analysis<'_> {
         (diffuse, specular)
     }
 
-    /// Per point light, given whether any lit term is on: `(attenuation, shadows,
-    /// light_active)`.
+    /// Per light, given whether any lit term is on: `(attenuation, shadows,
+    /// light_active)`. A spot light whose cone misses every mesh, or a light farther than its
+    /// range from every mesh, contributes nothing (`super::lights::reach`).
     fn point_lights(&mut self, terms: bool) -> (Vec<bool>, Vec<bool>, Vec<bool>) {
         let (scene, sw) = (self.scene, &self.scene.render.effects);
         let mut attenuation = Vec::new();
         let mut shadows = Vec::new();
         let mut light_active = Vec::new();
+        // The meshes' bounds, only for lights with a cone or a range.
+        let shaped = |l: &crate::scene::Light| {
+            l.range.is_some() || matches!(l.kind, crate::scene::LightKind::Spot { .. })
+        };
+        let spheres = if scene.lights.iter().any(shaped) {
+            super::lights::mesh_spheres(scene)
+        } else {
+            Vec::new()
+        };
         for (i, l) in scene.lights.iter().enumerate() {
-            let active = nonzero(l.intensity) && terms;
+            let reach = if shaped(l) {
+                super::lights::reach(l, &spheres)
+            } else {
+                Ok(())
+            };
+            let active = nonzero(l.intensity) && terms && reach.is_ok();
+            let idle = match &reach {
+                Err(why) if nonzero(l.intensity) && terms => why.clone(),
+                _ => format!("light '{}' contributes nothing", l.name),
+            };
             light_active.push(active || !self.gate);
+            let directional = matches!(l.kind, crate::scene::LightKind::Directional { .. });
             attenuation.push(self.decide(
                 Effect::Attenuation(i),
                 effect_switch(sw.attenuation),
-                !l.attenuation.is_none() && active,
+                (!l.attenuation.is_none() || l.range.is_some()) && active && !directional,
                 if !active {
-                    format!("light '{}' contributes nothing", l.name)
+                    idle.clone()
+                } else if directional {
+                    format!("light '{}' is directional: no falloff", l.name)
                 } else {
                     "attenuation is (1, 0, 0)".into()
                 },
@@ -227,7 +249,7 @@ impl Analysis<'_> {
                     effect_switch(sw.shadows)
                 },
                 active,
-                format!("light '{}' contributes nothing", l.name),
+                idle,
             ));
         }
         (attenuation, shadows, light_active)

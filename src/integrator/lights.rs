@@ -1,10 +1,83 @@
 //! Emissive meshes as area lights: their triangles, areas, a sampling distribution, and
-//! their far field for the point approximation.
+//! their far field for the point approximation. Also what a spot light's cone or a light's
+//! range can reach ([`reach`]), for the effects analysis.
 
 use crate::lanes::{F32s, Vec3s};
 use crate::ray::LANES;
-use crate::scene::Scene;
+use crate::scene::{Light, LightKind, Scene};
 use glam::{DVec3, Vec3};
+
+/// Each mesh's bounding sphere `(centre, radius)` in f64, around its axis-aligned bounds.
+pub fn mesh_spheres(scene: &Scene) -> Vec<(DVec3, f64)> {
+    scene
+        .meshes
+        .iter()
+        .filter_map(|m| {
+            let mut it = m.positions.iter().map(|p| p.as_dvec3());
+            let first = it.next()?;
+            let (lo, hi) = it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p)));
+            Some((lo * 0.5 + hi * 0.5, (hi - lo).length() * 0.5))
+        })
+        .collect()
+}
+
+/// Whether `light` can reach any of the meshes bounded by `spheres` ([`mesh_spheres`]):
+/// `Err` with the reason when it provably lights none of them, because each lies wholly
+/// beyond its range or wholly outside its cone. The tests keep a margin of 1e-4 (relative
+/// in distance, radians in angle) far above the rounding of shading points, so that a
+/// light they turn off would have contributed exactly nothing. Point lights without a range
+/// and directional lights always reach.
+pub fn reach(light: &Light, spheres: &[(DVec3, f64)]) -> Result<(), String> {
+    const MARGIN: f64 = 1e-4;
+    let apex = light.position.as_dvec3();
+    let beyond_range = |&(c, r): &(DVec3, f64)| {
+        light.range.is_some_and(|range| {
+            let range = f64::from(range);
+            (c - apex).length() - r > range * (1.0 + MARGIN) + MARGIN * r
+        })
+    };
+    let outside_cone = |&(c, r): &(DVec3, f64)| match light.kind {
+        LightKind::Spot {
+            direction,
+            outer_degrees,
+            ..
+        } => {
+            // The sphere lies outside the cone when the angle from the axis to its centre,
+            // less the angle the sphere subtends, exceeds the outer half-angle.
+            let r = r * (1.0 + MARGIN) + MARGIN * apex.abs().max_element();
+            let to = c - apex;
+            let dist = to.length();
+            if dist <= r {
+                return false;
+            }
+            let cos = (to.dot(direction.as_dvec3()) / dist).clamp(-1.0, 1.0);
+            cos.acos() - (r / dist).asin() > f64::from(outer_degrees).to_radians() + MARGIN
+        }
+        _ => false,
+    };
+    if spheres.is_empty() {
+        return Ok(());
+    }
+    if spheres.iter().all(beyond_range) {
+        return Err(format!(
+            "light '{}' lies farther than its range {} from every mesh",
+            light.name,
+            light.range.unwrap_or(0.0)
+        ));
+    }
+    if spheres.iter().all(|s| beyond_range(s) || outside_cone(s)) {
+        return Err(format!(
+            "the cone of light '{}' misses every mesh{}",
+            light.name,
+            if light.range.is_some() {
+                " within its range"
+            } else {
+                ""
+            }
+        ));
+    }
+    Ok(())
+}
 
 /// Orientation cells per axis of the octahedral map of the hemisphere that groups an
 /// emitter's triangles into far-field lobes.

@@ -34,7 +34,7 @@ use super::RenderOptions;
 use crate::film::fnv::Fnv;
 use crate::film::FrameId;
 use crate::scene::{
-    Attenuation, Camera, EffectSwitches, Material, Mesh, PointLight, RenderSettings, Scene,
+    Attenuation, Camera, EffectSwitches, Light, LightKind, Material, Mesh, RenderSettings, Scene,
 };
 
 /// What a frame is an image of: the scene's hash, the settings' hash and the settings as
@@ -149,11 +149,13 @@ fn scene_hash(scene: &Scene) -> u64 {
     h.vec3(*ambient);
     h.len(lights.len());
     for l in lights {
-        let PointLight {
+        let Light {
             name: _,
+            kind,
             position,
             intensity,
             attenuation,
+            range,
             shadows,
         } = l;
         let Attenuation {
@@ -169,6 +171,29 @@ fn scene_hash(scene: &Scene) -> u64 {
         h.f32(quadratic);
         h.bool(clamp);
         h.bool(*shadows);
+        // Hashed only when they differ from a plain point light's, so that the scenes of
+        // point lights keep the fingerprints they had before lights had kinds.
+        match *kind {
+            LightKind::Point => {}
+            LightKind::Spot {
+                direction,
+                inner_degrees,
+                outer_degrees,
+            } => {
+                h.u32(1);
+                h.vec3(direction);
+                h.f32(inner_degrees);
+                h.f32(outer_degrees);
+            }
+            LightKind::Directional { direction } => {
+                h.u32(2);
+                h.vec3(direction);
+            }
+        }
+        if let Some(r) = range {
+            h.u32(3);
+            h.f32(*r);
+        }
     }
     h.len(materials.len());
     for m in materials {
@@ -379,12 +404,13 @@ mod tests {
                 height: 48,
             },
             ambient: Vec3::splat(0.1),
-            lights: vec![PointLight {
+            lights: vec![Light {
                 name: "key".into(),
                 position: Vec3::new(1.0, 4.0, 3.0),
                 intensity: Vec3::splat(10.0),
                 attenuation: Attenuation::INVERSE_SQUARE,
                 shadows: true,
+                ..Default::default()
             }],
             materials: vec![Material::default()],
             meshes: vec![Mesh {

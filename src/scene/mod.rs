@@ -198,20 +198,87 @@ impl Attenuation {
     }
 }
 
-/// A point light.
+/// What kind of light a [`Light`] is, with what its kind adds to a position and intensity.
+/// Directions are unit vectors along which the light travels (a spot light's axis points
+/// away from it; a directional light shines along it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum LightKind {
+    /// Shines equally in every direction from `position`.
+    #[default]
+    Point,
+    /// Shines from `position` in a cone about `direction`: full intensity within
+    /// `inner_degrees` of the axis, none beyond `outer_degrees`, and between them the
+    /// `KHR_lights_punctual` smooth falloff, `clamp((cos φ − cos θ_o) / (cos θ_i − cos θ_o),
+    /// 0, 1)²` with the denominator at least 0.001 (φ the angle from the axis). Distance
+    /// falloff and range as a point light's.
+    Spot {
+        /// Unit axis of the cone, pointing away from the light.
+        direction: Vec3,
+        /// Half-angle of the fully lit cone, degrees, in [0, `outer_degrees`).
+        inner_degrees: f32,
+        /// Half-angle beyond which nothing is lit, degrees, in (`inner_degrees`, 90].
+        outer_degrees: f32,
+    },
+    /// Infinitely far away, shining along `direction` everywhere: `intensity` is then the
+    /// irradiance (W/m²) on a surface facing it, with no distance falloff, no range and
+    /// shadow rays to infinity. `position` is not used.
+    Directional {
+        /// Unit direction the light travels.
+        direction: Vec3,
+    },
+}
+
+impl LightKind {
+    /// `"point"`, `"spot"` or `"directional"`, as the scene file names them.
+    pub fn name(&self) -> &'static str {
+        match self {
+            LightKind::Point => "point",
+            LightKind::Spot { .. } => "spot",
+            LightKind::Directional { .. } => "directional",
+        }
+    }
+}
+
+/// A light: a point, spot or directional light ([`LightKind`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct PointLight {
+pub struct Light {
     /// Shown in reports.
     pub name: String,
-    /// Where it is.
+    /// Point, spot or directional, with its direction and cone.
+    pub kind: LightKind,
+    /// Where it is (not used by a directional light).
     pub position: Vec3,
-    /// Radiant intensity per RGB channel, W/sr (the lecture's I_p).
+    /// Radiant intensity per RGB channel, W/sr (the lecture's I_p); the irradiance in W/m²
+    /// of a directional light.
     pub intensity: Vec3,
-    /// Distance falloff.
+    /// Distance falloff of a point or spot light; a directional light has none and must
+    /// keep the default `(1, 0, 0)`.
     pub attenuation: Attenuation,
+    /// The `KHR_lights_punctual` range of a point or spot light: beyond it the light is
+    /// off, and within it the falloff is multiplied by the window
+    /// `max(min(1 − (d/range)⁴, 1), 0)`. `None` for no window (infinite range).
+    pub range: Option<f32>,
     /// Whether this light casts shadows (traces shadow rays).
     pub shadows: bool,
 }
+
+impl Default for Light {
+    /// A point light at the origin of intensity 1, no attenuation or range, with shadows.
+    fn default() -> Self {
+        Self {
+            name: "light".into(),
+            kind: LightKind::Point,
+            position: Vec3::ZERO,
+            intensity: Vec3::ONE,
+            attenuation: Attenuation::default(),
+            range: None,
+            shadows: true,
+        }
+    }
+}
+
+/// [`Light`]'s former name, from when every light was a point light.
+pub type PointLight = Light;
 
 /// A Phong material (the lecture's k_a, k_d, k_s, n, O_d, O_s) plus Whitted's k_r, k_t, η.
 #[derive(Clone, Debug, PartialEq)]
@@ -421,8 +488,8 @@ pub struct Scene {
     pub camera: Camera,
     /// Ambient intensity I_a per RGB channel.
     pub ambient: Vec3,
-    /// Point lights.
-    pub lights: Vec<PointLight>,
+    /// Point, spot and directional lights.
+    pub lights: Vec<Light>,
     /// Materials; meshes refer to them by index.
     pub materials: Vec<Material>,
     /// Triangle meshes.

@@ -3,7 +3,7 @@
 //! offending field into the scene file's key and line.
 
 use super::error::{Location, SceneError};
-use super::{Attenuation, Camera, Material, Mesh, PointLight, RenderSettings, Scene};
+use super::{Attenuation, Camera, Light, LightKind, Material, Mesh, RenderSettings, Scene};
 use glam::Vec3;
 
 /// Largest accepted image: 2^27 pixels (e.g. 16384 × 8192), so that a typo cannot ask for a
@@ -233,11 +233,83 @@ pub(crate) fn attenuation(prefix: &str, a: &Attenuation) -> Result<(), Issue> {
     Ok(())
 }
 
-pub(crate) fn light(i: usize, l: &PointLight) -> Result<(), Issue> {
+pub(crate) fn light(i: usize, l: &Light) -> Result<(), Issue> {
     let p = format!("lights[{i}]");
     finite_vec(&format!("{p}.position"), l.position)?;
     rgb(&format!("{p}.intensity"), l.intensity)?;
-    attenuation(&format!("{p}.attenuation"), &l.attenuation)
+    attenuation(&format!("{p}.attenuation"), &l.attenuation)?;
+    if let Some(range) = l.range {
+        if !(range.is_finite() && range > 0.0) {
+            return Err(Issue::new(
+                format!("{p}.range"),
+                range.to_string(),
+                "a finite distance > 0 beyond which the light is off (omit it for no limit)",
+            ));
+        }
+    }
+    match l.kind {
+        LightKind::Point => Ok(()),
+        LightKind::Spot {
+            direction,
+            inner_degrees,
+            outer_degrees,
+        } => {
+            unit_direction(&format!("{p}.kind.direction"), direction)?;
+            if !(outer_degrees.is_finite() && outer_degrees > 0.0 && outer_degrees <= 90.0) {
+                return Err(Issue::new(
+                    format!("{p}.kind.outer_degrees"),
+                    outer_degrees.to_string(),
+                    "the cone's outer half-angle in degrees, in (0, 90]",
+                ));
+            }
+            if !(inner_degrees.is_finite() && inner_degrees >= 0.0 && inner_degrees < outer_degrees)
+            {
+                return Err(Issue::new(
+                    format!("{p}.kind.inner_degrees"),
+                    inner_degrees.to_string(),
+                    format!(
+                        "the fully lit cone's half-angle in degrees, >= 0 and below the outer angle {outer_degrees}"
+                    ),
+                ));
+            }
+            Ok(())
+        }
+        LightKind::Directional { direction } => {
+            unit_direction(&format!("{p}.kind.direction"), direction)?;
+            if l.attenuation != Attenuation::default() {
+                return Err(Issue::new(
+                    format!("{p}.attenuation"),
+                    fmt_attenuation(&l.attenuation),
+                    "no attenuation: a directional light is infinitely far away and does not fall off with distance (remove it)",
+                ));
+            }
+            if let Some(range) = l.range {
+                return Err(Issue::new(
+                    format!("{p}.range"),
+                    range.to_string(),
+                    "no range: a directional light lights everything (remove it)",
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+/// A light's direction: finite and of unit length (within 1e-3).
+fn unit_direction(key: &str, d: Vec3) -> Result<(), Issue> {
+    if d.is_finite() && (d.length() - 1.0).abs() <= 1e-3 {
+        Ok(())
+    } else {
+        Err(Issue::new(key, fmt_vec3(d), "a finite unit vector [x, y, z]"))
+    }
+}
+
+/// An attenuation as a scene file writes it.
+fn fmt_attenuation(a: &Attenuation) -> String {
+    format!(
+        "{{ constant = {}, linear = {}, quadratic = {}, clamp = {} }}",
+        a.constant, a.linear, a.quadratic, a.clamp
+    )
 }
 
 pub(crate) fn material(i: usize, m: &Material) -> Result<(), Issue> {

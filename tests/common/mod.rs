@@ -227,7 +227,7 @@ pub fn vertex_edge_rays(m: &TriMesh, n: usize, seed: u64) -> Vec<Ray> {
     rays
 }
 
-use whitted::scene::{Attenuation, Camera, Material, Mesh, PointLight, RenderSettings, Scene};
+use whitted::scene::{Attenuation, Camera, Material, Mesh, Light, RenderSettings, Scene};
 
 /// A quad `c ± u ± v` as two triangles, facing `u × v`.
 pub fn quad(name: &str, c: Vec3, u: Vec3, v: Vec3, material: u32) -> Mesh {
@@ -257,13 +257,14 @@ pub fn material(name: &str) -> Material {
     }
 }
 
-pub fn point_light(position: Vec3, intensity: f32, attenuation: Attenuation) -> PointLight {
-    PointLight {
+pub fn point_light(position: Vec3, intensity: f32, attenuation: Attenuation) -> Light {
+    Light {
         name: format!("light@{position}"),
         position,
         intensity: Vec3::splat(intensity),
         attenuation,
         shadows: true,
+        ..Default::default()
     }
 }
 
@@ -281,7 +282,7 @@ pub fn camera(position: Vec3, look_at: Vec3, up: Vec3, fov: f32, w: u32, h: u32)
 /// A scene with one sample per pixel, no antialiasing jitter, seed 0.
 pub fn scene(
     camera: Camera,
-    lights: Vec<PointLight>,
+    lights: Vec<Light>,
     materials: Vec<Material>,
     meshes: Vec<Mesh>,
 ) -> Scene {

@@ -27,7 +27,7 @@ use glam::Vec3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use whitted::scene::{Camera, Mesh, PointLight, Scene};
+use whitted::scene::{Camera, Light, LightKind, Mesh, Scene};
 
 /// Export arguments.
 #[derive(clap::Args, Debug)]
@@ -87,13 +87,16 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
 /// at its centroid (Mitsuba's point light is isotropic, so not the cosine lobe of
 /// `area_lights = "point"`; every renderer gets this same light). A flat emitter's light
 /// moves off it and the emitter's index is returned, for albedo 0 (see the module docs).
-fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<(PointLight, Option<usize>)> {
-    if let Some(l) = scene
-        .lights
-        .iter()
-        .find(|l| l.shadows)
-        .or(scene.lights.first())
-    {
+fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<(Light, Option<usize>)> {
+    // Spot and directional lights, and range windows, are not exported: every renderer
+    // gets the same isotropic point light.
+    let points = || {
+        scene
+            .lights
+            .iter()
+            .filter(|l| l.kind == LightKind::Point && l.range.is_none())
+    };
+    if let Some(l) = points().find(|l| l.shadows).or(points().next()) {
         return Ok((l.clone(), None));
     }
     let a = whitted::integrator::lights::AreaLight::collect(scene)
@@ -105,12 +108,13 @@ fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<(PointLight,
                 args.scene.display()
             )
         })?;
-    let mut light = PointLight {
+    let mut light = Light {
         name: format!("{} as a point light", scene.meshes[a.mesh].name),
         position: a.centroid,
         intensity: a.emission * a.area,
         attenuation: whitted::scene::Attenuation::INVERSE_SQUARE,
         shadows: true,
+        ..Default::default()
     };
     let (lo, hi) = scene.bounds().unwrap_or((a.centroid, a.centroid));
     let diagonal = (hi - lo).length();
@@ -137,7 +141,7 @@ fn export_light(scene: &Scene, args: &ExportArgs) -> anyhow::Result<(PointLight,
 
 /// `whitted.toml` up to its materials and meshes: the camera, the light with inverse-square
 /// attenuation, no ambient, depth 0.
-fn whitted_toml_header(args: &ExportArgs, cam: &Camera, light: &PointLight, spp: u32) -> String {
+fn whitted_toml_header(args: &ExportArgs, cam: &Camera, light: &Light, spp: u32) -> String {
     format!(
         "# Direct-lighting version of {src} for the Mitsuba peer benchmark, written by\n\
          # `whitted export-direct`. Matte materials with k_d O_d = rho/pi, one light.\n\
@@ -220,7 +224,7 @@ fn mitsuba_json(
     name: &str,
     cam: &Camera,
     spp: u32,
-    light: &PointLight,
+    light: &Light,
     meshes_json: &[String],
 ) -> String {
     format!(

@@ -133,21 +133,44 @@ fn print_materials(scene: &Scene) {
     }
 }
 
-/// The ambient intensity and the point lights.
+/// The ambient intensity and the lights, with their kinds.
 fn print_lights(scene: &Scene) {
+    use whitted::scene::LightKind;
     println!("ambient: {:?}", scene.ambient.to_array());
     println!("lights: {}", scene.lights.len());
     for l in &scene.lights {
         let a = &l.attenuation;
+        let place = match l.kind {
+            LightKind::Point => format!("point at {:?}", l.position.to_array()),
+            LightKind::Spot {
+                direction,
+                inner_degrees,
+                outer_degrees,
+            } => format!(
+                "spot at {:?} towards {:?} cone {inner_degrees}°..{outer_degrees}°",
+                l.position.to_array(),
+                direction.to_array()
+            ),
+            LightKind::Directional { direction } => {
+                format!("directional towards {:?}", direction.to_array())
+            }
+        };
+        let falloff = if matches!(l.kind, LightKind::Directional { .. }) {
+            " (W/m², no falloff)".to_string()
+        } else {
+            format!(
+                " attenuation ({}, {}, {}){}{}",
+                a.constant,
+                a.linear,
+                a.quadratic,
+                if a.clamp { " clamped" } else { "" },
+                l.range.map_or(String::new(), |r| format!(" range {r}"))
+            )
+        };
         println!(
-            "  {:<16} at {:?} I {:?} attenuation ({}, {}, {}){} shadows {}",
+            "  {:<16} {place} I {:?}{falloff} shadows {}",
             l.name,
-            l.position.to_array(),
             l.intensity.to_array(),
-            a.constant,
-            a.linear,
-            a.quadratic,
-            if a.clamp { " clamped" } else { "" },
             if l.shadows { "on" } else { "off" }
         );
     }

@@ -421,7 +421,7 @@ fn print_rays(out: &RenderOutput) {
 pub fn rays_line(c: &RayCounts) -> String {
     let shadow: Vec<String> = c.shadow.iter().map(u64::to_string).collect();
     format!(
-        "{} camera ({} traced + {} culled: their 4x4 pixel block sees no triangle), {} shadow [point lights {}; area lights {}], {} reflection, {} refraction ({} total internal reflections, {} cut off by weight)",
+        "{} camera ({} traced + {} culled: their 4x4 pixel block sees no triangle), {} shadow [per light {}; area lights {}], {} reflection, {} refraction ({} total internal reflections, {} cut off by weight)",
         c.camera + c.camera_culled,
         c.camera,
         c.camera_culled,

@@ -1,10 +1,12 @@
-//! Direct lighting of 16 surface points at once, in single precision: every point light the
-//! effects plan keeps, and every area light (its point approximation or its Monte Carlo
-//! samples), each evaluated in lanes into a [`Contribution`] that `shade` commits per lane,
-//! added at once or queued behind a shadow ray.
+//! Direct lighting of 16 surface points at once, in single precision: every point, spot and
+//! directional light the effects plan keeps, and every area light (its point approximation
+//! or its Monte Carlo samples), each evaluated in lanes into a [`Contribution`] that `shade`
+//! commits per lane, added at once or queued behind a shadow ray. A light's kind is known
+//! per light, so the code branches per light, never per lane: a point light runs the same
+//! arithmetic as before lights had kinds.
 //!
 //! Shadows: one occlusion ray per light per shading point, from the robustly offset hit
-//! point towards the light, ending just short of it. Every surface is an opaque occluder for
+//! point towards the light, ending just short of it (to infinity for a directional light). Every surface is an opaque occluder for
 //! shadow rays, including transmissive ones (`k_t > 0`): a glass object casts a full shadow,
 //! as in Whitted's original model without shadow attenuation. Light through glass is not
 //! simulated (it would need caustics).
@@ -19,9 +21,9 @@ use super::TileIntegrator;
 use crate::integrator::Effects;
 use crate::lanes::{F32s, Mask, Vec3s};
 use crate::ray::LANES;
-use crate::scene::{AreaLightMode, Attenuation, Scene};
+use crate::scene::{AreaLightMode, Attenuation, LightKind, Scene};
 use crate::shading::{local_brdf_term_lanes, MaterialLanes};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 /// How a light's contribution falls off with distance.
 #[derive(Clone, Copy)]
@@ -34,36 +36,122 @@ pub(super) enum Falloff<'a> {
     InverseSquare,
 }
 
-/// A point light as the direct-lighting code uses it, with the effects plan's decisions for
-/// it made once per render instead of once per shading point.
+/// What a light's kind adds to its position and falloff, ready for shading.
+#[derive(Clone, Copy)]
+pub(super) enum Shape {
+    /// The same in every direction.
+    Point,
+    /// A spot light's cone.
+    Spot(Cone),
+    /// A directional light: the unit vector towards it (against the way its light travels),
+    /// in f32 and f64.
+    Directional(Vec3, DVec3),
+}
+
+/// A spot light's cone as `KHR_lights_punctual`'s reference implementation evaluates it:
+/// `clamp(cd · scale + offset, 0, 1)²` with `cd` the cosine between the axis and the
+/// direction from the light to the point, `scale = 1 / max(0.001, cos θ_i − cos θ_o)` and
+/// `offset = −cos θ_o · scale`, computed once in f64 (and rounded for the f32 lanes).
+#[derive(Clone, Copy)]
+pub(super) struct Cone {
+    /// Unit axis, pointing away from the light.
+    pub(super) axis: Vec3,
+    pub(super) scale: f32,
+    pub(super) offset: f32,
+    pub(super) axis64: DVec3,
+    pub(super) scale64: f64,
+    pub(super) offset64: f64,
+}
+
+impl Cone {
+    /// The cone about `axis` (unit) between the half-angles `inner` and `outer` (degrees).
+    pub(super) fn new(axis: Vec3, inner: f32, outer: f32) -> Self {
+        let cos = |deg: f32| f64::from(deg).to_radians().cos();
+        let scale64 = 1.0 / (cos(inner) - cos(outer)).max(0.001);
+        let offset64 = -cos(outer) * scale64;
+        Self {
+            axis,
+            scale: scale64 as f32,
+            offset: offset64 as f32,
+            axis64: axis.as_dvec3(),
+            scale64,
+            offset64,
+        }
+    }
+
+    /// The angular factor for `cd`, in f64.
+    #[inline]
+    pub(super) fn factor64(&self, cd: f64) -> f64 {
+        let a = (cd * self.scale64 + self.offset64).clamp(0.0, 1.0);
+        a * a
+    }
+}
+
+/// `KHR_lights_punctual`'s range window `max(min(1 − (d/range)⁴, 1), 0)` at distance `d`.
+#[inline(always)]
+pub(super) fn window(d: f32, range: f32) -> f32 {
+    let q = d / range;
+    let q2 = q * q;
+    (1.0 - q2 * q2).clamp(0.0, 1.0)
+}
+
+/// [`window`] in f64.
+#[inline]
+pub(super) fn window64(d: f64, range: f64) -> f64 {
+    let q = d / range;
+    let q2 = q * q;
+    (1.0 - q2 * q2).clamp(0.0, 1.0)
+}
+
+/// A light as the direct-lighting code uses it, with the effects plan's decisions for it
+/// made once per render instead of once per shading point.
 #[derive(Clone, Copy)]
 pub(super) struct ActiveLight<'a> {
     pub(super) position: Vec3,
     pub(super) intensity: Vec3,
     pub(super) falloff: Falloff<'a>,
+    /// Point, spot or directional.
+    pub(super) shape: Shape,
+    /// The range window's range, when it applies (part of the attenuation effect).
+    pub(super) range: Option<f32>,
     pub(super) shadows: bool,
     /// Index in `Scene::lights`, for the per-light ray counts.
     pub(super) index: u32,
 }
 
-/// The point lights of `scene` that `effects` keeps (`Effects::light_active`), in scene
-/// order, with their attenuation and shadow decisions.
+/// The lights of `scene` that `effects` keeps (`Effects::light_active`), in scene order,
+/// with their attenuation and shadow decisions.
 pub(super) fn active_lights<'a>(scene: &'a Scene, effects: &Effects) -> Vec<ActiveLight<'a>> {
     scene
         .lights
         .iter()
         .enumerate()
         .filter(|&(i, _)| effects.light_active[i])
-        .map(|(i, l)| ActiveLight {
-            position: l.position,
-            intensity: l.intensity,
-            falloff: if effects.attenuation[i] {
-                Falloff::Lecture(&l.attenuation)
-            } else {
-                Falloff::None
-            },
-            shadows: effects.shadows[i],
-            index: i as u32,
+        .map(|(i, l)| {
+            let attenuates = effects.attenuation[i];
+            ActiveLight {
+                position: l.position,
+                intensity: l.intensity,
+                falloff: if attenuates {
+                    Falloff::Lecture(&l.attenuation)
+                } else {
+                    Falloff::None
+                },
+                shape: match l.kind {
+                    LightKind::Point => Shape::Point,
+                    LightKind::Spot {
+                        direction,
+                        inner_degrees,
+                        outer_degrees,
+                    } => Shape::Spot(Cone::new(direction, inner_degrees, outer_degrees)),
+                    LightKind::Directional { direction } => {
+                        Shape::Directional(-direction, -direction.as_dvec3())
+                    }
+                },
+                range: l.range.filter(|_| attenuates),
+                shadows: effects.shadows[i],
+                index: i as u32,
+            }
         })
         .collect()
 }
@@ -74,6 +162,8 @@ struct LightLanes<'a> {
     position: Vec3s,
     intensity: Vec3s,
     falloff: Falloff<'a>,
+    shape: Shape,
+    range: Option<f32>,
     shadows: bool,
     light: u32,
     /// Lanes it can light at all.
@@ -141,6 +231,8 @@ impl TileIntegrator<'_> {
                     position: Vec3s::splat(l.position),
                     intensity: Vec3s::splat(l.intensity),
                     falloff: l.falloff,
+                    shape: l.shape,
+                    range: l.range,
                     shadows: l.shadows,
                     light: l.index,
                     live: s.live,
@@ -191,6 +283,8 @@ impl TileIntegrator<'_> {
             position,
             intensity,
             falloff: Falloff::InverseSquare,
+            shape: Shape::Point,
+            range: None,
             shadows: self.effects.area_shadows,
             light: AREA,
             live: live & len.test(|l| l > 0.0),
@@ -198,10 +292,13 @@ impl TileIntegrator<'_> {
     }
 
     /// One light at every lane of `s`: `f_att · I_p · [k_d O_d (N·L) + k_s O_s (lobe)^n]`
-    /// times the path weight, where the light is above both the geometric and the shading
-    /// surface.
+    /// times the path weight (and a spot light's cone and the range window), where the light
+    /// is above both the geometric and the shading surface.
     #[inline(always)]
     fn light_lanes(&self, s: &SurfaceLanes, m: &MaterialLanes, l: &LightLanes<'_>) -> Contribution {
+        if let Shape::Directional(towards, _) = l.shape {
+            return self.directional_lanes(s, m, l, towards);
+        }
         let to_light = l.position - s.p;
         // A light behind the geometric surface, or below the shading normal, contributes
         // nothing: sign tests need no normalisation. (Written as "not at or below zero": a
@@ -225,16 +322,65 @@ impl TileIntegrator<'_> {
             lit = lit & !term.is_zero();
         }
         let w = s.weight;
-        let c = match l.falloff {
+        let mut c = match l.falloff {
             Falloff::None => term * l.intensity * w,
             Falloff::Lecture(a) => term * l.intensity * (w * lecture_factor(a, d)),
             Falloff::InverseSquare => term * l.intensity * (w / (d * d)),
         };
+        // The cone and the window, per light: a point light without a range skips both.
+        let shaped = match (l.shape, l.range) {
+            (Shape::Spot(cone), range) => {
+                let cd = -Vec3s::splat(cone.axis).dot(dir);
+                let a = (cd * cone.scale + cone.offset).map(|a| a.clamp(0.0, 1.0));
+                let k = a * a;
+                Some(range.map_or(k, |r| k * d.map(|d| window(d, r))))
+            }
+            (_, Some(r)) => Some(d.map(|d| window(d, r))),
+            _ => None,
+        };
+        if let Some(k) = shaped {
+            c = c * k;
+            if !self.is_ungated() {
+                lit = lit & k.test(|k| k > 0.0);
+            }
+        }
         Contribution {
             radiance: c,
             lit,
             saturated: needs_saturation_lanes(c),
             target: l.position,
+            to_infinity: false,
+            shadows: l.shadows,
+            light: l.light,
+        }
+    }
+
+    /// A directional light at every lane of `s`, `towards` it (unit): `I · [k_d O_d (N·L) +
+    /// k_s O_s (lobe)^n]` times the path weight, with no falloff, where it is above both
+    /// the geometric and the shading surface; its shadow rays go to infinity.
+    #[inline(always)]
+    fn directional_lanes(
+        &self,
+        s: &SurfaceLanes,
+        m: &MaterialLanes,
+        l: &LightLanes<'_>,
+        towards: Vec3,
+    ) -> Contribution {
+        let dir = Vec3s::splat(towards);
+        let below = |d: F32s| d.test(|d| d <= 0.0);
+        let n_dot_l = s.ns.dot(dir);
+        let mut lit = l.live & !below(s.ng.dot(dir)) & !below(n_dot_l);
+        let term = local_brdf_term_lanes(m, self.model, self.terms, lit, (s.ns, dir, s.v), n_dot_l);
+        if !self.is_ungated() {
+            lit = lit & !term.is_zero();
+        }
+        let c = term * l.intensity * s.weight;
+        Contribution {
+            radiance: c,
+            lit,
+            saturated: needs_saturation_lanes(c),
+            target: dir,
+            to_infinity: true,
             shadows: l.shadows,
             light: l.light,
         }

@@ -1,9 +1,9 @@
 //! Direct lighting at one surface point in double precision (`Precision::F64`), one point
-//! at a time: the hit point and normals rebuilt from the mesh in f64, every active point
-//! light and every area light evaluated in f64, and the contributions rounded to f32 only
+//! at a time: the hit point and normals rebuilt from the mesh in f64, every active point,
+//! spot and directional light and every area light evaluated in f64, and the contributions rounded to f32 only
 //! when they are added or queued. The same model as the single-precision lanes of `direct`.
 
-use super::direct::{area_sample_hash, Falloff, LightJob};
+use super::direct::{area_sample_hash, window64, Falloff, LightJob, Shape};
 use super::shade::{saturate, Sink, Surface};
 use super::wave::{Path, AREA};
 use super::TileIntegrator;
@@ -17,6 +17,8 @@ struct LightF64<'a> {
     position: DVec3,
     intensity: DVec3,
     falloff: Falloff<'a>,
+    shape: Shape,
+    range: Option<f32>,
     shadows: bool,
     light: u32,
 }
@@ -66,6 +68,8 @@ impl TileIntegrator<'_> {
                     position: l.position.as_dvec3(),
                     intensity: l.intensity.as_dvec3(),
                     falloff: l.falloff,
+                    shape: l.shape,
+                    range: l.range,
                     shadows: l.shadows,
                     light: l.index,
                 });
@@ -112,6 +116,8 @@ impl TileIntegrator<'_> {
             position,
             intensity,
             falloff: Falloff::InverseSquare,
+            shape: Shape::Point,
+            range: None,
             shadows: self.effects.area_shadows,
             light: AREA,
         })
@@ -161,6 +167,9 @@ impl TileIntegrator<'_> {
         o: &mut Sink<'_>,
     ) {
         let PointF64 { p, ng, ns, v } = *at;
+        if let Shape::Directional(_, towards) = l.shape {
+            return self.directional_f64(s, at, m, path, l, towards, origin, o);
+        }
         let to_light = l.position - p;
         if ng.dot(to_light) <= 0.0 || ns.dot(to_light) <= 0.0 {
             return;
@@ -183,17 +192,65 @@ impl TileIntegrator<'_> {
             return;
         }
         let w = path.weight as f64;
-        let c = match l.falloff {
+        let mut c = match l.falloff {
             Falloff::None => term * l.intensity * w,
             Falloff::Lecture(a) => term * l.intensity * (w * a.factor(d as f32) as f64),
             Falloff::InverseSquare => term * l.intensity * (w / (d * d)),
         };
+        // The cone and the window, as in single precision (see `direct`).
+        let mut k = match l.shape {
+            Shape::Spot(cone) => Some(cone.factor64(-cone.axis64.dot(dir))),
+            _ => None,
+        };
+        if let Some(r) = l.range {
+            k = Some(k.unwrap_or(1.0) * window64(d, r as f64));
+        }
+        if let Some(k) = k {
+            if k <= 0.0 && !self.is_ungated() {
+                return;
+            }
+            c *= k;
+        }
         let c = saturate(c.as_vec3(), o.counts);
         if l.shadows {
             let origin = *origin
                 .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.offset));
             let ray = Ray::shadow_to(origin, l.position.as_vec3());
-            o.shadows.push(origin, ray.dir, path.pixel, l.light, c);
+            o.shadows.push(&ray, path.pixel, l.light, c);
+        } else {
+            o.radiance[path.pixel as usize] += c;
+        }
+    }
+
+    /// A directional light `towards` (unit) at one point in f64: no falloff, and a shadow
+    /// ray to infinity.
+    #[allow(clippy::too_many_arguments)]
+    fn directional_f64(
+        &self,
+        s: &Surface,
+        at: &PointF64,
+        m: &Material,
+        path: Path,
+        l: &LightF64<'_>,
+        towards: DVec3,
+        origin: &mut Option<Vec3>,
+        o: &mut Sink<'_>,
+    ) {
+        let PointF64 { p, ng, ns, v } = *at;
+        let n_dot_l = ns.dot(towards);
+        if ng.dot(towards) <= 0.0 || n_dot_l <= 0.0 {
+            return;
+        }
+        let term = phong::local_brdf_term(m, self.model, self.terms, ns, towards, v, n_dot_l);
+        if term == DVec3::ZERO && !self.is_ungated() {
+            return;
+        }
+        let c = saturate((term * l.intensity * path.weight as f64).as_vec3(), o.counts);
+        if l.shadows {
+            let origin = *origin
+                .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.offset));
+            let ray = Ray::new(origin, towards.as_vec3());
+            o.shadows.push(&ray, path.pixel, l.light, c);
         } else {
             o.radiance[path.pixel as usize] += c;
         }

@@ -274,9 +274,15 @@ impl TileIntegrator<'_> {
         o.shadows.begin_lanes();
         for c in contributions.iter().filter(|c| c.shadows && c.lit.any()) {
             let radiance = saturate_lanes(c.radiance, c.saturated, c.lit, o.counts);
+            let (dir, tmax) = if c.to_infinity {
+                (c.target, f32::INFINITY)
+            } else {
+                (c.target - origin, crate::ray::Ray::SHADOW_END)
+            };
             o.shadows.push_lanes(
                 origin,
-                c.target - origin,
+                dir,
+                tmax,
                 &lanes.pixel,
                 c.light,
                 radiance,

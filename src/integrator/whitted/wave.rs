@@ -183,14 +183,17 @@ impl ShadowQueue {
         });
     }
 
-    /// Queues, in the lanes `active` marks, the shadow rays from `origin` along `dir` (to
-    /// their targets at `t = 1`, as [`Ray::shadow_to`]) towards `light`, carrying `radiance`
-    /// for `pixel`, as one packet of the current lane group.
+    /// Queues, in the lanes `active` marks, the shadow rays from `origin` along `dir` over
+    /// `[0, tmax]` (to their targets at `t = 1` with `tmax` = [`Ray::SHADOW_END`], as
+    /// [`Ray::shadow_to`]; infinite for a directional light) towards `light`, carrying
+    /// `radiance` for `pixel`, as one packet of the current lane group.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn push_lanes(
         &mut self,
         origin: Vec3s,
         dir: Vec3s,
+        tmax: f32,
         pixel: &[u32; LANES],
         light: u32,
         radiance: Vec3s,
@@ -204,7 +207,7 @@ impl ShadowQueue {
             dir_x: dir.x.0,
             dir_y: dir.y.0,
             dir_z: dir.z.0,
-            tmax: [Ray::SHADOW_END; LANES],
+            tmax: [tmax; LANES],
         });
         self.active.push(active);
         self.pixel.push(*pixel);
@@ -216,10 +219,11 @@ impl ShadowQueue {
         }
     }
 
-    /// Queues the shadow ray from `origin` along `dir` (to its target at `t = 1`, as
-    /// [`Ray::shadow_to`]) carrying `radiance` for `pixel`, after the rays queued before it.
+    /// Queues the shadow ray `ray` (from [`Ray::shadow_to`], or to infinity for a
+    /// directional light) carrying `radiance` for `pixel`, after the rays queued before it.
     #[inline(always)]
-    pub(super) fn push(&mut self, origin: Vec3, dir: Vec3, pixel: u32, light: u32, radiance: Vec3) {
+    pub(super) fn push(&mut self, ray: &Ray, pixel: u32, light: u32, radiance: Vec3) {
+        let (origin, dir) = (ray.origin, ray.dir);
         let in_sequence = self.groups.last().is_some_and(|g| !g.lane_major);
         let last = self.active.last().copied().unwrap_or(LaneMask::MAX);
         if !in_sequence || last == LaneMask::MAX {
@@ -252,6 +256,7 @@ impl ShadowQueue {
         p.dir_x[l] = dir.x;
         p.dir_y[l] = dir.y;
         p.dir_z[l] = dir.z;
+        p.tmax[l] = ray.tmax;
         self.active[k] |= 1 << l;
         self.pixel[k][l] = pixel;
         self.light[k][l] = light;
@@ -346,8 +351,12 @@ pub(super) struct Contribution {
     pub(super) lit: Mask,
     /// Lanes whose radiance needed saturating (counted as non-finite).
     pub(super) saturated: Mask,
-    /// The light's point per lane, the shadow ray's target.
+    /// The light's point per lane, the shadow ray's target; the unit direction towards the
+    /// light when `to_infinity`.
     pub(super) target: Vec3s,
+    /// Whether the shadow ray goes to infinity along `target` (a directional light) rather
+    /// than to the point `target`.
+    pub(super) to_infinity: bool,
     /// Whether a shadow ray decides it.
     pub(super) shadows: bool,
     /// Index of the point light, or [`AREA`].

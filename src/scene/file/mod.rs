@@ -89,7 +89,7 @@ pub(crate) fn load_with(
     let mut spans = Spans::new(text, label);
     let camera = tables::camera(&mut spans, &file.camera);
     let ambient = tables::ambient(&mut spans, &file.ambient);
-    let lights = tables::lights(&mut spans, &file.lights);
+    let lights = tables::lights(&mut spans, &file.lights)?;
     let (materials, material_ids) = tables::materials(&mut spans, &file.materials);
     let render = tables::render(&mut spans, &file.render);
     let mut scene = Scene {
@@ -149,7 +149,10 @@ pub(crate) fn load_with(
         scene.camera.position = moved("camera.position", &camera.position)?;
         scene.camera.look_at = moved("camera.look_at", &camera.look_at)?;
         for (i, (light, l)) in scene.lights.iter_mut().zip(&file.lights).enumerate() {
-            light.position = moved(&format!("lights[{i}].position"), &l.get_ref().position)?;
+            // A directional light has no position to move.
+            if let Some(p) = &l.get_ref().position {
+                light.position = moved(&format!("lights[{i}].position"), p)?;
+            }
         }
     }
     camera::check_placed(

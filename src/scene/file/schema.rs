@@ -165,16 +165,36 @@ pub(super) struct CameraFile {
     pub height: Option<Spanned<u32>>,
 }
 
-/// One `[[lights]]` entry.
+/// One `[[lights]]` entry. Which keys a kind takes is checked in `tables`, so that the
+/// error names the kind and the key.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct LightFile {
     pub name: Option<String>,
-    pub position: Spanned<V3>,
+    pub kind: Option<Spanned<LightKindName>>,
+    pub position: Option<Spanned<V3>>,
+    pub direction: Option<Spanned<V3>>,
+    pub inner_angle: Option<Spanned<f32>>,
+    pub outer_angle: Option<Spanned<f32>>,
     pub intensity: Spanned<Triple>,
     pub attenuation: Option<Spanned<AttenuationFile>>,
+    pub range: Option<Spanned<f32>>,
     pub shadows: Option<bool>,
 }
+
+/// A light's `kind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum LightKindName {
+    Point,
+    Spot,
+    Directional,
+}
+
+crate::names::named_enum!(LightKindName, "light kind", [
+    Point => "point",
+    Spot => "spot",
+    Directional => "directional",
+]);
 
 /// A light's `attenuation` table.
 #[derive(Deserialize)]

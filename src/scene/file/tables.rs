@@ -4,11 +4,14 @@
 //! themselves run later, once, in `validate`.
 
 use super::super::excerpt::excerpt;
+use super::super::error::SceneError;
+use super::super::validate::fmt_vec3;
 use super::super::{
-    Attenuation, Camera, EffectSwitches, Material, MaterialId, PointLight, RenderSettings,
+    Attenuation, Camera, EffectSwitches, Light, LightKind, Material, MaterialId, RenderSettings,
 };
 use super::schema::{
-    AttenuationFile, CameraFile, EffectsFile, LightFile, MaterialFile, RenderFile, Triple,
+    AttenuationFile, CameraFile, EffectsFile, LightFile, LightKindName, MaterialFile, RenderFile,
+    Triple, V3,
 };
 use super::spans::{toml_key, Spans, Table};
 use crate::accel::{Backend, EmbreeOptions};
@@ -36,7 +39,10 @@ pub(super) fn ambient(spans: &mut Spans<'_>, ambient: &Option<Spanned<Triple>>) 
 }
 
 /// Every `[[lights]]` entry, in file order.
-pub(super) fn lights(spans: &mut Spans<'_>, lights: &[Spanned<LightFile>]) -> Vec<PointLight> {
+pub(super) fn lights(
+    spans: &mut Spans<'_>,
+    lights: &[Spanned<LightFile>],
+) -> Result<Vec<Light>, SceneError> {
     lights
         .iter()
         .enumerate()
@@ -44,23 +50,138 @@ pub(super) fn lights(spans: &mut Spans<'_>, lights: &[Spanned<LightFile>]) -> Ve
         .collect()
 }
 
-fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> PointLight {
+/// The keys each light kind takes beyond `name`, `kind`, `intensity` and `shadows`.
+fn kind_keys(kind: LightKindName) -> &'static str {
+    match kind {
+        LightKindName::Point => "`position`, `attenuation`, `range`",
+        LightKindName::Spot => {
+            "`position`, `direction`, `inner_angle`, `outer_angle`, `attenuation`, `range`"
+        }
+        LightKindName::Directional => "`direction`",
+    }
+}
+
+fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> Result<Light, SceneError> {
     let key = format!("lights[{i}]");
-    let mut t = spans.table(key.clone(), key, l.span());
+    let whole = l.span();
     let l = l.get_ref();
+    let kind = l.kind.as_ref().map_or(LightKindName::Point, |k| *k.get_ref());
+    // A key the kind does not take is refused where it is written, naming the kind and the
+    // keys it does take.
+    let refuse = |field: &str, span: std::ops::Range<usize>, why: &str| {
+        spans.invalid(
+            &span,
+            format!("{key}.{field}"),
+            format!("given for a {} light", kind.name()),
+            format!(
+                "no `{field}` on a {} light ({why}); it takes {} besides `name`, `kind`, `intensity` and `shadows`",
+                kind.name(),
+                kind_keys(kind)
+            ),
+        )
+    };
+    let directional = kind == LightKindName::Directional;
+    if directional {
+        if let Some(p) = &l.position {
+            return Err(refuse("position", p.span(), "it is infinitely far away; `direction` says where its light goes"));
+        }
+        if let Some(a) = &l.attenuation {
+            return Err(refuse("attenuation", a.span(), "it does not fall off with distance"));
+        }
+        if let Some(r) = &l.range {
+            return Err(refuse("range", r.span(), "it lights everything it reaches"));
+        }
+    }
+    if kind != LightKindName::Spot {
+        for (field, v) in [("inner_angle", &l.inner_angle), ("outer_angle", &l.outer_angle)] {
+            if let Some(v) = v {
+                return Err(refuse(field, v.span(), "only spot lights have a cone"));
+            }
+        }
+    }
+    if kind == LightKindName::Point {
+        if let Some(d) = &l.direction {
+            return Err(refuse(
+                "direction",
+                d.span(),
+                "it shines in every direction; write kind = \"spot\" for a cone",
+            ));
+        }
+    }
+    if !directional && l.position.is_none() {
+        return Err(spans.invalid(
+            &whole,
+            format!("{key}.position"),
+            "missing",
+            format!("a position [x, y, z] for a {} light", kind.name()),
+        ));
+    }
+    let direction = if kind == LightKindName::Point {
+        Vec3::ZERO
+    } else {
+        light_direction(spans, &key, kind, &l.direction, &whole)?
+    };
+    let mut t = spans.table(key.clone(), key, whole);
     let attenuation = match &l.attenuation {
         Some(a) => attenuation(&mut t, a),
         None => Attenuation::default(),
     };
-    PointLight {
+    let kind = match kind {
+        LightKindName::Point => LightKind::Point,
+        LightKindName::Spot => LightKind::Spot {
+            direction,
+            inner_degrees: t.get_as("kind.inner_degrees", "inner_angle", &l.inner_angle, 0.0),
+            outer_degrees: t.get_as("kind.outer_degrees", "outer_angle", &l.outer_angle, 45.0),
+        },
+        LightKindName::Directional => LightKind::Directional { direction },
+    };
+    let range = l.range.as_ref().map(|r| {
+        let r = Some(r.clone());
+        t.get("range", &r, 0.0)
+    });
+    Ok(Light {
         name: l
             .name
             .as_deref()
             .map_or_else(|| format!("light{i}"), |n| excerpt(n).into_owned()),
-        position: t.required("position", &l.position),
+        kind,
+        position: t.get("position", &l.position, Vec3::ZERO),
         intensity: t.required("intensity", &l.intensity),
         attenuation,
+        range,
         shadows: l.shadows.unwrap_or(true),
+    })
+}
+
+/// A spot or directional light's `direction`, required, non-zero and finite, normalised.
+fn light_direction(
+    spans: &Spans<'_>,
+    key: &str,
+    kind: LightKindName,
+    direction: &Option<Spanned<V3>>,
+    whole: &std::ops::Range<usize>,
+) -> Result<Vec3, SceneError> {
+    let expected = format!(
+        "a finite, non-zero vector [x, y, z]: the direction a {} light's light travels{}",
+        kind.name(),
+        if kind == LightKindName::Spot {
+            " (the cone's axis)"
+        } else {
+            ""
+        }
+    );
+    let Some(d) = direction else {
+        return Err(spans.invalid(whole, format!("{key}.direction"), "missing", expected));
+    };
+    let v = d.get_ref().exact();
+    match v.try_normalize() {
+        Some(n) if n.is_finite() && n.as_vec3().is_finite() => Ok(n.as_vec3()),
+        _ => Err(spans.invalid(
+            &d.span(),
+            format!("{key}.direction"),
+            fmt_vec3(v.as_vec3()),
+            expected,
+        )),
     }
 }
 

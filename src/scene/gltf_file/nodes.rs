@@ -8,6 +8,7 @@ use crate::scene::error::SceneError;
 use crate::scene::excerpt::excerpt;
 use crate::scene::model::{Instance, Model, ModelCamera, ModelLight, Projection};
 use crate::scene::validate::Limits;
+use crate::scene::LightKind;
 use glam::{DMat4, DQuat, DVec3, DVec4, Vec3};
 use gltf::khr_lights_punctual::Kind;
 use std::collections::HashSet;
@@ -194,8 +195,10 @@ fn local(r: &Reader<'_>, node: &gltf::Node<'_>, key: &str) -> Result<DMat4, Scen
     }
 }
 
-/// A `KHR_lights_punctual` light placed by a node: point lights become point lights,
-/// spot and directional lights are skipped with a warning (once per light).
+/// A `KHR_lights_punctual` light placed by a node: a point light at the node's origin, a
+/// spot light there pointing along the node's −z, or a directional light shining along it;
+/// intensities read radiometrically (candela as W/sr, lux as W/m²), `range` kept for point
+/// and spot lights (the specification defines none for directional ones: a warning).
 fn place_light(
     r: &Reader<'_>,
     light: &gltf::khr_lights_punctual::Light<'_>,
@@ -210,21 +213,6 @@ fn place_light(
         .map(|n| excerpt(n).into_owned())
         .unwrap_or_else(|| format!("light{i}"));
     let first = warned.insert(i);
-    let kind = match light.kind() {
-        Kind::Point => None,
-        Kind::Spot { .. } => Some("spot"),
-        Kind::Directional => Some("directional"),
-    };
-    if let Some(kind) = kind {
-        model.skipped_lights += 1;
-        if first {
-            warnings.push(format!(
-                "{}: {at} '{name}': skipped: {kind} lights are not supported yet",
-                r.label
-            ));
-        }
-        return Ok(());
-    }
     let color = Vec3::from_array(light.color());
     if !(color.is_finite() && color.min_element() >= 0.0) {
         return Err(r.error(
@@ -234,18 +222,33 @@ fn place_light(
         ));
     }
     let intensity = light.intensity();
+    let directional = matches!(light.kind(), Kind::Directional);
     if !(intensity.is_finite() && intensity >= 0.0) {
         return Err(r.error(
             &format!("{at}.intensity"),
             format!("light '{name}' has intensity {intensity}"),
-            "a finite number >= 0 (candela)".into(),
+            if directional {
+                "a finite number >= 0 (lux)".into()
+            } else {
+                "a finite number >= 0 (candela)".into()
+            },
         ));
     }
-    if let Some(range) = light.range() {
-        if first {
-            warnings.push(format!(
-                "{}: {at} '{name}': its range {range} is not applied: the light falls off as 1/d² at every distance",
-                r.label
+    let mut range = light.range();
+    if let Some(range_value) = range {
+        if directional {
+            range = None;
+            if first {
+                warnings.push(format!(
+                    "{}: {at} '{name}': its range {range_value} is ignored: the specification defines range for point and spot lights only",
+                    r.label
+                ));
+            }
+        } else if !(range_value.is_finite() && range_value > 0.0) {
+            return Err(r.error(
+                &format!("{at}.range"),
+                format!("light '{name}' has range {range_value}"),
+                "a finite distance > 0 (or no range, for none)".into(),
             ));
         }
     }
@@ -257,10 +260,59 @@ fn place_light(
             "a smaller intensity".into(),
         ));
     }
+    // Spot and directional lights shine along the node's −z; its scale does not shape them.
+    let direction = || {
+        let d = world.transform_vector3(DVec3::NEG_Z).normalize_or_zero();
+        if d == DVec3::ZERO || !d.as_vec3().is_finite() {
+            Err(r.error(
+                &at,
+                format!("the node that places light '{name}' collapses its −z axis, so the light has no direction"),
+                "a node transform that keeps the −z axis (a non-zero scale)".into(),
+            ))
+        } else {
+            Ok(d.as_vec3())
+        }
+    };
+    let kind = match light.kind() {
+        Kind::Point => LightKind::Point,
+        Kind::Directional => LightKind::Directional {
+            direction: direction()?,
+        },
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => {
+            let half_pi = std::f32::consts::FRAC_PI_2;
+            if !(outer_cone_angle.is_finite() && outer_cone_angle > 0.0 && outer_cone_angle <= half_pi) {
+                return Err(r.error(
+                    &format!("{at}.spot.outerConeAngle"),
+                    format!("light '{name}' has outerConeAngle {outer_cone_angle}"),
+                    "an angle in radians in (0, π/2]".into(),
+                ));
+            }
+            if !(inner_cone_angle.is_finite()
+                && inner_cone_angle >= 0.0
+                && inner_cone_angle < outer_cone_angle)
+            {
+                return Err(r.error(
+                    &format!("{at}.spot.innerConeAngle"),
+                    format!("light '{name}' has innerConeAngle {inner_cone_angle}"),
+                    format!("an angle in radians >= 0 and below outerConeAngle {outer_cone_angle}"),
+                ));
+            }
+            LightKind::Spot {
+                direction: direction()?,
+                inner_degrees: inner_cone_angle.to_degrees(),
+                outer_degrees: outer_cone_angle.to_degrees(),
+            }
+        }
+    };
     model.lights.push(ModelLight {
         name,
+        kind,
         position: world.transform_point3(DVec3::ZERO),
         intensity: radiant,
+        range,
     });
     Ok(())
 }

@@ -15,7 +15,7 @@ use super::obj;
 use super::recentre::{shifted, Bounds};
 use super::validate::{fmt_vec3, Limits};
 use super::{
-    Attenuation, Camera, Material, MaterialId, Mesh, PointLight, RenderSettings, Scene,
+    Attenuation, Camera, Light, LightKind, Material, MaterialId, Mesh, RenderSettings, Scene,
     ShadingModel,
 };
 use glam::{DMat3, DMat4, DVec3, Mat3, Vec3};
@@ -79,13 +79,18 @@ pub(crate) struct ModelCamera {
     pub placed: Option<(DMat4, String)>,
 }
 
-/// A point light in world coordinates.
+/// A light in world coordinates.
 #[derive(Clone, Debug)]
 pub(crate) struct ModelLight {
     pub name: String,
+    /// Point, spot or directional, with its world direction.
+    pub kind: LightKind,
+    /// Where it is (not used by a directional light).
     pub position: DVec3,
-    /// Radiant intensity per channel (W/sr).
+    /// Radiant intensity per channel (W/sr), or a directional light's irradiance (W/m²).
     pub intensity: Vec3,
+    /// The specification's range window, if the file gives one.
+    pub range: Option<f32>,
 }
 
 /// Which conventions the model's materials follow, for the default light's intensity and
@@ -204,12 +209,19 @@ pub(crate) fn assemble(
         scene.ambient = Vec3::splat(DEFAULT_AMBIENT);
     } else {
         notes.push(format!(
-            "lights: the model's {} point light(s), no ambient light",
-            model.lights.len()
+            "lights: the model's {} light(s) ({}), no ambient light",
+            model.lights.len(),
+            light_kinds(&model.lights)
         ));
     }
     for l in &model.lights {
-        let position = shifted(l.position, shift);
+        let directional = matches!(l.kind, LightKind::Directional { .. });
+        // A directional light has no position (it is infinitely far away).
+        let position = if directional {
+            Vec3::ZERO
+        } else {
+            shifted(l.position, shift)
+        };
         if !position.is_finite() {
             return Err(SceneError::Model {
                 at: Location::file(label),
@@ -222,11 +234,19 @@ pub(crate) fn assemble(
                 expected: "lights within ±3.4e38 of the model".into(),
             });
         }
-        scene.lights.push(PointLight {
+        scene.lights.push(Light {
             name: l.name.clone(),
+            kind: l.kind,
             position,
             intensity: l.intensity,
-            attenuation: Attenuation::INVERSE_SQUARE,
+            // The specification's inverse square for point and spot lights; a directional
+            // light does not fall off.
+            attenuation: if directional {
+                Attenuation::default()
+            } else {
+                Attenuation::INVERSE_SQUARE
+            },
+            range: l.range,
             shadows: true,
         });
     }
@@ -377,6 +397,18 @@ fn place_meshes(
         });
     }
     Ok(dropped)
+}
+
+/// How many lights of each kind, as `2 point, 1 spot`.
+fn light_kinds(lights: &[ModelLight]) -> String {
+    let mut out = Vec::new();
+    for kind in ["point", "spot", "directional"] {
+        let n = lights.iter().filter(|l| l.kind.name() == kind).count();
+        if n > 0 {
+            out.push(format!("{n} {kind}"));
+        }
+    }
+    out.join(", ")
 }
 
 /// A number for a message, in a short form.

@@ -241,7 +241,9 @@ pub(super) fn default_light(
     };
     ModelLight {
         name: "default".into(),
+        kind: crate::scene::LightKind::Point,
         position,
         intensity: Vec3::splat((scale * d2) as f32),
+        range: None,
     }
 }

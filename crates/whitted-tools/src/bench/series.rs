@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::rc::Rc;
 use whitted::mesh::procedural::scattered_spheres;
-use whitted::scene::{Attenuation, Camera, Material, Mesh, PointLight, RenderSettings, Scene};
+use whitted::scene::{Attenuation, Camera, Material, Mesh, Light, RenderSettings, Scene};
 
 /// Subdivision level of the scattered series' spheres (1280 triangles each).
 const SERIES_LEVEL: u32 = 3;
@@ -37,12 +37,13 @@ fn procedural_scene(name: String, mesh: whitted::mesh::procedural::TriMesh, eye:
             height: 512,
         },
         ambient: Vec3::ZERO,
-        lights: vec![PointLight {
+        lights: vec![Light {
             name: "key".into(),
             position: Vec3::new(2.0, 3.0, 3.0),
             intensity: Vec3::splat(10.0),
             attenuation: Attenuation::INVERSE_SQUARE,
             shadows: true,
+            ..Default::default()
         }],
         materials: vec![Material::default()],
         meshes: vec![Mesh {
