@@ -332,35 +332,6 @@ fn a_point_light_in_candela_lights_a_rough_dielectric_as_the_table_says() {
 }
 
 #[test]
-fn spot_and_directional_lights_are_skipped_and_range_is_warned_about() {
-    let path = lit_floor(
-        json!({}),
-        json!([
-            { "type": "spot", "name": "cone", "intensity": 5, "spot": {} },
-            { "type": "directional", "intensity": 2 },
-            { "type": "point", "name": "bulb", "intensity": 3, "range": 10 }
-        ]),
-        json!([
-            { "extensions": { "KHR_lights_punctual": { "light": 0 } } },
-            { "extensions": { "KHR_lights_punctual": { "light": 1 } } },
-            { "extensions": { "KHR_lights_punctual": { "light": 2 } }, "translation": [0, 0, 1] }
-        ]),
-    );
-    let l = load(&path);
-    assert_eq!(l.scene.lights.len(), 1);
-    assert_eq!(l.scene.lights[0].name, "bulb");
-    let w = l.warnings.join("\n");
-    assert_has(
-        &w,
-        &[
-            "lights[0] 'cone': skipped: spot lights are not supported yet",
-            "lights[1] 'light1': skipped: directional lights are not supported yet",
-            "lights[2] 'bulb': its range 10 is not applied",
-        ],
-    );
-}
-
-#[test]
 fn a_model_without_lights_gets_the_stated_default_light() {
     let path = lit_floor(json!({}), json!([]), json!([]));
     let l = load(&path);

@@ -211,14 +211,14 @@ impl Analysis<'_> {
         let shaped = |l: &crate::scene::Light| {
             l.range.is_some() || matches!(l.kind, crate::scene::LightKind::Spot { .. })
         };
-        let spheres = if scene.lights.iter().any(shaped) {
-            super::lights::mesh_spheres(scene)
+        let bounds = if scene.lights.iter().any(shaped) {
+            super::lights::mesh_bounds(scene)
         } else {
             Vec::new()
         };
         for (i, l) in scene.lights.iter().enumerate() {
             let reach = if shaped(l) {
-                super::lights::reach(l, &spheres)
+                super::lights::reach(l, &bounds)
             } else {
                 Ok(())
             };

@@ -7,65 +7,80 @@ use crate::ray::LANES;
 use crate::scene::{Light, LightKind, Scene};
 use glam::{DVec3, Vec3};
 
-/// Each mesh's bounding sphere `(centre, radius)` in f64, around its axis-aligned bounds.
-pub fn mesh_spheres(scene: &Scene) -> Vec<(DVec3, f64)> {
+/// Each mesh's axis-aligned bounds `(lower, upper)` in f64.
+pub fn mesh_bounds(scene: &Scene) -> Vec<(DVec3, DVec3)> {
     scene
         .meshes
         .iter()
         .filter_map(|m| {
             let mut it = m.positions.iter().map(|p| p.as_dvec3());
             let first = it.next()?;
-            let (lo, hi) = it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p)));
-            Some((lo * 0.5 + hi * 0.5, (hi - lo).length() * 0.5))
+            Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
         })
         .collect()
 }
 
-/// Whether `light` can reach any of the meshes bounded by `spheres` ([`mesh_spheres`]):
+/// Whether `light` can reach any of the meshes bounded by `bounds` ([`mesh_bounds`]):
 /// `Err` with the reason when it provably lights none of them, because each lies wholly
-/// beyond its range or wholly outside its cone. The tests keep a margin of 1e-4 (relative
-/// in distance, radians in angle) far above the rounding of shading points, so that a
-/// light they turn off would have contributed exactly nothing. Point lights without a range
-/// and directional lights always reach.
-pub fn reach(light: &Light, spheres: &[(DVec3, f64)]) -> Result<(), String> {
+/// beyond its range (its box's nearest point farther than the range) or wholly outside its
+/// cone: its bounding sphere outside the outer cone,
+/// or its box wholly behind the plane through the light across the cone's axis (the cone
+/// lies in front of it, its half-angle being at most 90°). The tests keep a margin of 1e-4
+/// (relative in distance, radians in angle) far above the rounding of shading points, so
+/// that a light they turn off would have contributed exactly nothing. Point lights without
+/// a range and directional lights always reach.
+pub fn reach(light: &Light, bounds: &[(DVec3, DVec3)]) -> Result<(), String> {
     const MARGIN: f64 = 1e-4;
     let apex = light.position.as_dvec3();
-    let beyond_range = |&(c, r): &(DVec3, f64)| {
+    let sphere = |&(lo, hi): &(DVec3, DVec3)| (lo * 0.5 + hi * 0.5, (hi - lo).length() * 0.5);
+    let slack = |r: f64| MARGIN * (r + apex.abs().max_element());
+    // The nearest point of the box to the light is the light clamped into it.
+    let beyond_range = |&(lo, hi): &(DVec3, DVec3)| {
         light.range.is_some_and(|range| {
             let range = f64::from(range);
-            (c - apex).length() - r > range * (1.0 + MARGIN) + MARGIN * r
+            let r = (hi - lo).length() * 0.5;
+            (apex.clamp(lo, hi) - apex).length() > range * (1.0 + MARGIN) + slack(r)
         })
     };
-    let outside_cone = |&(c, r): &(DVec3, f64)| match light.kind {
+    let outside_cone = |b: &(DVec3, DVec3)| match light.kind {
         LightKind::Spot {
             direction,
             outer_degrees,
             ..
         } => {
-            // The sphere lies outside the cone when the angle from the axis to its centre,
-            // less the angle the sphere subtends, exceeds the outer half-angle.
-            let r = r * (1.0 + MARGIN) + MARGIN * apex.abs().max_element();
+            let axis = direction.as_dvec3();
+            let (lo, hi) = *b;
+            // The box's farthest point along the axis, relative to the light.
+            let ahead =
+                (hi - apex).dot(axis.max(DVec3::ZERO)) + (lo - apex).dot(axis.min(DVec3::ZERO));
+            let (c, r) = sphere(b);
+            if ahead < -slack(r) {
+                return true;
+            }
+            // Outside when the angle from the axis to the sphere's centre, less the angle
+            // the sphere subtends, exceeds the outer half-angle.
+            let r = r + slack(r);
             let to = c - apex;
             let dist = to.length();
             if dist <= r {
                 return false;
             }
-            let cos = (to.dot(direction.as_dvec3()) / dist).clamp(-1.0, 1.0);
+            let cos = (to.dot(axis) / dist).clamp(-1.0, 1.0);
             cos.acos() - (r / dist).asin() > f64::from(outer_degrees).to_radians() + MARGIN
         }
         _ => false,
     };
-    if spheres.is_empty() {
+    if bounds.is_empty() {
         return Ok(());
     }
-    if spheres.iter().all(beyond_range) {
+    if bounds.iter().all(beyond_range) {
         return Err(format!(
             "light '{}' lies farther than its range {} from every mesh",
             light.name,
             light.range.unwrap_or(0.0)
         ));
     }
-    if spheres.iter().all(|s| beyond_range(s) || outside_cone(s)) {
+    if bounds.iter().all(|b| beyond_range(b) || outside_cone(b)) {
         return Err(format!(
             "the cone of light '{}' misses every mesh{}",
             light.name,

@@ -300,7 +300,11 @@ fn unit_direction(key: &str, d: Vec3) -> Result<(), Issue> {
     if d.is_finite() && (d.length() - 1.0).abs() <= 1e-3 {
         Ok(())
     } else {
-        Err(Issue::new(key, fmt_vec3(d), "a finite unit vector [x, y, z]"))
+        Err(Issue::new(
+            key,
+            fmt_vec3(d),
+            "a finite unit vector [x, y, z]",
+        ))
     }
 }
 

@@ -227,7 +227,7 @@ pub fn vertex_edge_rays(m: &TriMesh, n: usize, seed: u64) -> Vec<Ray> {
     rays
 }
 
-use whitted::scene::{Attenuation, Camera, Material, Mesh, Light, RenderSettings, Scene};
+use whitted::scene::{Attenuation, Camera, Light, Material, Mesh, RenderSettings, Scene};
 
 /// A quad `c ± u ± v` as two triangles, facing `u × v`.
 pub fn quad(name: &str, c: Vec3, u: Vec3, v: Vec3, material: u32) -> Mesh {

@@ -245,7 +245,10 @@ impl TileIntegrator<'_> {
         if term == DVec3::ZERO && !self.is_ungated() {
             return;
         }
-        let c = saturate((term * l.intensity * path.weight as f64).as_vec3(), o.counts);
+        let c = saturate(
+            (term * l.intensity * path.weight as f64).as_vec3(),
+            o.counts,
+        );
         if l.shadows {
             let origin = *origin
                 .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.offset));

@@ -6,7 +6,6 @@
 use super::super::camera::Camera;
 use super::super::error::SceneError;
 use super::super::validate::{self, fmt_dvec3};
-use super::schema::CameraFile;
 use super::spans::Spans;
 use glam::DVec3;
 
@@ -15,18 +14,17 @@ use glam::DVec3;
 const TURN_WARNING_RADIANS: f64 = 1e-3;
 
 /// Checks the camera as it is rendered (`placed`, in f32, the scene moved by `origin`)
-/// against the file's `c`: refused at its key when rounding left it without a usable view
+/// against the file's `position` and `look_at` (exact): refused at its key when rounding left it without a usable view
 /// direction, with a warning when rounding turned the direction by more than
 /// [`TURN_WARNING_RADIANS`].
 pub(super) fn check_placed(
     spans: &Spans<'_>,
-    c: &CameraFile,
+    (position, look_at): (DVec3, DVec3),
     placed: &Camera,
     origin: DVec3,
     label: &str,
     warnings: &mut Vec<String>,
 ) -> Result<(), SceneError> {
-    let (position, look_at) = (c.position.get_ref().exact(), c.look_at.get_ref().exact());
     let exact = look_at - position;
     let rendered = (placed.look_at - placed.position).as_dvec3();
     let where_rendered = if origin == DVec3::ZERO {

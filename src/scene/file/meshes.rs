@@ -1,5 +1,6 @@
 //! The `[[meshes]]` entries: their own checks (path, material, transform) before any OBJ is
-//! read, then every OBJ read and parsed in parallel and placed into the scene in file order,
+//! read, then every OBJ (or glTF file, `gltf_meshes`) read and parsed in parallel and placed
+//! into the scene in file order,
 //! with its materials shared, its transform applied, its degenerate triangles dropped and
 //! every mesh named uniquely.
 
@@ -8,7 +9,7 @@ use super::super::excerpt::{escape_controls, excerpt, path_text};
 use super::super::obj::{self, ObjData, ObjModel};
 use super::super::recentre::Bounds;
 use super::super::transform::Transform;
-use super::super::validate::{self, fmt_vec3};
+use super::super::validate::{self, fmt_vec3, Limits};
 use super::super::{Material, MaterialId, Mesh, Scene};
 use super::placement::{Dropped, PartSpans, Placement};
 use super::schema::{FileValue, MeshFile, TransformFile};
@@ -81,7 +82,7 @@ fn entry(
             &m.file.span(),
             format!("{key}.file"),
             "\"\"",
-            "the path of an OBJ file, relative to the scene file",
+            "the path of an OBJ file (or a glTF file, .gltf or .glb), relative to the scene file",
         ));
     }
     let material = match &m.material {
@@ -205,13 +206,14 @@ pub(super) fn add_meshes(
     spans: &Spans<'_>,
     entries: &[MeshEntry],
     camera: DVec3,
+    limits: &Limits,
     scene: &mut Scene,
     stats: &mut LoadStats,
     warnings: &mut Vec<String>,
 ) -> Result<Placed, SceneError> {
     let parsed: Vec<Result<ObjData, SceneError>> = entries
         .par_iter()
-        .map(|e| read_obj(files, spans, e))
+        .map(|e| read_obj(files, spans, e, limits))
         .collect();
     let shift = placed_bounds(entries, &parsed, camera).shift();
     let mut taken_names: HashMap<String, usize> = HashMap::new();
@@ -276,16 +278,26 @@ fn default_material(scene: &mut Scene) -> MaterialId {
     (scene.materials.len() - 1) as MaterialId
 }
 
-fn read_obj(files: &dyn Files, spans: &Spans<'_>, e: &MeshEntry) -> Result<ObjData, SceneError> {
-    let text = files
-        .read(&e.resolved)
-        .map_err(|err| SceneError::MissingFile {
-            at: spans.at(&e.file_span),
-            key: format!("{}.file", e.key),
-            path: e.file.clone(),
-            resolved: e.resolved.clone(),
-            source: err,
-        })?;
+fn read_obj(
+    files: &dyn Files,
+    spans: &Spans<'_>,
+    e: &MeshEntry,
+    limits: &Limits,
+) -> Result<ObjData, SceneError> {
+    let missing = |err: std::io::Error| SceneError::MissingFile {
+        at: spans.at(&e.file_span),
+        key: format!("{}.file", e.key),
+        path: e.file.clone(),
+        resolved: e.resolved.clone(),
+        source: err,
+    };
+    if super::gltf_meshes::is_gltf(&e.resolved) {
+        if files.disk().is_some() {
+            std::fs::metadata(&e.resolved).map_err(missing)?;
+        }
+        return super::gltf_meshes::read(files, &e.resolved, e.material.is_none(), limits);
+    }
+    let text = files.read(&e.resolved).map_err(missing)?;
     let label = e.resolved.display().to_string();
     let stem = e
         .resolved

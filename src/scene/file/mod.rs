@@ -7,6 +7,8 @@
 //! rules themselves live once, in [`super::validate`].
 
 mod camera;
+mod gltf_meshes;
+mod imports;
 mod meshes;
 mod placement;
 mod schema;
@@ -87,13 +89,17 @@ pub(crate) fn load_with(
     let text = super::bom::without_bom(text);
     let file: SceneFile = toml::from_str(text).map_err(|e| syntax_error(text, label, e))?;
     let mut spans = Spans::new(text, label);
-    let camera = tables::camera(&mut spans, &file.camera);
+    let mut warnings: Vec<String> = Vec::new();
+    // The glTF files that a camera or lights are taken from, read once.
+    let imports = imports::Imports::read(&file, files, &spans, base_dir, limits)?;
+    let cam = tables::camera(&mut spans, &file.camera, &imports, &mut warnings)?;
     let ambient = tables::ambient(&mut spans, &file.ambient);
-    let lights = tables::lights(&mut spans, &file.lights)?;
+    let (lights, light_places) = tables::lights(&mut spans, &file.lights, &imports)?;
+    drop(imports);
     let (materials, material_ids) = tables::materials(&mut spans, &file.materials);
     let render = tables::render(&mut spans, &file.render);
     let mut scene = Scene {
-        camera,
+        camera: cam.camera.clone(),
         ambient,
         lights,
         materials,
@@ -103,10 +109,7 @@ pub(crate) fn load_with(
     // Check what the file states before reading any OBJ: cheap errors first. The view
     // direction from the exact values: rounding both ends to f32 first could make them equal
     // far from the origin, where the scene is rendered recentred (and checked again then).
-    let forward = {
-        let c = file.camera.get_ref();
-        (c.look_at.get_ref().exact() - c.position.get_ref().exact()).as_vec3()
-    };
+    let forward = (cam.look_at.0 - cam.position.0).as_vec3();
     validate::scene_fields_facing(&scene, forward).map_err(|e| spans.issue(e))?;
 
     let entries = meshes::entries(&spans, &file.meshes, &material_ids, base_dir, &mut scene)?;
@@ -114,13 +117,12 @@ pub(crate) fn load_with(
         obj_files: entries.len(),
         ..LoadStats::default()
     };
-    let mut warnings: Vec<String> = Vec::new();
-    let camera = file.camera.get_ref();
     let placed = meshes::add_meshes(
         files,
         &spans,
         &entries,
-        camera.position.get_ref().exact(),
+        cam.position.0,
+        limits,
         &mut scene,
         &mut stats,
         &mut warnings,
@@ -129,15 +131,15 @@ pub(crate) fn load_with(
     if origin != DVec3::ZERO {
         // The shift comes from the meshes and the camera; a light far on the other side can
         // leave f32 after it, and is refused at its own key.
-        let moved = |key: &str, v: &toml::Spanned<schema::V3>| {
-            let p = shifted(v.get_ref().exact(), origin);
+        let moved = |key: &str, (exact, span): &(DVec3, std::ops::Range<usize>)| {
+            let p = shifted(*exact, origin);
             if p.is_finite() {
                 Ok(p)
             } else {
                 Err(spans.invalid(
-                    &v.span(),
+                    span,
                     key,
-                    super::validate::fmt_dvec3(v.get_ref().exact()),
+                    super::validate::fmt_dvec3(*exact),
                     format!(
                         "a position within f32's range of the rest of the scene: the scene is rendered moved by {} (next to the origin), which takes this one to {}",
                         super::validate::fmt_vec3(origin.as_vec3()),
@@ -146,18 +148,17 @@ pub(crate) fn load_with(
                 ))
             }
         };
-        scene.camera.position = moved("camera.position", &camera.position)?;
-        scene.camera.look_at = moved("camera.look_at", &camera.look_at)?;
-        for (i, (light, l)) in scene.lights.iter_mut().zip(&file.lights).enumerate() {
-            // A directional light has no position to move.
-            if let Some(p) = &l.get_ref().position {
-                light.position = moved(&format!("lights[{i}].position"), p)?;
-            }
+        scene.camera.position = moved("camera.position", &cam.position)?;
+        scene.camera.look_at = moved("camera.look_at", &cam.look_at)?;
+        // A directional light has no position to move.
+        for place in &light_places {
+            scene.lights[place.light].position =
+                moved(&place.key, &(place.exact, place.span.clone()))?;
         }
     }
     camera::check_placed(
         &spans,
-        file.camera.get_ref(),
+        (cam.position.0, cam.look_at.0),
         &scene.camera,
         origin,
         label,

@@ -157,8 +157,12 @@ pub(super) struct SceneFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct CameraFile {
-    pub position: Spanned<V3>,
-    pub look_at: Spanned<V3>,
+    pub position: Option<Spanned<V3>>,
+    pub look_at: Option<Spanned<V3>>,
+    /// A glTF file whose camera this is (`position`, `look_at`, `up` and `fov` then come from
+    /// it), and which of its cameras.
+    pub from_model: Option<Spanned<String>>,
+    pub index: Option<Spanned<u32>>,
     pub up: Option<Spanned<V3>>,
     pub fov: Option<Spanned<f32>>,
     pub width: Option<Spanned<u32>>,
@@ -176,7 +180,10 @@ pub(super) struct LightFile {
     pub direction: Option<Spanned<V3>>,
     pub inner_angle: Option<Spanned<f32>>,
     pub outer_angle: Option<Spanned<f32>>,
-    pub intensity: Spanned<Triple>,
+    pub intensity: Option<Spanned<Triple>>,
+    /// A glTF file whose lights this entry stands for (every other key but `shadows` is
+    /// then refused).
+    pub from_model: Option<Spanned<String>>,
     pub attenuation: Option<Spanned<AttenuationFile>>,
     pub range: Option<Spanned<f32>>,
     pub shadows: Option<bool>,

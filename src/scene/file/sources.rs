@@ -11,6 +11,12 @@ use std::path::{Path, PathBuf};
 pub(crate) trait Files: Sync {
     /// The text of a file; invalid UTF-8 (e.g. Latin-1 comments) is replaced, not refused.
     fn read(&self, path: &Path) -> std::io::Result<String>;
+
+    /// The file system, when the files are read from it (binary files such as glTF's are
+    /// read from disk only).
+    fn disk(&self) -> Option<&Disk> {
+        None
+    }
 }
 
 /// The file system, refusing files over a size cap before reading them.
@@ -112,6 +118,10 @@ pub(crate) fn kind_of(t: &std::fs::FileType) -> &'static str {
 }
 
 impl Files for Disk {
+    fn disk(&self) -> Option<&Disk> {
+        Some(self)
+    }
+
     fn read(&self, path: &Path) -> std::io::Result<String> {
         // Read as a stream that checks line lengths as it goes, so that a file of one enormous
         // line is refused without being read whole, and every other file is read once.

@@ -260,6 +260,12 @@ impl<'a> Table<'_, 'a> {
         self.spans.table(scene, file, span)
     }
 
+    /// Blames the scene field `scene_field` on the file's key `file_field` at `span` (a value
+    /// the file did not write but took from elsewhere, such as a model file).
+    pub(super) fn blame(&mut self, scene_field: &str, file_field: &str, span: Range<usize>) {
+        self.record(scene_field, file_field, span);
+    }
+
     fn record(&mut self, scene_field: &str, file_field: &str, span: Range<usize>) {
         let (scene, file) = (join(&self.scene, scene_field), join(&self.file, file_field));
         self.spans.put(scene, file, span);

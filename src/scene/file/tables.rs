@@ -3,34 +3,113 @@
 //! documents. Every value a rule checks is recorded in [`Spans`] as it is read; the rules
 //! themselves run later, once, in `validate`.
 
-use super::super::excerpt::excerpt;
 use super::super::error::SceneError;
+use super::super::excerpt::excerpt;
+use super::super::model::{camera_of, scene_light};
 use super::super::validate::fmt_vec3;
 use super::super::{
     Attenuation, Camera, EffectSwitches, Light, LightKind, Material, MaterialId, RenderSettings,
 };
+use super::imports::Imports;
 use super::schema::{
     AttenuationFile, CameraFile, EffectsFile, LightFile, LightKindName, MaterialFile, RenderFile,
     Triple, V3,
 };
 use super::spans::{toml_key, Spans, Table};
 use crate::accel::{Backend, EmbreeOptions};
+use glam::DVec3;
 use glam::Vec3;
 use std::collections::{BTreeMap, HashMap};
+use std::ops::Range;
 use toml::Spanned;
 
-/// `[camera]`.
-pub(super) fn camera(spans: &mut Spans<'_>, c: &Spanned<CameraFile>) -> Camera {
-    let mut t = spans.table("camera", "camera", c.span());
+/// The camera as the file states it, with its position and look-at point exactly (f64)
+/// and where they are written (or the `from_model` key that gave them).
+pub(super) struct FileCamera {
+    pub camera: Camera,
+    pub position: (DVec3, Range<usize>),
+    pub look_at: (DVec3, Range<usize>),
+}
+
+/// `[camera]`: stated, or taken from a model file (`from_model`, with `index`).
+pub(super) fn camera(
+    spans: &mut Spans<'_>,
+    c: &Spanned<CameraFile>,
+    imports: &Imports,
+    warnings: &mut Vec<String>,
+) -> Result<FileCamera, SceneError> {
+    let whole = c.span();
     let c = c.get_ref();
-    Camera {
-        position: t.required("position", &c.position),
-        look_at: t.required("look_at", &c.look_at),
-        up: t.get("up", &c.up, Vec3::Y),
-        fov_y_degrees: t.get_as("fov_y_degrees", "fov", &c.fov, 45.0),
-        width: t.get("width", &c.width, 640),
-        height: t.get("height", &c.height, 480),
+    if let Some(from) = &c.from_model {
+        let given = [
+            ("position", c.position.as_ref().map(Spanned::span)),
+            ("look_at", c.look_at.as_ref().map(Spanned::span)),
+            ("up", c.up.as_ref().map(Spanned::span)),
+            ("fov", c.fov.as_ref().map(Spanned::span)),
+        ];
+        for (field, span) in given {
+            if let Some(span) = span {
+                return Err(spans.invalid(
+                    &span,
+                    format!("camera.{field}"),
+                    "given with camera.from_model",
+                    format!("no `{field}`: the model's camera gives it (only `index`, `width` and `height` go with `from_model`)"),
+                ));
+            }
+        }
+        let (path, model) = imports.get(from);
+        let index = c.index.as_ref().map(|i| *i.get_ref() as usize);
+        let v = camera_of(model, &path.display().to_string(), index, warnings)?;
+        let mut t = spans.table("camera", "camera", whole);
+        for field in ["position", "look_at", "up", "fov_y_degrees"] {
+            t.blame(field, "from_model", from.span());
+        }
+        let camera = Camera {
+            position: v.eye.as_vec3(),
+            look_at: v.look_at.as_vec3(),
+            up: v.up.as_vec3(),
+            fov_y_degrees: v.fov_y_degrees,
+            width: t.get("width", &c.width, v.width),
+            height: t.get("height", &c.height, v.height),
+        };
+        return Ok(FileCamera {
+            camera,
+            position: (v.eye, from.span()),
+            look_at: (v.look_at, from.span()),
+        });
     }
+    if let Some(i) = &c.index {
+        return Err(spans.invalid(
+            &i.span(),
+            "camera.index",
+            i.get_ref().to_string(),
+            "no `index` without `from_model` (it picks one of a model file's cameras)",
+        ));
+    }
+    let missing = |field: &str| {
+        SceneError::Syntax {
+        at: spans.at(&whole),
+        key: Some("camera".into()),
+        message: format!(
+            "missing field `{field}`; write position and look_at, or from_model = \"FILE.glb\" to take a glTF file's camera"
+        ),
+    }
+    };
+    let position = c.position.as_ref().ok_or_else(|| missing("position"))?;
+    let look_at = c.look_at.as_ref().ok_or_else(|| missing("look_at"))?;
+    let mut t = spans.table("camera", "camera", whole);
+    Ok(FileCamera {
+        camera: Camera {
+            position: t.required("position", position),
+            look_at: t.required("look_at", look_at),
+            up: t.get("up", &c.up, Vec3::Y),
+            fov_y_degrees: t.get_as("fov_y_degrees", "fov", &c.fov, 45.0),
+            width: t.get("width", &c.width, 640),
+            height: t.get("height", &c.height, 480),
+        },
+        position: (position.get_ref().exact(), position.span()),
+        look_at: (look_at.get_ref().exact(), look_at.span()),
+    })
 }
 
 /// The top-level `ambient`, black when absent.
@@ -38,16 +117,120 @@ pub(super) fn ambient(spans: &mut Spans<'_>, ambient: &Option<Spanned<Triple>>) 
     spans.root().get("ambient", ambient, Vec3::ZERO)
 }
 
-/// Every `[[lights]]` entry, in file order.
+/// A light's position as the file states it (or its model file gave it), exactly, with
+/// the key and span to blame when the scene's placement moves it out of f32's range.
+pub(super) struct LightPlace {
+    /// Index into the scene's lights.
+    pub light: usize,
+    pub key: String,
+    pub exact: DVec3,
+    pub span: Range<usize>,
+}
+
+/// Every `[[lights]]` entry, in file order (an entry with `from_model` stands for every
+/// light of that file), with the positions to place.
 pub(super) fn lights(
     spans: &mut Spans<'_>,
     lights: &[Spanned<LightFile>],
-) -> Result<Vec<Light>, SceneError> {
-    lights
+    imports: &Imports,
+) -> Result<(Vec<Light>, Vec<LightPlace>), SceneError> {
+    let (mut out, mut places) = (Vec::new(), Vec::new());
+    for (i, l) in lights.iter().enumerate() {
+        let key = format!("lights[{i}]");
+        if let Some(from) = &l.get_ref().from_model {
+            for (light, exact) in model_lights(spans, &key, l.get_ref(), from, imports)? {
+                if let Some(exact) = exact {
+                    places.push(LightPlace {
+                        light: out.len(),
+                        key: format!("{key}.from_model"),
+                        exact,
+                        span: from.span(),
+                    });
+                }
+                out.push(light);
+            }
+            continue;
+        }
+        if let Some(p) = &l.get_ref().position {
+            places.push(LightPlace {
+                light: out.len(),
+                key: format!("{key}.position"),
+                exact: p.get_ref().exact(),
+                span: p.span(),
+            });
+        }
+        out.push(light(spans, i, l)?);
+    }
+    Ok((out, places))
+}
+
+/// The lights of the model file `from` for the entry `l` (`key`), which may say no more
+/// than `shadows`, each with its exact position (none for a directional light).
+fn model_lights(
+    spans: &Spans<'_>,
+    key: &str,
+    l: &LightFile,
+    from: &Spanned<String>,
+    imports: &Imports,
+) -> Result<Vec<(Light, Option<DVec3>)>, SceneError> {
+    let span = |v: Option<std::ops::Range<usize>>| v;
+    let given = [
+        ("kind", span(l.kind.as_ref().map(Spanned::span))),
+        ("position", l.position.as_ref().map(Spanned::span)),
+        ("direction", l.direction.as_ref().map(Spanned::span)),
+        ("inner_angle", l.inner_angle.as_ref().map(Spanned::span)),
+        ("outer_angle", l.outer_angle.as_ref().map(Spanned::span)),
+        ("intensity", l.intensity.as_ref().map(Spanned::span)),
+        ("attenuation", l.attenuation.as_ref().map(Spanned::span)),
+        ("range", l.range.as_ref().map(Spanned::span)),
+    ];
+    for (field, at) in given {
+        if let Some(at) = at {
+            return Err(spans.invalid(
+                &at,
+                format!("{key}.{field}"),
+                "given with from_model",
+                format!("no `{field}`: the model's lights give it (only `shadows` goes with `from_model`)"),
+            ));
+        }
+    }
+    if l.name.is_some() {
+        return Err(spans.invalid(
+            &from.span(),
+            format!("{key}.name"),
+            "given with from_model",
+            "no `name`: the model's lights keep their own names",
+        ));
+    }
+    let (path, model) = imports.get(from);
+    if model.lights.is_empty() {
+        return Err(spans.invalid(
+            &from.span(),
+            format!("{key}.from_model"),
+            format!("{:?}", from.get_ref()),
+            format!(
+                "a glTF file with KHR_lights_punctual lights ('{}' has none)",
+                super::super::excerpt::path_text(path)
+            ),
+        ));
+    }
+    Ok(model
+        .lights
         .iter()
-        .enumerate()
-        .map(|(i, l)| light(spans, i, l))
-        .collect()
+        .map(|m| {
+            let directional = matches!(m.kind, LightKind::Directional { .. });
+            let mut light = scene_light(
+                m,
+                if directional {
+                    Vec3::ZERO
+                } else {
+                    m.position.as_vec3()
+                },
+            );
+            light.shadows = l.shadows.unwrap_or(true);
+            (light, (!directional).then_some(m.position))
+        })
+        .collect())
 }
 
 /// The keys each light kind takes beyond `name`, `kind`, `intensity` and `shadows`.
@@ -65,7 +248,10 @@ fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> Result<Ligh
     let key = format!("lights[{i}]");
     let whole = l.span();
     let l = l.get_ref();
-    let kind = l.kind.as_ref().map_or(LightKindName::Point, |k| *k.get_ref());
+    let kind = l
+        .kind
+        .as_ref()
+        .map_or(LightKindName::Point, |k| *k.get_ref());
     // A key the kind does not take is refused where it is written, naming the kind and the
     // keys it does take.
     let refuse = |field: &str, span: std::ops::Range<usize>, why: &str| {
@@ -83,17 +269,28 @@ fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> Result<Ligh
     let directional = kind == LightKindName::Directional;
     if directional {
         if let Some(p) = &l.position {
-            return Err(refuse("position", p.span(), "it is infinitely far away; `direction` says where its light goes"));
+            return Err(refuse(
+                "position",
+                p.span(),
+                "it is infinitely far away; `direction` says where its light goes",
+            ));
         }
         if let Some(a) = &l.attenuation {
-            return Err(refuse("attenuation", a.span(), "it does not fall off with distance"));
+            return Err(refuse(
+                "attenuation",
+                a.span(),
+                "it does not fall off with distance",
+            ));
         }
         if let Some(r) = &l.range {
             return Err(refuse("range", r.span(), "it lights everything it reaches"));
         }
     }
     if kind != LightKindName::Spot {
-        for (field, v) in [("inner_angle", &l.inner_angle), ("outer_angle", &l.outer_angle)] {
+        for (field, v) in [
+            ("inner_angle", &l.inner_angle),
+            ("outer_angle", &l.outer_angle),
+        ] {
             if let Some(v) = v {
                 return Err(refuse(field, v.span(), "only spot lights have a cone"));
             }
@@ -107,6 +304,16 @@ fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> Result<Ligh
                 "it shines in every direction; write kind = \"spot\" for a cone",
             ));
         }
+    }
+    if l.intensity.is_none() {
+        return Err(SceneError::Syntax {
+            at: spans.at(&whole),
+            key: Some(key.clone()),
+            message: format!(
+                "missing field `intensity`; a {} light needs one (or write from_model = \"FILE.glb\" alone to take a glTF file's lights)",
+                kind.name()
+            ),
+        });
     }
     if !directional && l.position.is_none() {
         return Err(spans.invalid(
@@ -146,7 +353,7 @@ fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> Result<Ligh
             .map_or_else(|| format!("light{i}"), |n| excerpt(n).into_owned()),
         kind,
         position: t.get("position", &l.position, Vec3::ZERO),
-        intensity: t.required("intensity", &l.intensity),
+        intensity: t.get("intensity", &l.intensity, Vec3::ZERO),
         attenuation,
         range,
         shadows: l.shadows.unwrap_or(true),

@@ -283,7 +283,10 @@ fn place_light(
             outer_cone_angle,
         } => {
             let half_pi = std::f32::consts::FRAC_PI_2;
-            if !(outer_cone_angle.is_finite() && outer_cone_angle > 0.0 && outer_cone_angle <= half_pi) {
+            if !(outer_cone_angle.is_finite()
+                && outer_cone_angle > 0.0
+                && outer_cone_angle <= half_pi)
+            {
                 return Err(r.error(
                     &format!("{at}.spot.outerConeAngle"),
                     format!("light '{name}' has outerConeAngle {outer_cone_angle}"),

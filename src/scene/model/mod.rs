@@ -234,21 +234,7 @@ pub(crate) fn assemble(
                 expected: "lights within ±3.4e38 of the model".into(),
             });
         }
-        scene.lights.push(Light {
-            name: l.name.clone(),
-            kind: l.kind,
-            position,
-            intensity: l.intensity,
-            // The specification's inverse square for point and spot lights; a directional
-            // light does not fall off.
-            attenuation: if directional {
-                Attenuation::default()
-            } else {
-                Attenuation::INVERSE_SQUARE
-            },
-            range: l.range,
-            shadows: true,
-        });
+        scene.lights.push(scene_light(l, position));
     }
     if scene.triangle_count() == 0 {
         return Err(SceneError::NothingToRender {
@@ -397,6 +383,108 @@ fn place_meshes(
         });
     }
     Ok(dropped)
+}
+
+/// A model's light as the scene's light at `position` (placed already): the
+/// specification's inverse square for point and spot lights, no falloff for a directional
+/// light, shadows on.
+pub(crate) fn scene_light(l: &ModelLight, position: Vec3) -> Light {
+    let directional = matches!(l.kind, LightKind::Directional { .. });
+    Light {
+        name: l.name.clone(),
+        kind: l.kind,
+        position,
+        intensity: l.intensity,
+        attenuation: if directional {
+            Attenuation::default()
+        } else {
+            Attenuation::INVERSE_SQUARE
+        },
+        range: l.range,
+        shadows: true,
+    }
+}
+
+/// A model's camera in the model file's coordinates (f64), for a scene file that takes it.
+pub(crate) struct ModelView {
+    pub eye: DVec3,
+    pub look_at: DVec3,
+    pub up: DVec3,
+    pub fov_y_degrees: f32,
+    /// The image size its aspect ratio gives (480 rows).
+    pub width: u32,
+    pub height: u32,
+}
+
+/// The model's camera `index` (`cameras[N]`), or the first perspective camera its node
+/// tree places, as [`load_model`](super::load_model) would choose it; an error when it has
+/// none. Warnings (orthographic cameras passed over) go to `warnings`.
+pub(crate) fn camera_of(
+    model: &Model,
+    label: &str,
+    index: Option<usize>,
+    warnings: &mut Vec<String>,
+) -> Result<ModelView, SceneError> {
+    let placed_perspective = model
+        .camera_order
+        .iter()
+        .any(|&i| matches!(model.cameras[i].projection, Projection::Perspective { .. }));
+    if index.is_none() && !placed_perspective {
+        return Err(SceneError::Model {
+            at: Location::file(label),
+            path: None,
+            problem: "the model has no perspective camera that its node tree places".into(),
+            expected: "a model with a camera, or a [camera] with position and look_at".into(),
+        });
+    }
+    // The look-at point is put at the model's centre's distance, as for a model alone.
+    let mut bounds = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for inst in &model.instances {
+        for p in &model.parts[inst.part].positions {
+            let w = inst.world.transform_point3(p.as_dvec3());
+            bounds = (bounds.0.min(w), bounds.1.max(w));
+        }
+    }
+    let (centre, radius) = if bounds.0.is_finite() && bounds.1.is_finite() {
+        let r = (bounds.1 - bounds.0).length() * 0.5;
+        (
+            bounds.0 * 0.5 + bounds.1 * 0.5,
+            if r > 0.0 { r } else { 1.0 },
+        )
+    } else {
+        (DVec3::ZERO, 1.0)
+    };
+    let mut notes = Vec::new();
+    let view = choose_camera(
+        model,
+        label,
+        &ModelOptions { camera: index },
+        (centre, radius),
+        (&mut notes, warnings),
+    )
+    // The messages speak of the command line's flag; here it is the scene file's key.
+    .map_err(|e| match e {
+        SceneError::Model {
+            at,
+            path,
+            problem,
+            expected,
+        } => SceneError::Model {
+            at,
+            path,
+            problem: problem.replace("--camera", "camera.index"),
+            expected: expected.replace("--camera", "camera.index"),
+        },
+        other => other,
+    })?;
+    Ok(ModelView {
+        eye: view.eye,
+        look_at: view.look_at,
+        up: view.up,
+        fov_y_degrees: view.fov_y_degrees,
+        width: view.width,
+        height: view.height,
+    })
 }
 
 /// How many lights of each kind, as `2 point, 1 spot`.

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::rc::Rc;
 use whitted::mesh::procedural::scattered_spheres;
-use whitted::scene::{Attenuation, Camera, Material, Mesh, Light, RenderSettings, Scene};
+use whitted::scene::{Attenuation, Camera, Light, Material, Mesh, RenderSettings, Scene};
 
 /// Subdivision level of the scattered series' spheres (1280 triangles each).
 const SERIES_LEVEL: u32 = 3;
