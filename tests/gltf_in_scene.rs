@@ -90,8 +90,7 @@ fn a_missing_or_broken_gltf_mesh_is_an_error_naming_it() {
         &dir,
         "t.toml",
     )
-    .err()
-    .expect("missing file");
+    .expect_err("missing file");
     assert_has(
         &e.to_string(),
         &["t.toml:13:8", "meshes[0].file", "absent.glb"],
@@ -102,8 +101,7 @@ fn a_missing_or_broken_gltf_mesh_is_an_error_naming_it() {
         &dir,
         "t.toml",
     )
-    .err()
-    .expect("broken file");
+    .expect_err("broken file");
     assert_has(
         &e.to_string(),
         &[

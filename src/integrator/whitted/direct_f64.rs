@@ -154,7 +154,8 @@ impl TileIntegrator<'_> {
     }
 
     /// One light at one point in f64: added at once, or queued behind a shadow ray from
-    /// `origin` (computed on first use).
+    /// `origin` (computed on first use). A directional light has no distance: no falloff, and
+    /// its shadow ray goes to infinity.
     #[allow(clippy::too_many_arguments)]
     fn light_f64(
         &self,
@@ -167,22 +168,25 @@ impl TileIntegrator<'_> {
         o: &mut Sink<'_>,
     ) {
         let PointF64 { p, ng, ns, v } = *at;
-        if let Shape::Directional(_, towards) = l.shape {
-            return self.directional_f64(s, at, m, path, l, towards, origin, o);
-        }
-        let to_light = l.position - p;
-        if ng.dot(to_light) <= 0.0 || ns.dot(to_light) <= 0.0 {
-            return;
-        }
-        // Scaled by its largest component before squaring, as in single precision.
-        let big = to_light.abs().max_element();
-        if !(big > 0.0 && big.is_finite()) {
-            return;
-        }
-        let u = to_light * (1.0 / big);
-        let len = u.length();
-        let d = big * len;
-        let dir = u * (1.0 / len);
+        let (dir, d) = if let Shape::Directional(_, towards) = l.shape {
+            if ng.dot(towards) <= 0.0 {
+                return;
+            }
+            (towards, None)
+        } else {
+            let to_light = l.position - p;
+            if ng.dot(to_light) <= 0.0 || ns.dot(to_light) <= 0.0 {
+                return;
+            }
+            // Scaled by its largest component before squaring, as in single precision.
+            let big = to_light.abs().max_element();
+            if !(big > 0.0 && big.is_finite()) {
+                return;
+            }
+            let u = to_light * (1.0 / big);
+            let len = u.length();
+            (u * (1.0 / len), Some(big * len))
+        };
         let n_dot_l = ns.dot(dir);
         if n_dot_l <= 0.0 {
             return;
@@ -192,67 +196,37 @@ impl TileIntegrator<'_> {
             return;
         }
         let w = path.weight as f64;
-        let mut c = match l.falloff {
-            Falloff::None => term * l.intensity * w,
-            Falloff::Lecture(a) => term * l.intensity * (w * a.factor(d as f32) as f64),
-            Falloff::InverseSquare => term * l.intensity * (w / (d * d)),
-        };
-        // The cone and the window, as in single precision (see `direct`).
-        let mut k = match l.shape {
-            Shape::Spot(cone) => Some(cone.factor64(-cone.axis64.dot(dir))),
-            _ => None,
-        };
-        if let Some(r) = l.range {
-            k = Some(k.unwrap_or(1.0) * window64(d, r as f64));
-        }
-        if let Some(k) = k {
-            if k <= 0.0 && !self.is_ungated() {
-                return;
+        let c = match d {
+            None => term * l.intensity * w,
+            Some(d) => {
+                let c = match l.falloff {
+                    Falloff::None => term * l.intensity * w,
+                    Falloff::Lecture(a) => term * l.intensity * (w * a.factor(d as f32) as f64),
+                    Falloff::InverseSquare => term * l.intensity * (w / (d * d)),
+                };
+                // The cone and the window, as in single precision (see `direct`).
+                let mut k = match l.shape {
+                    Shape::Spot(cone) => Some(cone.factor64(-cone.axis64.dot(dir))),
+                    _ => None,
+                };
+                if let Some(r) = l.range {
+                    k = Some(k.unwrap_or(1.0) * window64(d, r as f64));
+                }
+                match k {
+                    Some(k) if k <= 0.0 && !self.is_ungated() => return,
+                    Some(k) => c * k,
+                    None => c,
+                }
             }
-            c *= k;
-        }
+        };
         let c = saturate(c.as_vec3(), o.counts);
         if l.shadows {
             let origin = *origin
                 .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.offset));
-            let ray = Ray::shadow_to(origin, l.position.as_vec3());
-            o.shadows.push(&ray, path.pixel, l.light, c);
-        } else {
-            o.radiance[path.pixel as usize] += c;
-        }
-    }
-
-    /// A directional light `towards` (unit) at one point in f64: no falloff, and a shadow
-    /// ray to infinity.
-    #[allow(clippy::too_many_arguments)]
-    fn directional_f64(
-        &self,
-        s: &Surface,
-        at: &PointF64,
-        m: &Material,
-        path: Path,
-        l: &LightF64<'_>,
-        towards: DVec3,
-        origin: &mut Option<Vec3>,
-        o: &mut Sink<'_>,
-    ) {
-        let PointF64 { p, ng, ns, v } = *at;
-        let n_dot_l = ns.dot(towards);
-        if ng.dot(towards) <= 0.0 || n_dot_l <= 0.0 {
-            return;
-        }
-        let term = phong::local_brdf_term(m, self.model, self.terms, ns, towards, v, n_dot_l);
-        if term == DVec3::ZERO && !self.is_ungated() {
-            return;
-        }
-        let c = saturate(
-            (term * l.intensity * path.weight as f64).as_vec3(),
-            o.counts,
-        );
-        if l.shadows {
-            let origin = *origin
-                .get_or_insert_with(|| offset_ray_origin(p.as_vec3(), ng.as_vec3(), s.offset));
-            let ray = Ray::new(origin, towards.as_vec3());
+            let ray = match d {
+                None => Ray::new(origin, dir.as_vec3()),
+                Some(_) => Ray::shadow_to(origin, l.position.as_vec3()),
+            };
             o.shadows.push(&ray, path.pixel, l.light, c);
         } else {
             o.radiance[path.pixel as usize] += c;

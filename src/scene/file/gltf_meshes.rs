@@ -7,10 +7,10 @@
 
 use super::super::error::{Location, SceneError};
 use super::super::gltf_file;
+use super::super::model::placed_normals_and_triangles;
 use super::super::obj::{ObjData, ObjModel};
 use super::super::validate::{fmt_vec3, Limits};
 use super::sources::Files;
-use glam::{DMat3, Mat3, Vec3};
 use std::path::Path;
 use std::time::Instant;
 
@@ -63,25 +63,7 @@ pub(super) fn read(
             }
             positions.push(w);
         }
-        let linear = DMat3::from_mat4(world);
-        let det = linear.determinant();
-        let normals = part.normals.as_ref().and_then(|normals| {
-            if det == 0.0 || !det.is_finite() {
-                return None;
-            }
-            let m: Mat3 = linear.inverse().transpose().as_mat3();
-            let n: Vec<Vec3> = normals
-                .iter()
-                .map(|&n| (m * n).normalize_or_zero())
-                .collect();
-            (!n.contains(&Vec3::ZERO)).then_some(n)
-        });
-        let mut triangles = part.triangles.clone();
-        if det < 0.0 {
-            for t in &mut triangles {
-                t.swap(1, 2);
-            }
-        }
+        let (normals, triangles) = placed_normals_and_triangles(part, world);
         models.push(ObjModel {
             name: part.name.clone(),
             positions,

@@ -200,13 +200,13 @@ pub(super) struct Placed {
 /// Reads and parses every entry's OBJ in parallel, then places them into `scene` in file
 /// order, so that the first error, the mesh names and the shared materials do not depend on
 /// which file finished first. Positions are placed in f64 and moved by the recentring shift
-/// of the meshes and the `camera` position before they are rounded to f32.
+/// of the meshes and the `camera` position before they are rounded to f32; `limits` bounds
+/// the glTF files.
 pub(super) fn add_meshes(
     files: &dyn Files,
     spans: &Spans<'_>,
     entries: &[MeshEntry],
-    camera: DVec3,
-    limits: &Limits,
+    (camera, limits): (DVec3, &Limits),
     scene: &mut Scene,
     stats: &mut LoadStats,
     warnings: &mut Vec<String>,

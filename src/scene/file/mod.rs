@@ -99,7 +99,7 @@ pub(crate) fn load_with(
     let (materials, material_ids) = tables::materials(&mut spans, &file.materials);
     let render = tables::render(&mut spans, &file.render);
     let mut scene = Scene {
-        camera: cam.camera.clone(),
+        camera: cam.camera,
         ambient,
         lights,
         materials,
@@ -121,8 +121,7 @@ pub(crate) fn load_with(
         files,
         &spans,
         &entries,
-        cam.position.0,
-        limits,
+        (cam.position.0, limits),
         &mut scene,
         &mut stats,
         &mut warnings,

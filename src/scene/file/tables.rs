@@ -1,6 +1,6 @@
-//! The scene file's tables turned into the [`Scene`](super::super::Scene)'s values: camera,
-//! ambient light, lights, materials and render settings, each with the defaults the format
-//! documents. Every value a rule checks is recorded in [`Spans`] as it is read; the rules
+//! The scene file's tables turned into the [`Scene`](super::super::Scene)'s values: camera
+//! (stated, or a glTF file's), ambient light, lights (of every kind, or a glTF file's),
+//! materials and render settings, each with the defaults the format documents. Every value a rule checks is recorded in [`Spans`] as it is read; the rules
 //! themselves run later, once, in `validate`.
 
 use super::super::error::SceneError;
@@ -17,8 +17,7 @@ use super::schema::{
 };
 use super::spans::{toml_key, Spans, Table};
 use crate::accel::{Backend, EmbreeOptions};
-use glam::DVec3;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::collections::{BTreeMap, HashMap};
 use std::ops::Range;
 use toml::Spanned;
@@ -173,9 +172,8 @@ fn model_lights(
     from: &Spanned<String>,
     imports: &Imports,
 ) -> Result<Vec<(Light, Option<DVec3>)>, SceneError> {
-    let span = |v: Option<std::ops::Range<usize>>| v;
     let given = [
-        ("kind", span(l.kind.as_ref().map(Spanned::span))),
+        ("kind", l.kind.as_ref().map(Spanned::span)),
         ("position", l.position.as_ref().map(Spanned::span)),
         ("direction", l.direction.as_ref().map(Spanned::span)),
         ("inner_angle", l.inner_angle.as_ref().map(Spanned::span)),
@@ -254,7 +252,7 @@ fn light(spans: &mut Spans<'_>, i: usize, l: &Spanned<LightFile>) -> Result<Ligh
         .map_or(LightKindName::Point, |k| *k.get_ref());
     // A key the kind does not take is refused where it is written, naming the kind and the
     // keys it does take.
-    let refuse = |field: &str, span: std::ops::Range<usize>, why: &str| {
+    let refuse = |field: &str, span: Range<usize>, why: &str| {
         spans.invalid(
             &span,
             format!("{key}.{field}"),
@@ -366,7 +364,7 @@ fn light_direction(
     key: &str,
     kind: LightKindName,
     direction: &Option<Spanned<V3>>,
-    whole: &std::ops::Range<usize>,
+    whole: &Range<usize>,
 ) -> Result<Vec3, SceneError> {
     let expected = format!(
         "a finite, non-zero vector [x, y, z]: the direction a {} light's light travels{}",

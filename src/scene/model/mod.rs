@@ -351,25 +351,7 @@ fn place_meshes(
             }
             positions.push(placed);
         }
-        let linear = DMat3::from_mat4(world);
-        let det = linear.determinant();
-        let normals = part.normals.as_ref().and_then(|normals| {
-            if det == 0.0 || !det.is_finite() {
-                return None;
-            }
-            let m: Mat3 = linear.inverse().transpose().as_mat3();
-            let n: Vec<Vec3> = normals
-                .iter()
-                .map(|&n| (m * n).normalize_or_zero())
-                .collect();
-            (!n.contains(&Vec3::ZERO)).then_some(n)
-        });
-        let mut triangles = part.triangles.clone();
-        if det < 0.0 {
-            for t in &mut triangles {
-                t.swap(1, 2);
-            }
-        }
+        let (normals, mut triangles) = placed_normals_and_triangles(part, world);
         dropped += obj::drop_degenerate(&positions, &mut triangles);
         if triangles.is_empty() {
             continue;
@@ -497,6 +479,35 @@ fn light_kinds(lights: &[ModelLight]) -> String {
         }
     }
     out.join(", ")
+}
+
+/// A part's normals and triangles as `world` places it: normals by the inverse transpose
+/// (none when it is singular, or turns a normal to zero), and the winding flipped when it
+/// mirrors.
+pub(crate) fn placed_normals_and_triangles(
+    part: &Part,
+    world: DMat4,
+) -> (Option<Vec<Vec3>>, Vec<[u32; 3]>) {
+    let linear = DMat3::from_mat4(world);
+    let det = linear.determinant();
+    let normals = part.normals.as_ref().and_then(|normals| {
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let m: Mat3 = linear.inverse().transpose().as_mat3();
+        let n: Vec<Vec3> = normals
+            .iter()
+            .map(|&n| (m * n).normalize_or_zero())
+            .collect();
+        (!n.contains(&Vec3::ZERO)).then_some(n)
+    });
+    let mut triangles = part.triangles.clone();
+    if det < 0.0 {
+        for t in &mut triangles {
+            t.swap(1, 2);
+        }
+    }
+    (normals, triangles)
 }
 
 /// A number for a message, in a short form.
