@@ -208,11 +208,24 @@ pub(crate) fn assemble(
         model.lights.push(light);
         scene.ambient = Vec3::splat(DEFAULT_AMBIENT);
     } else {
-        notes.push(format!(
-            "lights: the model's {} light(s) ({}), no ambient light",
-            model.lights.len(),
-            light_kinds(&model.lights)
-        ));
+        let kinds = light_kinds(&model.lights);
+        notes.push(
+            if model
+                .lights
+                .iter()
+                .all(|l| matches!(l.kind, LightKind::Point))
+            {
+                format!(
+                    "lights: the model's {} point light(s), no ambient light",
+                    model.lights.len()
+                )
+            } else {
+                format!(
+                    "lights: the model's {} light(s) ({kinds}), no ambient light",
+                    model.lights.len()
+                )
+            },
+        );
     }
     for l in &model.lights {
         let directional = matches!(l.kind, LightKind::Directional { .. });
