@@ -107,7 +107,7 @@ fn region(bytes: usize, bounds: &[u64]) -> usize {
         .unwrap_or(bounds.len())
 }
 
-/// The fits of cost against log2(triangles) within each region (see [`region`]): the sizes
+/// The fits of cost against log2(triangles) within each region (see `region`): the sizes
 /// whose structure falls in it, together with the last size of the region before (so that a
 /// region's slope includes the step into it). `None` where fewer than two sizes fall in.
 pub fn region_fits(
