@@ -15,7 +15,7 @@ use super::obj;
 use super::recentre::{shifted, Bounds};
 use super::validate::{fmt_vec3, Limits};
 use super::{
-    Attenuation, Camera, Material, MaterialId, Mesh, PointLight, RenderSettings, Scene,
+    Attenuation, Camera, Light, LightKind, Material, MaterialId, Mesh, RenderSettings, Scene,
     ShadingModel,
 };
 use glam::{DMat3, DMat4, DVec3, Mat3, Vec3};
@@ -79,13 +79,18 @@ pub(crate) struct ModelCamera {
     pub placed: Option<(DMat4, String)>,
 }
 
-/// A point light in world coordinates.
+/// A light in world coordinates.
 #[derive(Clone, Debug)]
 pub(crate) struct ModelLight {
     pub name: String,
+    /// Point, spot or directional, with its world direction.
+    pub kind: LightKind,
+    /// Where it is (not used by a directional light).
     pub position: DVec3,
-    /// Radiant intensity per channel (W/sr).
+    /// Radiant intensity per channel (W/sr), or a directional light's irradiance (W/m²).
     pub intensity: Vec3,
+    /// The specification's range window, if the file gives one.
+    pub range: Option<f32>,
 }
 
 /// Which conventions the model's materials follow, for the default light's intensity and
@@ -203,13 +208,33 @@ pub(crate) fn assemble(
         model.lights.push(light);
         scene.ambient = Vec3::splat(DEFAULT_AMBIENT);
     } else {
-        notes.push(format!(
-            "lights: the model's {} point light(s), no ambient light",
-            model.lights.len()
-        ));
+        let kinds = light_kinds(&model.lights);
+        notes.push(
+            if model
+                .lights
+                .iter()
+                .all(|l| matches!(l.kind, LightKind::Point))
+            {
+                format!(
+                    "lights: the model's {} point light(s), no ambient light",
+                    model.lights.len()
+                )
+            } else {
+                format!(
+                    "lights: the model's {} light(s) ({kinds}), no ambient light",
+                    model.lights.len()
+                )
+            },
+        );
     }
     for l in &model.lights {
-        let position = shifted(l.position, shift);
+        let directional = matches!(l.kind, LightKind::Directional { .. });
+        // A directional light has no position (it is infinitely far away).
+        let position = if directional {
+            Vec3::ZERO
+        } else {
+            shifted(l.position, shift)
+        };
         if !position.is_finite() {
             return Err(SceneError::Model {
                 at: Location::file(label),
@@ -222,13 +247,7 @@ pub(crate) fn assemble(
                 expected: "lights within ±3.4e38 of the model".into(),
             });
         }
-        scene.lights.push(PointLight {
-            name: l.name.clone(),
-            position,
-            intensity: l.intensity,
-            attenuation: Attenuation::INVERSE_SQUARE,
-            shadows: true,
-        });
+        scene.lights.push(scene_light(l, position));
     }
     if scene.triangle_count() == 0 {
         return Err(SceneError::NothingToRender {
@@ -345,25 +364,7 @@ fn place_meshes(
             }
             positions.push(placed);
         }
-        let linear = DMat3::from_mat4(world);
-        let det = linear.determinant();
-        let normals = part.normals.as_ref().and_then(|normals| {
-            if det == 0.0 || !det.is_finite() {
-                return None;
-            }
-            let m: Mat3 = linear.inverse().transpose().as_mat3();
-            let n: Vec<Vec3> = normals
-                .iter()
-                .map(|&n| (m * n).normalize_or_zero())
-                .collect();
-            (!n.contains(&Vec3::ZERO)).then_some(n)
-        });
-        let mut triangles = part.triangles.clone();
-        if det < 0.0 {
-            for t in &mut triangles {
-                t.swap(1, 2);
-            }
-        }
+        let (normals, mut triangles) = placed_normals_and_triangles(part, world);
         dropped += obj::drop_degenerate(&positions, &mut triangles);
         if triangles.is_empty() {
             continue;
@@ -377,6 +378,149 @@ fn place_meshes(
         });
     }
     Ok(dropped)
+}
+
+/// A model's light as the scene's light at `position` (placed already): the
+/// specification's inverse square for point and spot lights, no falloff for a directional
+/// light, shadows on.
+pub(crate) fn scene_light(l: &ModelLight, position: Vec3) -> Light {
+    let directional = matches!(l.kind, LightKind::Directional { .. });
+    Light {
+        name: l.name.clone(),
+        kind: l.kind,
+        position,
+        intensity: l.intensity,
+        attenuation: if directional {
+            Attenuation::default()
+        } else {
+            Attenuation::INVERSE_SQUARE
+        },
+        range: l.range,
+        shadows: true,
+    }
+}
+
+/// A model's camera in the model file's coordinates (f64), for a scene file that takes it.
+pub(crate) struct ModelView {
+    pub eye: DVec3,
+    pub look_at: DVec3,
+    pub up: DVec3,
+    pub fov_y_degrees: f32,
+    /// The image size its aspect ratio gives (480 rows).
+    pub width: u32,
+    pub height: u32,
+}
+
+/// The model's camera `index` (`cameras[N]`), or the first perspective camera its node
+/// tree places, as [`load_model`](super::load_model) would choose it; an error when it has
+/// none. Warnings (orthographic cameras passed over) go to `warnings`.
+pub(crate) fn camera_of(
+    model: &Model,
+    label: &str,
+    index: Option<usize>,
+    warnings: &mut Vec<String>,
+) -> Result<ModelView, SceneError> {
+    let placed_perspective = model
+        .camera_order
+        .iter()
+        .any(|&i| matches!(model.cameras[i].projection, Projection::Perspective { .. }));
+    if index.is_none() && !placed_perspective {
+        return Err(SceneError::Model {
+            at: Location::file(label),
+            path: None,
+            problem: "the model has no perspective camera that its node tree places".into(),
+            expected: "a model with a camera, or a [camera] with position and look_at".into(),
+        });
+    }
+    // The look-at point is put at the model's centre's distance, as for a model alone.
+    let mut bounds = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for inst in &model.instances {
+        for p in &model.parts[inst.part].positions {
+            let w = inst.world.transform_point3(p.as_dvec3());
+            bounds = (bounds.0.min(w), bounds.1.max(w));
+        }
+    }
+    let (centre, radius) = if bounds.0.is_finite() && bounds.1.is_finite() {
+        let r = (bounds.1 - bounds.0).length() * 0.5;
+        (
+            bounds.0 * 0.5 + bounds.1 * 0.5,
+            if r > 0.0 { r } else { 1.0 },
+        )
+    } else {
+        (DVec3::ZERO, 1.0)
+    };
+    let mut notes = Vec::new();
+    let view = choose_camera(
+        model,
+        label,
+        &ModelOptions { camera: index },
+        (centre, radius),
+        (&mut notes, warnings),
+    )
+    // The messages speak of the command line's flag; here it is the scene file's key.
+    .map_err(|e| match e {
+        SceneError::Model {
+            at,
+            path,
+            problem,
+            expected,
+        } => SceneError::Model {
+            at,
+            path,
+            problem: problem.replace("--camera", "camera.index"),
+            expected: expected.replace("--camera", "camera.index"),
+        },
+        other => other,
+    })?;
+    Ok(ModelView {
+        eye: view.eye,
+        look_at: view.look_at,
+        up: view.up,
+        fov_y_degrees: view.fov_y_degrees,
+        width: view.width,
+        height: view.height,
+    })
+}
+
+/// How many lights of each kind, as `2 point, 1 spot`.
+fn light_kinds(lights: &[ModelLight]) -> String {
+    let mut out = Vec::new();
+    for kind in ["point", "spot", "directional"] {
+        let n = lights.iter().filter(|l| l.kind.name() == kind).count();
+        if n > 0 {
+            out.push(format!("{n} {kind}"));
+        }
+    }
+    out.join(", ")
+}
+
+/// A part's normals and triangles as `world` places it: normals by the inverse transpose
+/// (none when it is singular, or turns a normal to zero), and the winding flipped when it
+/// mirrors.
+pub(crate) fn placed_normals_and_triangles(
+    part: &Part,
+    world: DMat4,
+) -> (Option<Vec<Vec3>>, Vec<[u32; 3]>) {
+    let linear = DMat3::from_mat4(world);
+    let det = linear.determinant();
+    let normals = part.normals.as_ref().and_then(|normals| {
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let m: Mat3 = linear.inverse().transpose().as_mat3();
+        let n: Vec<Vec3> = normals
+            .iter()
+            .map(|&n| (m * n).normalize_or_zero())
+            .collect();
+        (!n.contains(&Vec3::ZERO)).then_some(n)
+    });
+    let mut triangles = part.triangles.clone();
+    if det < 0.0 {
+        for t in &mut triangles {
+            t.swap(1, 2);
+        }
+    }
+    (normals, triangles)
 }
 
 /// A number for a message, in a short form.
