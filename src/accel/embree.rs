@@ -30,7 +30,23 @@ pub struct EmbreeBackend {
     /// Per mesh, the rotation of each triangle given to Embree (0, 1 or 2 places), or
     /// `None` when none of its triangles is rotated; empty when no mesh has one, so that
     /// queries skip the mapping with one test.
-    rotations: Vec<Option<Vec<u8>>>,
+    rotations: Vec<Option<std::sync::Arc<Vec<u8>>>>,
+}
+
+/// A mesh's hit filter behind the rotation of its triangles: it gets the scene-order
+/// barycentrics, as on every other backend.
+struct Unrotated {
+    inner: std::sync::Arc<dyn crate::mesh::HitFilter>,
+    rotations: std::sync::Arc<Vec<u8>>,
+}
+
+impl crate::mesh::HitFilter for Unrotated {
+    #[inline]
+    fn accept(&self, prim_id: u32, u: f32, v: f32) -> bool {
+        let k = self.rotations.get(prim_id as usize).copied().unwrap_or(0);
+        let (u, v) = unrotate(k, u, v);
+        self.inner.accept(prim_id, u, v)
+    }
 }
 
 /// A first-vertex angle whose sine is below this is rotated away from: the cross product of
@@ -117,19 +133,34 @@ impl EmbreeBackend {
         let mut rotations = Vec::with_capacity(meshes.len());
         for m in meshes {
             // The robust test is Plücker's, accurate at a needle's tip: nothing to rotate.
-            match (!options.robust)
+            let id = match (!options.robust)
                 .then(|| rotated_triangles(m.positions, m.triangles))
                 .flatten()
             {
                 Some((tris, rot)) => {
-                    b.attach_triangle_mesh(m.name, m.positions, &tris)?;
+                    let id = b.attach_triangle_mesh(m.name, m.positions, &tris)?;
+                    let rot = std::sync::Arc::new(rot);
+                    if let Some(f) = &m.filter {
+                        // The filter sees Embree's barycentrics: map them back first.
+                        let unrotated = Unrotated {
+                            inner: f.clone(),
+                            rotations: rot.clone(),
+                        };
+                        b.set_hit_filter(id, m.name, std::sync::Arc::new(unrotated))?;
+                    }
                     rotations.push(Some(rot));
+                    id
                 }
                 None => {
-                    b.attach_triangle_mesh(m.name, m.positions, m.triangles)?;
+                    let id = b.attach_triangle_mesh(m.name, m.positions, m.triangles)?;
+                    if let Some(f) = &m.filter {
+                        b.set_hit_filter(id, m.name, f.clone())?;
+                    }
                     rotations.push(None);
+                    id
                 }
-            }
+            };
+            debug_assert_eq!(id as usize, rotations.len() - 1);
         }
         if rotations.iter().all(Option::is_none) {
             rotations.clear();
@@ -202,6 +233,10 @@ impl Intersector for EmbreeBackend {
     #[inline]
     fn occluded(&self, ray: &Ray) -> bool {
         self.scene.occluded(ray)
+    }
+
+    fn filter_failures(&self) -> Vec<crate::mesh::FilterFailure> {
+        self.scene.filter_failures()
     }
 
     fn intersect_batch(&self, rays: &[Ray], out: &mut [Option<Hit>], coherence: Coherence) {

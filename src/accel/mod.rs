@@ -79,6 +79,13 @@ pub trait Intersector: Send + Sync {
     /// Whether any hit exists with `t` in `[ray.tmin, ray.tmax]`.
     fn occluded(&self, ray: &Ray) -> bool;
 
+    /// The hit filters (alpha cut-outs) that panicked during the queries so far, one entry
+    /// per mesh: a filter's panic is caught where it happens (inside Embree it cannot be
+    /// reported), the hit is kept, and the caller learns of it here after the queries.
+    fn filter_failures(&self) -> Vec<crate::mesh::FilterFailure> {
+        Vec::new()
+    }
+
     /// `out[i] = self.intersect(&rays[i])`.
     ///
     /// # Panics

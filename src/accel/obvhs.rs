@@ -30,6 +30,7 @@ use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray as ORay, RayHit};
+use crate::mesh::filter::Filters;
 use obvhs::BvhBuildParams;
 use std::time::{Duration, Instant};
 
@@ -49,6 +50,8 @@ pub struct ObvhsBackend {
     slot_tris: Vec<PackedTriangle>,
     /// `(geometry id, primitive id)` by BVH slot.
     slot_ids: Vec<(u32, u32)>,
+    /// The meshes' hit filters, applied in the leaf test; empty when none has one.
+    filters: Filters,
     stats: BuildStats,
     name: &'static str,
 }
@@ -228,6 +231,7 @@ impl ObvhsBackend {
                 tree: Tree::Empty,
                 slot_tris: Vec::new(),
                 slot_ids: Vec::new(),
+                filters: Filters::default(),
                 stats: BuildStats {
                     build_time: start.elapsed(),
                     memory_bytes: 0,
@@ -252,6 +256,7 @@ impl ObvhsBackend {
             tree,
             slot_tris,
             slot_ids,
+            filters: Filters::of(meshes),
             stats: BuildStats {
                 build_time,
                 memory_bytes,
@@ -264,18 +269,18 @@ impl ObvhsBackend {
     fn hit(&self, slot: usize, h: TriangleHit) -> Hit {
         h.into_hit(self.slot_tris[slot].corners(), self.slot_ids[slot])
     }
-}
 
-impl Intersector for ObvhsBackend {
-    fn name(&self) -> &str {
-        self.name
+    /// Whether the candidate `h` on BVH slot `slot` passes its mesh's filter.
+    #[inline]
+    fn accepted(&self, slot: usize, h: &TriangleHit) -> bool {
+        let (g, p) = self.slot_ids[slot];
+        self.filters.accept(g, p, h.u, h.v)
     }
 
-    fn stats(&self) -> BuildStats {
-        self.stats.clone()
-    }
-
-    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+    /// The closest hit; a candidate the hit filters reject (only looked at when
+    /// `FILTERED`) does not shorten the ray, so traversal goes on past it.
+    #[inline]
+    fn closest<const FILTERED: bool>(&self, ray: &Ray) -> Option<Hit> {
         let s = ShearedRay::new(ray);
         let Scaled {
             ray: oray,
@@ -294,7 +299,7 @@ impl Intersector for ObvhsBackend {
         let mut closure = |tr: &ORay, slot: usize| -> f32 {
             // tr.tmax is the closest hit so far in obvhs units; k·tmax is exact.
             match s.intersect_packed(&self.slot_tris[slot], (tr.tmax * k).min(ray.tmax)) {
-                Some(h) if h.t < best.1.t => {
+                Some(h) if h.t < best.1.t && (!FILTERED || self.accepted(slot, &h)) => {
                     best = (slot, h);
                     h.t * inv_k
                 }
@@ -311,14 +316,15 @@ impl Intersector for ObvhsBackend {
         (slot != usize::MAX).then(|| self.hit(slot, h))
     }
 
-    fn occluded(&self, ray: &Ray) -> bool {
+    /// Whether any hit (that the filters accept, when `FILTERED`) exists.
+    #[inline]
+    fn any_hit<const FILTERED: bool>(&self, ray: &Ray) -> bool {
         let s = ShearedRay::new(ray);
         let oray = to_obvhs(ray).ray;
         let closure = |_: &ORay, slot: usize| -> f32 {
-            if s.intersect_packed(&self.slot_tris[slot], s.tmax).is_some() {
-                f32::NEG_INFINITY
-            } else {
-                f32::INFINITY
+            match s.intersect_packed(&self.slot_tris[slot], s.tmax) {
+                Some(h) if !FILTERED || self.accepted(slot, &h) => f32::NEG_INFINITY,
+                _ => f32::INFINITY,
             }
         };
         let missed = match &self.tree {
@@ -327,6 +333,36 @@ impl Intersector for ObvhsBackend {
             Tree::Empty => true,
         };
         !missed
+    }
+}
+
+impl Intersector for ObvhsBackend {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn stats(&self) -> BuildStats {
+        self.stats.clone()
+    }
+
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if self.filters.is_empty() {
+            self.closest::<false>(ray)
+        } else {
+            self.closest::<true>(ray)
+        }
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        if self.filters.is_empty() {
+            self.any_hit::<false>(ray)
+        } else {
+            self.any_hit::<true>(ray)
+        }
+    }
+
+    fn filter_failures(&self) -> Vec<crate::mesh::FilterFailure> {
+        self.filters.failures()
     }
 }
 

@@ -5,10 +5,12 @@ use super::committed::CommittedScene;
 use super::settings::{BuildQuality, PacketWidth, SceneFlags};
 use super::sys;
 use super::{Device, Result};
-use crate::mesh::validate_triangles;
+use crate::mesh::filter::GuardedFilter;
+use crate::mesh::{validate_triangles, HitFilter};
 use glam::Vec3;
 use std::cell::Cell;
 use std::marker::PhantomData;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Owns an `RTCScene` reference.
@@ -50,6 +52,11 @@ pub struct SceneBuilder {
     device: Device,
     scene: SceneHandle,
     geometries: Vec<GeometryHandle>,
+    /// The id Embree gave each of `geometries`.
+    ids: Vec<u32>,
+    /// The filters whose addresses the geometries hold as user data: kept alive here, then
+    /// by the committed scene.
+    filters: Vec<Arc<GuardedFilter>>,
     triangles: usize,
     quality: BuildQuality,
     flags: SceneFlags,
@@ -83,6 +90,8 @@ impl SceneBuilder {
             device: device.clone(),
             scene,
             geometries: Vec::new(),
+            ids: Vec::new(),
+            filters: Vec::new(),
             triangles: 0,
             quality: BuildQuality::default(),
             flags: SceneFlags::default(),
@@ -166,8 +175,44 @@ impl SceneBuilder {
         let id = unsafe { sys::rtcAttachGeometry(self.scene.0, geometry.0) };
         dev.check("rtcAttachGeometry")?;
         self.geometries.push(geometry);
+        self.ids.push(id);
         self.triangles += triangles.len();
         Ok(id)
+    }
+
+    /// Installs `filter` on the geometry `id` (as [`attach_triangle_mesh`] returned it) for
+    /// both closest-hit and occlusion queries: a candidate hit it rejects is passed through.
+    /// `name` names the geometry in [`CommittedScene::filter_failures`]. Geometries without
+    /// a filter have none installed and pay nothing.
+    ///
+    /// [`attach_triangle_mesh`]: SceneBuilder::attach_triangle_mesh
+    pub fn set_hit_filter(
+        &mut self,
+        id: u32,
+        name: &str,
+        filter: Arc<dyn HitFilter>,
+    ) -> Result<()> {
+        let Some(k) = self.ids.iter().position(|&g| g == id) else {
+            return Err(super::Error::Embree {
+                call: "rtcSetGeometryUserData",
+                code: super::ErrorCode::InvalidArgument,
+                message: format!("no geometry {id} in this scene"),
+            });
+        };
+        let guarded = Arc::new(GuardedFilter::new(name, filter));
+        let g = self.geometries[k].0;
+        // SAFETY: live geometry owned by this builder, not yet committed. The user pointer
+        // is the `GuardedFilter` inside `guarded`, which `self.filters` and then the
+        // committed scene keep alive while the scene exists (it is released first); the
+        // callback only reads it through `&`, and it is `Sync`.
+        unsafe {
+            sys::rtcSetGeometryUserData(g, Arc::as_ptr(&guarded) as *mut std::os::raw::c_void);
+            sys::rtcSetGeometryIntersectFilterFunction(g, Some(super::filter::filter_callback));
+            sys::rtcSetGeometryOccludedFilterFunction(g, Some(super::filter::filter_callback));
+        }
+        self.device.check("rtcSetGeometryIntersectFilterFunction")?;
+        self.filters.push(guarded);
+        Ok(())
     }
 
     /// Builds the BVH. Consumes the builder; the result can only be queried.
@@ -216,6 +261,7 @@ impl SceneBuilder {
             build_time,
             quality: self.quality,
             flags: self.flags,
+            filters: self.filters,
         })
     }
 }

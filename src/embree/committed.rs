@@ -25,6 +25,9 @@ pub struct CommittedScene {
     pub(super) memory_bytes: usize,
     pub(super) quality: BuildQuality,
     pub(super) flags: SceneFlags,
+    /// The hit filters the geometries' user pointers point to: dropped after `scene`
+    /// (declared after it), so they outlive every query and the scene itself.
+    pub(super) filters: Vec<std::sync::Arc<crate::mesh::filter::GuardedFilter>>,
 }
 
 // SAFETY: Embree allows `rtcIntersect*`/`rtcOccluded*` on a committed scene from any number
@@ -597,6 +600,12 @@ impl CommittedScene {
     /// The flags it was committed with.
     pub fn flags(&self) -> SceneFlags {
         self.flags
+    }
+
+    /// The hit filters that panicked so far (their hits were kept), one entry per geometry:
+    /// check after the queries, since a filter cannot report from inside Embree.
+    pub fn filter_failures(&self) -> Vec<crate::mesh::FilterFailure> {
+        self.filters.iter().filter_map(|f| f.failure()).collect()
     }
 
     /// The device the scene lives on.

@@ -15,6 +15,7 @@
 mod builder;
 mod committed;
 mod device;
+mod filter;
 #[cfg(feature = "raw-embree")]
 pub mod raw;
 mod settings;

@@ -35,7 +35,7 @@ pub mod header_layout {
 }
 
 pub use layout::{
-    RTCBounds, RTCFeatureFlags, RTCHit, RTCHit16, RTCHit4, RTCHit8, RTCIntersectArguments,
+    RTCBounds, RTCFeatureFlags, RTCFilterFunctionN, RTCFilterFunctionNArguments, RTCHit, RTCHit16, RTCHit4, RTCHit8, RTCIntersectArguments,
     RTCOccludedArguments, RTCRay, RTCRay16, RTCRay4, RTCRay8, RTCRayHit, RTCRayHit16, RTCRayHit4,
     RTCRayHit8, RTCRayQueryContext, RTCRayQueryFlags, RTC_MAX_INSTANCE_LEVEL_COUNT, RTC_VERSION,
     RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH,
@@ -99,6 +99,10 @@ extern "C" {
         args: *mut RTCOccludedArguments,
     );
     pub fn rtcGetSceneBounds(scene: RTCScene, bounds_o: *mut RTCBounds);
+    /// Declared here because the filter's argument struct must have the installed layout.
+    pub fn rtcSetGeometryIntersectFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN);
+    pub fn rtcSetGeometryOccludedFilterFunction(geometry: RTCGeometry, filter: RTCFilterFunctionN);
+    pub fn rtcSetGeometryUserData(geometry: RTCGeometry, ptr: *mut std::os::raw::c_void);
     /// Embree 4.3+: the message of the last error on `device` (or of device creation when
     /// `device` is null).
     #[cfg(embree_last_error_message)]

@@ -32,6 +32,10 @@ pub enum Effect {
     Refraction,
     /// Several jittered samples per pixel.
     Antialiasing,
+    /// Colour texture maps looked up at hits.
+    Textures,
+    /// Alpha cut-outs: hit filters in the intersectors let rays pass through holes.
+    AlphaCutouts,
 }
 
 impl fmt::Display for Effect {
@@ -48,6 +52,8 @@ impl fmt::Display for Effect {
             Effect::Reflection => write!(f, "reflection"),
             Effect::Refraction => write!(f, "refraction"),
             Effect::Antialiasing => write!(f, "antialiasing"),
+            Effect::Textures => write!(f, "textures"),
+            Effect::AlphaCutouts => write!(f, "alpha cut-outs"),
         }
     }
 }
@@ -90,6 +96,11 @@ pub struct Effects {
     pub refraction: bool,
     /// Jitter samples within the pixel (otherwise one sample at the pixel centre).
     pub antialiasing: bool,
+    /// Look up colour textures at hits (only for the lanes whose material has them).
+    pub textures: bool,
+    /// Some mesh has an alpha cut-out (its filter acts in the intersectors, whatever this
+    /// plan says: it decides what is hit).
+    pub alpha_cutouts: bool,
     /// Samples per pixel actually traced (1 without antialiasing: every sample would be the
     /// same ray).
     pub spp: u32,
@@ -307,6 +318,29 @@ impl Analysis<'_> {
         self.reasons.push((Effect::Antialiasing, reason));
         antialiasing
     }
+
+    /// The surface maps: `(textures, alpha cut-outs)`. Neither has a switch: they are what
+    /// the materials are. The texture step is gated like the other effects; cut-outs are
+    /// geometry (which rays hit what), so they are on whenever a mesh has one.
+    fn surface_maps(&mut self) -> (bool, bool) {
+        let scene = self.scene;
+        let textures = self.decide(
+            Effect::Textures,
+            Ok(()),
+            scene.has_colour_textures(),
+            "no material has a colour texture".into(),
+        );
+        let cutouts = scene.has_alpha_cutouts();
+        self.reasons.push((
+            Effect::AlphaCutouts,
+            if cutouts {
+                "needed: hit filters installed on the alpha-tested meshes".into()
+            } else {
+                "no mesh has an alpha cut-out".into()
+            },
+        ));
+        (textures, cutouts)
+    }
 }
 
 impl Effects {
@@ -335,6 +369,7 @@ impl Effects {
         let (area_lights, area_shadows) = a.area_lights(diffuse || specular);
         let (reflection, refraction) = a.secondary_rays();
         let antialiasing = a.antialiasing();
+        let (textures, alpha_cutouts) = a.surface_maps();
         let spp = if antialiasing {
             scene.render.spp.max(1)
         } else {
@@ -353,6 +388,8 @@ impl Effects {
             reflection,
             refraction,
             antialiasing,
+            textures,
+            alpha_cutouts,
             spp,
             gated: gate,
             reasons: a.reasons,
@@ -374,6 +411,8 @@ impl Effects {
             Effect::Reflection => self.reflection,
             Effect::Refraction => self.refraction,
             Effect::Antialiasing => self.antialiasing,
+            Effect::Textures => self.textures,
+            Effect::AlphaCutouts => self.alpha_cutouts,
         }
     }
 

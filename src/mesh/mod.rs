@@ -6,12 +6,16 @@
 //! mesh is checked here, before any backend sees it, and the error names the mesh and the
 //! first bad element.
 
+pub mod filter;
 pub mod procedural;
 
+pub use filter::{FilterFailure, HitFilter};
 use glam::Vec3;
+use std::sync::Arc;
 
-/// One triangle mesh as a backend sees it: positions and triangles, nothing about materials.
-#[derive(Clone, Copy, Debug)]
+/// One triangle mesh as a backend sees it: positions and triangles, nothing about materials
+/// (but an alpha cut-out, if it has one, as a [`HitFilter`]).
+#[derive(Clone)]
 pub struct Geometry<'a> {
     /// Shown in errors.
     pub name: &'a str,
@@ -19,6 +23,20 @@ pub struct Geometry<'a> {
     pub positions: &'a [Vec3],
     /// Triangles as vertex indices. Hits report `prim_id` as an index into this slice.
     pub triangles: &'a [[u32; 3]],
+    /// A test that rejects some hits on this geometry (rays pass there), or `None`: the fast
+    /// path, with nothing installed in any backend.
+    pub filter: Option<Arc<dyn HitFilter>>,
+}
+
+impl std::fmt::Debug for Geometry<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Geometry")
+            .field("name", &self.name)
+            .field("vertices", &self.positions.len())
+            .field("triangles", &self.triangles.len())
+            .field("filter", &self.filter.is_some())
+            .finish()
+    }
 }
 
 /// What is wrong with a mesh handed to a backend.

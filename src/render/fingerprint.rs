@@ -184,6 +184,7 @@ fn scene_hash(scene: &Scene) -> u64 {
             kt,
             ior,
             emission,
+            ref textures,
         } = *m;
         for v in [ka, kd, ks, shininess] {
             h.f32(v);
@@ -194,6 +195,10 @@ fn scene_hash(scene: &Scene) -> u64 {
             h.f32(v);
         }
         h.vec3(emission);
+        // Only for textured materials, so that the hashes of other scenes stay as they were.
+        if *textures != crate::scene::MaterialTextures::default() {
+            hash_textures(&mut h, textures);
+        }
     }
     h.len(meshes.len());
     for m in meshes {
@@ -201,6 +206,7 @@ fn scene_hash(scene: &Scene) -> u64 {
             name: _,
             positions,
             normals,
+            uvs,
             triangles,
             material,
         } = m;
@@ -211,6 +217,14 @@ fn scene_hash(scene: &Scene) -> u64 {
             Some(n) => {
                 h.bool(true);
                 h.vec3s(n);
+            }
+        }
+        if let Some(uvs) = uvs {
+            h.text("uvs");
+            h.len(uvs.len());
+            for uv in uvs {
+                h.f32(uv.x);
+                h.f32(uv.y);
             }
         }
         h.len(triangles.len());
@@ -226,6 +240,40 @@ fn scene_hash(scene: &Scene) -> u64 {
         }
     }
     h.0
+}
+
+/// A material's maps: the tag `textures`, then for each of the diffuse, specular and
+/// emission maps and the alpha cut-out a presence byte and what it samples (the image's size,
+/// colour space and texels, the wrap modes, scale and offset; the cut-out's factor and
+/// cut-off).
+fn hash_textures(h: &mut Fnv, t: &crate::scene::MaterialTextures) {
+    fn map(h: &mut Fnv, t: Option<&crate::scene::TextureRef>) {
+        h.bool(t.is_some());
+        if let Some(t) = t {
+            let i = &t.image;
+            h.u32(i.width);
+            h.u32(i.height);
+            h.bool(i.srgb);
+            h.bool(i.has_alpha);
+            h.bytes(i.texel_bytes());
+            for w in t.wrap {
+                h.u32(w as u32);
+            }
+            for v in [t.scale.x, t.scale.y, t.offset.x, t.offset.y] {
+                h.f32(v);
+            }
+        }
+    }
+    h.text("textures");
+    map(h, t.diffuse.as_ref());
+    map(h, t.specular.as_ref());
+    map(h, t.emission.as_ref());
+    h.bool(t.alpha.is_some());
+    if let Some(a) = &t.alpha {
+        h.f32(a.factor);
+        h.f32(a.cutoff);
+        map(h, a.texture.as_ref());
+    }
 }
 
 #[cfg(test)]

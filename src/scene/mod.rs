@@ -20,6 +20,7 @@ mod model;
 mod mtl;
 mod obj;
 mod recentre;
+pub mod texture;
 mod transform;
 mod validate;
 
@@ -31,6 +32,7 @@ pub(crate) use file::kind_of;
 pub use file::{LoadStats, LoadedScene};
 pub use model::ModelOptions;
 pub use recentre::recentring_shift;
+pub use texture::{AlphaCut, MaterialTextures, Texture, TextureRef, Wrap};
 pub use transform::Transform;
 pub use validate::{Limits, MAX_DEPTH, MAX_PIXELS, MAX_SPP};
 
@@ -140,7 +142,7 @@ pub fn load_in_memory(
 
 use crate::accel::{Backend, Geometry};
 use crate::names::named_enum;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// Index into [`Scene::materials`].
 pub type MaterialId = u32;
@@ -238,6 +240,9 @@ pub struct Material {
     pub ior: f32,
     /// Emitted radiance L_e (W/(sr·m²)); seen directly, and the source of area lights.
     pub emission: Vec3,
+    /// Texture maps multiplying `diffuse_color`, `specular_color` and `emission`, and an
+    /// alpha cut-out (none by default).
+    pub textures: MaterialTextures,
 }
 
 impl Default for Material {
@@ -255,6 +260,7 @@ impl Default for Material {
             kt: 0.0,
             ior: 1.5,
             emission: Vec3::ZERO,
+            textures: MaterialTextures::default(),
         }
     }
 }
@@ -268,6 +274,9 @@ pub struct Mesh {
     pub positions: Vec<Vec3>,
     /// Per-vertex unit normals, indexed like `positions` (smooth shading), if the file had them.
     pub normals: Option<Vec<Vec3>>,
+    /// Per-vertex texture coordinates, indexed like `positions` (glTF's convention: `(0, 0)`
+    /// at the image's top-left corner), if the file had them.
+    pub uvs: Option<Vec<Vec2>>,
     /// Triangles as indices into `positions` (degenerate ones already removed).
     pub triangles: Vec<[u32; 3]>,
     /// Index into [`Scene::materials`].
@@ -432,7 +441,8 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// The meshes as the backends see them (geometry id = index in `meshes`).
+    /// The meshes as the backends see them (geometry id = index in `meshes`), each mesh
+    /// whose material has an alpha cut-out with its [`crate::mesh::HitFilter`].
     pub fn geometries(&self) -> Vec<Geometry<'_>> {
         self.meshes
             .iter()
@@ -440,8 +450,37 @@ impl Scene {
                 name: &m.name,
                 positions: &m.positions,
                 triangles: &m.triangles,
+                filter: self
+                    .materials
+                    .get(m.material as usize)
+                    .and_then(|mat| mat.textures.alpha.as_ref())
+                    .map(|cut| {
+                        std::sync::Arc::new(texture::alpha::AlphaFilter::new(
+                            &m.triangles,
+                            m.uvs.as_deref(),
+                            cut,
+                        )) as std::sync::Arc<dyn crate::mesh::HitFilter>
+                    }),
             })
             .collect()
+    }
+
+    /// Whether some material has a colour texture (the integrator's texture step runs only
+    /// then).
+    pub fn has_colour_textures(&self) -> bool {
+        self.materials.iter().any(|m| m.textures.colours())
+    }
+
+    /// Whether some mesh is alpha-tested (its rays pass where its cut-out is below the
+    /// cut-off).
+    pub fn has_alpha_cutouts(&self) -> bool {
+        self.meshes
+            .iter()
+            .any(|m| {
+                self.materials
+                    .get(m.material as usize)
+                    .is_some_and(|mat| mat.textures.alpha.is_some())
+            })
     }
 
     /// Whether emissive meshes light the scene: `render.area_lights` is not `"off"` and some

@@ -17,6 +17,7 @@
 use super::error::Location;
 use super::excerpt::excerpt;
 use super::validate::{fmt_vec3, NON_NEGATIVE, RGB_NON_NEGATIVE, UNIT};
+use super::texture::mtl::{self as maps, MapStatement};
 use super::Material;
 use glam::Vec3;
 use std::collections::HashMap;
@@ -28,6 +29,11 @@ pub(crate) struct MtlIndex {
     keys: HashMap<(String, String), usize>,
     /// material → line of its `newmtl`.
     newmtl: HashMap<String, usize>,
+    /// material → its texture statements that are read (`map_Kd`, `map_Ks`, `map_Ke`,
+    /// `map_d`), in file order.
+    pub(crate) maps: HashMap<String, Vec<MapStatement>>,
+    /// material → warnings about its other texture statements.
+    map_notes: HashMap<String, Vec<String>>,
 }
 
 impl MtlIndex {
@@ -56,7 +62,7 @@ const COLOUR_KEYS: [&str; 4] = ["Ka", "Kd", "Ks", "Ke"];
 
 /// Checks an MTL file line by line. Returns the text to hand to tobj (single-number colours
 /// `Ka r` expanded to `Ka r r r` as the MTL specification defines them; texture statements
-/// blanked, since textures are not used) or a message naming the first line tobj could not
+/// blanked, since tobj does not read them: they are kept in the index) or a message naming the first line tobj could not
 /// parse and what it would accept.
 pub(crate) fn check(label: &str, text: &str) -> Result<CheckedMtl, String> {
     let mut out = String::with_capacity(text.len() + 64);
@@ -125,8 +131,23 @@ fn check_line(
         }
         k @ ("Tr" | "Tf") => index.record(current, k, n),
         k if k.starts_with("map_") || matches!(k, "bump" | "disp" | "decal" | "refl" | "norm") => {
-            // Textures are not used; blanking the line keeps the line numbers and spares
-            // tobj's checks of texture statements.
+            // Texture statements are read here; blanking the line keeps the line numbers and
+            // spares tobj's checks of texture statements.
+            let note = |why: String| format!("{at}: material '{}': {k} {why}", excerpt(current));
+            if matches!(k, "map_Kd" | "map_Ks" | "map_Ke" | "map_d") {
+                match maps::parse(k, n, &rest) {
+                    Ok(m) => index.maps.entry(current.clone()).or_default().push(m),
+                    Err(why) => index
+                        .map_notes
+                        .entry(current.clone())
+                        .or_default()
+                        .push(note(format!("ignored: {why}"))),
+                }
+            } else {
+                index.map_notes.entry(current.clone()).or_default().push(note(
+                    "is not read (only map_Kd, map_Ks, map_Ke and map_d are)".into(),
+                ));
+            }
             return Ok(Some("\n".into()));
         }
         _ => {}
@@ -296,7 +317,7 @@ pub(crate) fn map_material(
         index,
     };
     let v = read_values(m, &src)?;
-    let mut notes = Vec::new();
+    let mut notes = index.map_notes.get(&m.name).cloned().unwrap_or_default();
     let mut material = Material {
         // The name is shown (by `whitted info`, in messages), never matched after this.
         name: excerpt(&m.name).into_owned(),

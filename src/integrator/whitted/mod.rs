@@ -23,6 +23,7 @@ mod direct_f64;
 mod sampling;
 mod secondary;
 mod shade;
+mod texture;
 mod wave;
 
 pub use wave::Scratch;

@@ -220,6 +220,12 @@ impl TileIntegrator<'_> {
     ) {
         self.gather(wave, hits, lanes);
         let fx = self.effects;
+        // Textures: a step of their own after the gather, only in scenes with colour maps.
+        let textured = if fx.textures {
+            self.texture_lanes(lanes)
+        } else {
+            None
+        };
         let materials = &self.scene.materials;
         let lit = fx.diffuse || fx.specular;
         let single = lit && self.precision == Precision::F32;
@@ -227,11 +233,14 @@ impl TileIntegrator<'_> {
         let spawns = depth < self.max_depth && (fx.reflection || fx.refraction);
         contributions.clear();
         if single {
-            let m = if lanes.one_material {
+            let mut m = if lanes.one_material {
                 MaterialLanes::splat(&materials[lanes.material[0] as usize])
             } else {
                 MaterialLanes::gather(lanes.n, |i| &materials[lanes.material[i] as usize])
             };
+            if let Some(t) = &textured {
+                t.apply(&mut m);
+            }
             self.direct_lanes(depth, lanes, &m, contributions);
             self.queue_shadow_lanes(lanes, contributions, o);
         }
@@ -245,6 +254,8 @@ impl TileIntegrator<'_> {
         let secondary = spawns.then(|| self.secondary_lanes(lanes));
         for i in 0..lanes.n {
             let m = &materials[lanes.material[i] as usize];
+            let lane_material = textured.as_ref().and_then(|t| t.material(i, m));
+            let m = lane_material.as_ref().unwrap_or(m);
             let path = lanes.path(i);
             self.add_emitted(m, path, o);
             if immediate {
@@ -408,8 +419,6 @@ impl TileIntegrator<'_> {
         pixel: usize,
         out: &mut TileOutput,
     ) {
-        let mesh = &self.scene.meshes[hit.geom_id as usize];
-        let m = &self.scene.materials[mesh.material as usize];
         let n = if hit.normal.dot(ray.dir) > 0.0 {
             -hit.normal
         } else {
@@ -417,7 +426,7 @@ impl TileIntegrator<'_> {
         };
         out.depth[pixel] += hit.t * ray.dir.length();
         out.normal[pixel] += n;
-        out.albedo[pixel] += m.kd * m.diffuse_color;
+        out.albedo[pixel] += self.albedo(hit);
     }
 }
 

@@ -308,7 +308,9 @@ fn read_obj(files: &dyn Files, spans: &Spans<'_>, e: &MeshEntry) -> Result<ObjDa
     } else {
         Some(&reader)
     };
-    obj::parse(&label, &stem, &text, mtl)
+    let mut data = obj::parse(&label, &stem, &text, mtl)?;
+    obj::load_textures(&mut data, &|p| files.read_bytes(p).map_err(|e| e.to_string()));
+    Ok(data)
 }
 
 /// Places one OBJ's models into the scene: materials, transform, degenerate triangles, names.
@@ -360,6 +362,7 @@ fn add_obj(
             name: unique_name(name, taken_names),
             positions: model.positions,
             normals: model.normals,
+            uvs: model.uvs,
             triangles: model.triangles,
             material,
         });

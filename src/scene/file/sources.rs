@@ -11,6 +11,11 @@ use std::path::{Path, PathBuf};
 pub(crate) trait Files: Sync {
     /// The text of a file; invalid UTF-8 (e.g. Latin-1 comments) is replaced, not refused.
     fn read(&self, path: &Path) -> std::io::Result<String>;
+
+    /// The bytes of a binary file (a texture image), under the same caps as text.
+    fn read_bytes(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        self.read(path).map(String::into_bytes)
+    }
 }
 
 /// The file system, refusing files over a size cap before reading them.
@@ -112,6 +117,10 @@ pub(crate) fn kind_of(t: &std::fs::FileType) -> &'static str {
 }
 
 impl Files for Disk {
+    fn read_bytes(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        self.read_scene(path)
+    }
+
     fn read(&self, path: &Path) -> std::io::Result<String> {
         // Read as a stream that checks line lengths as it goes, so that a file of one enormous
         // line is refused without being read whole, and every other file is read once.

@@ -117,6 +117,7 @@ fn material(spans: &mut Spans<'_>, i: usize, name: &str, m: &Spanned<MaterialFil
         kt: t.get("kt", &m.kt, d.kt),
         ior: t.get("ior", &m.ior, d.ior),
         emission: t.get("emission", &m.emission, d.emission),
+        textures: Default::default(),
     }
 }
 

@@ -157,6 +157,45 @@ impl Reader<'_> {
         Ok(out)
     }
 
+    /// A FLOAT VEC2 attribute (TEXCOORD_0), every value finite.
+    pub(super) fn vec2s(
+        &self,
+        accessor: &gltf::Accessor<'_>,
+        at: &str,
+    ) -> Result<Vec<glam::Vec2>, SceneError> {
+        let e = self.elements(
+            accessor,
+            at,
+            &[DataType::F32],
+            Dimensions::Vec2,
+            "FLOAT VEC2 elements",
+        )?;
+        let mut out = Vec::with_capacity(e.count);
+        for i in 0..e.count {
+            let v = match e.get(i, 8) {
+                None => glam::Vec2::ZERO,
+                Some(b) => {
+                    let f = |k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+                    glam::Vec2::new(f(0), f(4))
+                }
+            };
+            if !v.is_finite() {
+                return Err(self.error(
+                    at,
+                    format!(
+                        "element {i} of accessors[{}] is [{}, {}]",
+                        accessor.index(),
+                        v.x,
+                        v.y
+                    ),
+                    "finite numbers (not NaN or infinite)".into(),
+                ));
+            }
+            out.push(v);
+        }
+        Ok(out)
+    }
+
     /// A SCALAR index accessor of UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT, each index
     /// below `vertices`.
     pub(super) fn indices(

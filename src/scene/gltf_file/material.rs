@@ -2,9 +2,10 @@
 //! onto the Phong model by the table "glTF material → Phong" in `docs/scene-format.md`;
 //! each formula below is a row of it, and the table gives the reasons.
 
+use super::textures::Textures;
 use super::Reader;
 use crate::scene::error::SceneError;
-use crate::scene::{Material, MaterialId};
+use crate::scene::{AlphaCut, Material, MaterialId};
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -70,6 +71,7 @@ pub(crate) fn phong(name: String, f: &Factors) -> Material {
         kt: (1.0 - m) * t,
         ior: f.ior,
         emission: f.emission,
+        textures: Default::default(),
     }
 }
 
@@ -83,9 +85,14 @@ pub(super) struct Materials {
     pub materials: Vec<Material>,
 }
 
-/// Maps every material, refusing factors outside the ranges glTF allows, and warns once
-/// about textures and once about alpha modes (neither is read yet).
-pub(super) fn map_all(r: &Reader<'_>, warnings: &mut Vec<String>) -> Result<Materials, SceneError> {
+/// Maps every material, refusing factors outside the ranges glTF allows, with its base
+/// colour and emissive textures and its `MASK` cut-out; warns once about the textures that
+/// are not read and once about `BLEND`.
+pub(super) fn map_all(
+    r: &Reader<'_>,
+    textures: &mut Textures<'_>,
+    warnings: &mut Vec<String>,
+) -> Result<Materials, SceneError> {
     let mut materials = Vec::new();
     let (mut textured, mut alpha) = (Vec::new(), Vec::new());
     for mat in r.document.materials() {
@@ -152,25 +159,59 @@ pub(super) fn map_all(r: &Reader<'_>, warnings: &mut Vec<String>) -> Result<Mate
             transmission,
             ior,
         };
-        let has_texture = pbr.base_color_texture().is_some()
-            || pbr.metallic_roughness_texture().is_some()
-            || mat.normal_texture().is_some()
-            || mat.occlusion_texture().is_some()
-            || mat.emissive_texture().is_some()
-            || mat
-                .transmission()
-                .is_some_and(|t| t.transmission_texture().is_some());
-        if has_texture {
-            textured.push(name.clone());
+        let mut unread = Vec::new();
+        for (what, present) in [
+            ("metallicRoughnessTexture", pbr.metallic_roughness_texture().is_some()),
+            ("normalTexture", mat.normal_texture().is_some()),
+            ("occlusionTexture", mat.occlusion_texture().is_some()),
+            (
+                "transmissionTexture",
+                mat.transmission()
+                    .is_some_and(|t| t.transmission_texture().is_some()),
+            ),
+        ] {
+            if present {
+                unread.push(what);
+            }
         }
-        if mat.alpha_mode() != gltf::material::AlphaMode::Opaque {
-            alpha.push(format!("'{name}' ({:?})", mat.alpha_mode()));
+        if !unread.is_empty() {
+            textured.push(format!("'{name}' ({})", unread.join(", ")));
         }
-        materials.push(phong(name, &factors));
+        let mut m = phong(name, &factors);
+        let base_texture = pbr.base_color_texture().and_then(|info| {
+            let key = format!("{at}.pbrMetallicRoughness.baseColorTexture");
+            textures.get(r, &info, true, (&m.name, &key), warnings)
+        });
+        m.textures.emission = mat.emissive_texture().and_then(|info| {
+            let key = format!("{at}.emissiveTexture");
+            textures.get(r, &info, true, (&m.name, &key), warnings)
+        });
+        match mat.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => {}
+            gltf::material::AlphaMode::Mask => {
+                let cutoff = mat.alpha_cutoff().unwrap_or(0.5);
+                if !(cutoff.is_finite() && cutoff >= 0.0) {
+                    return Err(r.error(
+                        &format!("{at}.alphaCutoff"),
+                        format!("material '{}' has {cutoff}", m.name),
+                        "a finite number >= 0".into(),
+                    ));
+                }
+                m.textures.alpha = Some(AlphaCut {
+                    factor: c[3],
+                    // A base colour image without an alpha channel has alpha 1.
+                    texture: base_texture.clone().filter(|t| t.image.has_alpha),
+                    cutoff,
+                });
+            }
+            gltf::material::AlphaMode::Blend => alpha.push(format!("'{}'", m.name)),
+        }
+        m.textures.diffuse = base_texture;
+        materials.push(m);
     }
     if !textured.is_empty() {
         warnings.push(format!(
-            "{}: textures are not read yet; {} material(s) use their factors alone: {}",
+            "{}: only base colour and emissive textures are read; {} material(s) have others, which are ignored: {}",
             r.label,
             textured.len(),
             list(&textured)
@@ -178,7 +219,7 @@ pub(super) fn map_all(r: &Reader<'_>, warnings: &mut Vec<String>) -> Result<Mate
     }
     if !alpha.is_empty() {
         warnings.push(format!(
-            "{}: alphaMode MASK and BLEND are not supported yet; these material(s) are rendered opaque: {}",
+            "{}: alphaMode BLEND is not supported; these material(s) are rendered opaque: {}",
             r.label,
             list(&alpha)
         ));

@@ -9,6 +9,7 @@
 mod accessor;
 mod material;
 mod nodes;
+mod textures;
 
 use super::error::{Location, SceneError};
 use super::file::{Disk, LoadStats};
@@ -24,6 +25,7 @@ const UNDERSTOOD: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_transmission",
     "KHR_materials_ior",
+    "KHR_texture_transform",
 ];
 
 /// A parsed document with its buffers' bytes.
@@ -101,7 +103,12 @@ pub(crate) fn read(path: &Path, disk: &Disk, limits: &Limits) -> Result<Model, S
         }
     }
     let post_order = nodes::check_cycles(&reader)?;
-    let materials = material::map_all(&reader, &mut warnings)?;
+    let mut textures = textures::Textures {
+        base,
+        disk,
+        cache: Default::default(),
+    };
+    let materials = material::map_all(&reader, &mut textures, &mut warnings)?;
     let (parts, by_mesh) = read_meshes(&reader, &mut warnings)?;
     let mut model = Model {
         parts,
@@ -410,6 +417,7 @@ fn read_meshes(
                     }
                 }
             };
+            let uvs = texcoords(r, &at, &prim, positions.len(), &mesh_name, warnings)?;
             let indices = match prim.indices() {
                 Some(acc) => r.indices(&acc, &format!("{at}.indices"), positions.len())?,
                 None => (0..positions.len() as u32).collect(),
@@ -424,6 +432,7 @@ fn read_meshes(
                 },
                 positions,
                 normals,
+                uvs,
                 triangles,
                 material: prim
                     .material()
@@ -441,6 +450,43 @@ fn read_meshes(
         by_mesh.push(mine);
     }
     Ok((parts, by_mesh))
+}
+
+/// A primitive's TEXCOORD_0, one per position, when it has them as floats; other types
+/// (normalized integers) are passed over with a warning.
+fn texcoords(
+    r: &Reader<'_>,
+    at: &str,
+    prim: &gltf::Primitive<'_>,
+    vertices: usize,
+    mesh_name: &str,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Vec<glam::Vec2>>, SceneError> {
+    let Some(acc) = prim.get(&gltf::Semantic::TexCoords(0)) else {
+        return Ok(None);
+    };
+    let key = format!("{at}.attributes[\"TEXCOORD_0\"]");
+    if acc.data_type() != gltf::accessor::DataType::F32 {
+        warnings.push(format!(
+            "{}: {key}: mesh '{mesh_name}' has {:?} texture coordinates; only FLOAT ones are read, so its textures are sampled at (0, 0)",
+            r.label,
+            acc.data_type()
+        ));
+        return Ok(None);
+    }
+    let uvs = r.vec2s(&acc, &key)?;
+    if uvs.len() != vertices {
+        return Err(r.error(
+            &key,
+            format!(
+                "accessors[{}] has {} texture coordinates for {vertices} positions",
+                acc.index(),
+                uvs.len()
+            ),
+            "one texture coordinate per position".into(),
+        ));
+    }
+    Ok(Some(uvs))
 }
 
 /// The triangles of a primitive's index list in its mode (triangles, strip or fan), all

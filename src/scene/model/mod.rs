@@ -44,6 +44,8 @@ pub(crate) struct Part {
     pub positions: Vec<Vec3>,
     /// Unit normals, one per position.
     pub normals: Option<Vec<Vec3>>,
+    /// Texture coordinates, one per position (glTF's convention).
+    pub uvs: Option<Vec<glam::Vec2>>,
     pub triangles: Vec<[u32; 3]>,
     pub material: MaterialId,
 }
@@ -372,6 +374,7 @@ fn place_meshes(
             name: unique_name(format!("{file_name}/{}", part.name), &mut taken),
             positions,
             normals,
+            uvs: part.uvs.clone(),
             triangles,
             material: part.material,
         });

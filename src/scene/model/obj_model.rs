@@ -32,7 +32,8 @@ pub(crate) fn from_obj(path: &std::path::Path, disk: &Disk) -> Result<Model, Sce
             disk.read(&p).map_err(|e| e.to_string()),
         )
     };
-    let data = obj::parse(&label, &stem, &text, Some(&reader))?;
+    let mut data = obj::parse(&label, &stem, &text, Some(&reader))?;
+    obj::load_textures(&mut data, &|p| disk.read_scene(p).map_err(|e| e.to_string()));
     let mut materials: Vec<Material> = Vec::new();
     let ids: Vec<Option<MaterialId>> = data
         .materials
@@ -58,6 +59,7 @@ pub(crate) fn from_obj(path: &std::path::Path, disk: &Disk) -> Result<Model, Sce
             name: m.name,
             positions: m.positions,
             normals: m.normals,
+            uvs: m.uvs,
             triangles: m.triangles,
             material,
         });

@@ -13,6 +13,8 @@ mod prescan;
 
 use super::error::{Location, SceneError};
 use super::excerpt::excerpt;
+use super::texture::load::TextureCache;
+use super::texture::mtl::{attach, MapStatement};
 use super::Material;
 use glam::{DVec3, Vec3};
 use mtllib::Libraries;
@@ -29,6 +31,9 @@ pub(crate) struct ObjModel {
     pub positions: Vec<Vec3>,
     /// Unit normals, one per position, when every face of the model had them.
     pub normals: Option<Vec<Vec3>>,
+    /// Texture coordinates (`vt`, flipped to glTF's convention: `v` down), one per position,
+    /// when every face of the model had them.
+    pub uvs: Option<Vec<glam::Vec2>>,
     pub triangles: Vec<[u32; 3]>,
     /// Index into [`ObjData::materials`], `None` for "the default material".
     pub material: Option<usize>,
@@ -41,6 +46,9 @@ pub(crate) struct ObjData {
     /// The MTL materials in tobj's order, mapped to Phong; `None` where the MTL entry was
     /// broken (a warning says why, and the default material stands in).
     pub materials: Vec<Option<Material>>,
+    /// Each material's MTL file (its label) and texture statements, read by
+    /// [`load_textures`].
+    pub maps: Vec<(String, Vec<MapStatement>)>,
     pub warnings: Vec<String>,
     /// Time spent in the pre-pass and in tobj.
     pub parse_time: Duration,
@@ -82,7 +90,7 @@ pub(crate) fn parse(
     // tobj returns an error instead of materials only when no library loaded at all, and
     // that has been reported above.
     let tobj_materials = materials.unwrap_or_default();
-    let materials = mtllib::map_materials(label, &tobj_materials, &libs, &mut warnings);
+    let (materials, maps) = mtllib::map_materials(label, &tobj_materials, &libs, &mut warnings);
     if mtl.is_some() {
         warnings.extend(mtllib::unknown_usemtl(label, &scan.usemtl, &tobj_materials));
     }
@@ -90,9 +98,33 @@ pub(crate) fn parse(
     Ok(ObjData {
         models,
         materials,
+        maps,
         warnings,
         parse_time,
     })
+}
+
+/// Reads the texture maps of `data`'s materials: files relative to each MTL file, through
+/// `read`, each image decoded once. A map that cannot be used is a warning, and its material
+/// keeps the factor.
+pub(crate) fn load_textures(data: &mut ObjData, read: &dyn Fn(&Path) -> Result<Vec<u8>, String>) {
+    let mut cache = TextureCache::default();
+    let ObjData {
+        materials,
+        maps,
+        warnings,
+        ..
+    } = data;
+    for (m, (mtl_label, statements)) in materials.iter_mut().zip(maps.iter()) {
+        let (Some(m), false) = (m, statements.is_empty()) else {
+            continue;
+        };
+        let dir = Path::new(mtl_label)
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        attach(m, statements, (mtl_label, &dir), read, &mut cache, warnings);
+    }
 }
 
 /// The text with the lines that are ignored (with a warning) blanked: polylines (`l`), which
@@ -211,6 +243,16 @@ fn convert_model(
         .map(|c| [c[0], c[1], c[2]])
         .collect();
     let normals = unit_normals(&mesh, &model.name, normals_dropped);
+    // OBJ's `vt` has its origin at the image's bottom-left corner; ours is glTF's top-left.
+    // tobj gives none unless every face has them; a non-finite one drops them all.
+    let uvs = (mesh.texcoords.len() == 2 * positions.len() && !positions.is_empty())
+        .then(|| {
+            mesh.texcoords
+                .chunks_exact(2)
+                .map(|c| glam::Vec2::new(c[0], 1.0 - c[1]))
+                .collect::<Vec<_>>()
+        })
+        .filter(|t| t.iter().all(|uv| uv.is_finite()));
     let name = if model.name == "unnamed_object" {
         stem.to_string()
     } else {
@@ -220,6 +262,7 @@ fn convert_model(
         name,
         positions,
         normals,
+        uvs,
         triangles,
         material: mesh.material_id.filter(|&i| i < materials),
     })

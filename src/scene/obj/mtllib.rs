@@ -8,6 +8,7 @@ use super::super::error::{Location, SceneError};
 use super::super::excerpt::excerpt;
 use super::super::line_limit;
 use super::super::mtl::{self, CheckedMtl};
+use super::super::texture::mtl::MapStatement;
 use super::super::Material;
 use super::MtlReader;
 use std::cell::{Cell, RefCell};
@@ -130,22 +131,31 @@ fn check_library(
     mtl::check(label, &text).map_err(broken)
 }
 
+/// The MTL file and texture statements of each material.
+type Maps = Vec<(String, Vec<MapStatement>)>;
+
 /// tobj's merged materials mapped to Phong, each located in the MTL file it came from;
-/// `None` (with a warning) where the entry is broken.
+/// `None` (with a warning) where the entry is broken. Also each material's MTL file and
+/// texture statements.
 pub(super) fn map_materials(
     label: &str,
     materials: &[tobj::Material],
     libs: &[LoadedLib],
     warnings: &mut Vec<String>,
-) -> Vec<Option<Material>> {
+) -> (Vec<Option<Material>>, Maps) {
     let no_index = mtl::MtlIndex::default();
     let mut mapped = Vec::with_capacity(materials.len());
+    let mut maps = Vec::with_capacity(materials.len());
     for (i, m) in materials.iter().enumerate() {
         let lib = libs.iter().rev().find(|l| l.first <= i);
         let (mtl_label, index) = match lib {
             Some(l) => (l.label.as_str(), &l.index),
             None => (label, &no_index),
         };
+        maps.push((
+            mtl_label.to_string(),
+            index.maps.get(&m.name).cloned().unwrap_or_default(),
+        ));
         match mtl::map_material(m, mtl_label, index) {
             Ok((material, notes)) => {
                 warnings.extend(notes);
@@ -157,7 +167,7 @@ pub(super) fn map_materials(
             }
         }
     }
-    mapped
+    (mapped, maps)
 }
 
 /// One warning per `usemtl` name (at its first line) that names no loaded material.
