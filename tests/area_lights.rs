@@ -36,6 +36,7 @@ fn square_light_scene(samples: u32) -> (Scene, [Vec3; 4]) {
         Vec3::new(-0.5, 0.5, 1.0),
     ];
     let light = Mesh {
+        uvs: None,
         name: "lamp".into(),
         positions: corners.to_vec(),
         normals: None,

@@ -455,7 +455,7 @@ fn materials_map_onto_phong_by_the_documented_table() {
 }
 
 #[test]
-fn textures_and_alpha_modes_are_one_warning_each() {
+fn missing_textures_and_blend_are_warnings_and_the_factors_stand_in() {
     let mut d = Doc::default();
     let pos = d.vec3(&SQUARE);
     let idx = d.indices(&SQUARE_IDX, U8);
@@ -475,23 +475,35 @@ fn textures_and_alpha_modes_are_one_warning_each() {
             "scenes": [{ "nodes": [0, 1, 2] }]
         }),
     ));
-    let textures: Vec<&String> = l
+    // One warning per material and texture, naming both; the image is read once.
+    let missing: Vec<&String> = l
         .warnings
         .iter()
-        .filter(|w| w.contains("textures are not read yet"))
+        .filter(|w| w.contains("missing.png") && w.contains("cannot be used"))
         .collect();
-    assert_eq!(textures.len(), 1, "{:?}", l.warnings);
+    assert_eq!(missing.len(), 2, "{:?}", l.warnings);
     assert_has(
-        textures[0],
-        &["2 material(s) use their factors alone: a, b"],
+        missing[0],
+        &[
+            "materials[0].pbrMetallicRoughness.baseColorTexture",
+            "material 'a'",
+            "uses its factor instead",
+        ],
     );
+    assert_has(missing[1], &["materials[1].emissiveTexture", "material 'b'"]);
     let alpha: Vec<&String> = l
         .warnings
         .iter()
         .filter(|w| w.contains("alphaMode"))
         .collect();
     assert_eq!(alpha.len(), 1);
-    assert_has(alpha[0], &["'b' (Mask)", "'c' (Blend)", "rendered opaque"]);
+    assert_has(alpha[0], &["BLEND", "'c'", "rendered opaque"]);
+    assert!(!alpha[0].contains("'b'"), "MASK is read: {}", alpha[0]);
+    // MASK without a readable texture cuts by the factor's alpha alone (1: nothing cut).
+    let b = &l.scene.materials[1];
+    let cut = b.textures.alpha.as_ref().expect("MASK is a cut-out");
+    assert_eq!((cut.factor, cut.cutoff), (1.0, 0.5));
+    assert!(cut.texture.is_none() && b.textures.emission.is_none());
     // The factor stands in for the texture: k_d·O_d = ρ/π with ρ = 0.5.
     let a = &l.scene.materials[0];
     assert!((a.kd * a.diffuse_color.x - 0.5 / std::f32::consts::PI).abs() < 1e-7);

@@ -365,6 +365,7 @@ fn total_internal_reflection_beyond_the_critical_angle() {
             vec![],
             vec![glass.clone()],
             vec![whitted::scene::Mesh {
+                uvs: None,
                 name: "cube".into(),
                 positions: cube.positions.clone(),
                 normals: None,

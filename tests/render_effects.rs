@@ -11,6 +11,7 @@ use whitted::scene::{Attenuation, Mesh, Scene};
 fn sphere(name: &str, level: u32, r: f32, c: Vec3, material: u32, smooth: bool) -> Mesh {
     let m = whitted::mesh::procedural::icosphere(level);
     Mesh {
+        uvs: None,
         name: name.into(),
         normals: smooth.then(|| m.positions.clone()),
         positions: m.positions.iter().map(|p| *p * r + c).collect(),

@@ -773,6 +773,7 @@ fn code_material_index_out_of_range() {
 fn code_mesh_geometry() {
     let mut s = code_scene();
     s.meshes.push(Mesh {
+        uvs: None,
         name: "broken".into(),
         positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(0.0, f32::NAN, 0.0)],
         normals: None,

@@ -369,6 +369,7 @@ mod tests {
     fn raw_queries_agree_with_the_wrapper() {
         let mesh = scattered_spheres(20, 2, 3);
         let geoms = [Geometry {
+            filter: None,
             name: "spheres",
             positions: &mesh.positions,
             triangles: &mesh.triangles,
@@ -418,6 +419,7 @@ mod tests {
     fn raw_build_rejects_bad_meshes() {
         let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
         let bad = [Geometry {
+            filter: None,
             name: "bad",
             positions: &p,
             triangles: &[[0, 1, 7]],

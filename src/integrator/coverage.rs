@@ -102,6 +102,7 @@ mod tests {
             lights: vec![],
             materials: vec![Material::default()],
             meshes: vec![Mesh {
+                uvs: None,
                 name: "m".into(),
                 positions: m.positions,
                 normals: None,
@@ -152,6 +153,7 @@ mod tests {
             lights: vec![],
             materials: vec![Material::default()],
             meshes: vec![Mesh {
+                uvs: None,
                 name: "m".into(),
                 positions: vec![
                     Vec3::new(-1.0, 0.0, -1.0),

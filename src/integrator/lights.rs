@@ -268,6 +268,7 @@ mod tests {
         for m in [quad, sphere] {
             let mut scene = crate::scene::default_scene();
             scene.meshes = vec![crate::scene::Mesh {
+                uvs: None,
                 name: "e".into(),
                 positions: m.positions.clone(),
                 normals: None,

@@ -436,6 +436,7 @@ mod tests {
             }],
             materials: vec![Material::default()],
             meshes: vec![Mesh {
+                uvs: None,
                 name: "tri".into(),
                 positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
                 normals: Some(vec![Vec3::Z; 3]),

@@ -71,6 +71,7 @@ pub fn shared_obj(name: &str) -> Option<TriMesh> {
 
 pub fn geometry<'a>(name: &'a str, m: &'a TriMesh) -> Geometry<'a> {
     Geometry {
+        filter: None,
         name,
         positions: &m.positions,
         triangles: &m.triangles,
@@ -232,6 +233,7 @@ use whitted::scene::{Attenuation, Camera, Material, Mesh, PointLight, RenderSett
 /// A quad `c ± u ± v` as two triangles, facing `u × v`.
 pub fn quad(name: &str, c: Vec3, u: Vec3, v: Vec3, material: u32) -> Mesh {
     Mesh {
+        uvs: None,
         name: name.into(),
         positions: vec![c - u - v, c + u - v, c + u + v, c - u + v],
         normals: None,
@@ -243,6 +245,7 @@ pub fn quad(name: &str, c: Vec3, u: Vec3, v: Vec3, material: u32) -> Mesh {
 /// A material with only the given coefficients non-zero.
 pub fn material(name: &str) -> Material {
     Material {
+        textures: Default::default(),
         name: name.into(),
         ka: 0.0,
         kd: 0.0,

@@ -61,6 +61,7 @@ fn a_light_behind_the_geometric_surface_never_shines_through_bent_normals() {
             vec![point_light(light, s * s, Attenuation::INVERSE_SQUARE)],
             vec![m],
             vec![Mesh {
+                uvs: None,
                 name: "bent".into(),
                 positions: g.positions.clone(),
                 normals: Some(normals),
@@ -128,6 +129,7 @@ fn coarse_sphere(place: &Place, perturbed: bool) -> Mesh {
         .map(|n| n.normalize())
         .collect();
     Mesh {
+        uvs: None,
         name: "coarse sphere".into(),
         positions: m.positions.iter().map(|p| *p * s + centre).collect(),
         normals: Some(normals),

@@ -107,6 +107,7 @@ fn needles_at(shift: Vec3, magnitude: f32) {
             let positions = v.to_vec();
             let triangles = vec![[0u32, 1, 2]];
             let geometry = [Geometry {
+                filter: None,
                 name: "needle",
                 positions: &positions,
                 triangles: &triangles,
@@ -220,16 +221,19 @@ fn rotated_needles_answer_alike_on_every_query_path() {
         });
     let meshes = [
         Geometry {
+            filter: None,
             name: "left",
             positions: &left.0,
             triangles: &left.1,
         },
         Geometry {
+            filter: None,
             name: "needles",
             positions: &needle_pos,
             triangles: &needle_tris,
         },
         Geometry {
+            filter: None,
             name: "right",
             positions: &right.0,
             triangles: &right.1,

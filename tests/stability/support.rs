@@ -248,6 +248,7 @@ pub fn tilt() -> Quat {
 /// A scene mesh from a generated one.
 pub fn scene_mesh(name: &str, m: &TriMesh, material: u32) -> Mesh {
     Mesh {
+        uvs: None,
         name: name.into(),
         positions: m.positions.clone(),
         normals: None,

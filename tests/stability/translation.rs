@@ -293,6 +293,7 @@ fn in_code(t: &TestScene, offset: Vec3) -> Scene {
                 .collect()
         });
         meshes.push(Mesh {
+            uvs: None,
             name: o.name.into(),
             positions,
             normals,

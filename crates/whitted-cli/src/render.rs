@@ -76,6 +76,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    warn_filter_failures(accel.as_ref());
 
     if !out.complete() {
         write_partial(&out, &output, scene.render.exposure)?;
@@ -95,6 +96,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
     print_summary(&args, &output, &scene, Some(accel.as_ref()), &out, &times);
     print_rays(&out);
     Ok(ExitCode::SUCCESS)
+}
+
+/// Warns about alpha cut-out filters that panicked during the render (their hits were kept,
+/// so those meshes rendered partly opaque).
+fn warn_filter_failures(accel: &dyn whitted::accel::Intersector) {
+    for f in accel.filter_failures() {
+        eprintln!("warning: {f}");
+    }
 }
 
 /// Warns when the scene's ray tree could grow very large.
@@ -173,6 +182,7 @@ fn run_part(
         build_time = t;
         install_interrupt_handler();
         out = Some(whitted::render::render_part(scene, a.as_ref(), &opts, kind)?.output);
+        warn_filter_failures(a.as_ref());
         accel = Some(a);
     }
     if let Some(b) = &bar {

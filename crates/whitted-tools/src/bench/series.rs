@@ -46,6 +46,7 @@ fn procedural_scene(name: String, mesh: whitted::mesh::procedural::TriMesh, eye:
         }],
         materials: vec![Material::default()],
         meshes: vec![Mesh {
+            uvs: None,
             name,
             positions: mesh.positions,
             normals: None,

@@ -191,6 +191,7 @@ pub fn subdivide(mesh: &Mesh) -> Mesh {
         triangles.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
     }
     Mesh {
+        uvs: None,
         name: mesh.name.clone(),
         positions,
         normals,
@@ -290,6 +291,7 @@ mod tests {
     fn subdivision_keeps_the_surface_and_quadruples_the_count() {
         let s = geodesic_sphere(3);
         let mesh = Mesh {
+            uvs: None,
             name: "s".into(),
             normals: Some(s.positions.clone()),
             positions: s.positions,
