@@ -490,7 +490,10 @@ fn missing_textures_and_blend_are_warnings_and_the_factors_stand_in() {
             "uses its factor instead",
         ],
     );
-    assert_has(missing[1], &["materials[1].emissiveTexture", "material 'b'"]);
+    assert_has(
+        missing[1],
+        &["materials[1].emissiveTexture", "material 'b'"],
+    );
     let alpha: Vec<&String> = l
         .warnings
         .iter()

@@ -85,7 +85,12 @@ fn pixel_uv(i: u32, j: u32, uv0: Vec2, span: f32) -> Vec2 {
 }
 
 /// Asserts that `got(i, j)` is `want(uv)` at every pixel.
-fn assert_pixels(what: &str, got: impl Fn(usize) -> Vec3, want: impl Fn(Vec2) -> Vec3, map: (Vec2, f32)) {
+fn assert_pixels(
+    what: &str,
+    got: impl Fn(usize) -> Vec3,
+    want: impl Fn(Vec2) -> Vec3,
+    map: (Vec2, f32),
+) {
     let mut worst = 0.0f32;
     for j in 0..N {
         for i in 0..N {
@@ -215,14 +220,20 @@ fn obj_map_kd_with_scale_and_offset() {
     assert_has(&w, &["quad.mtl:6", "material 'painted'", "-bm"]);
     assert_has(&w, &["map_bump is not read"]);
     let t = l.scene.materials[0].textures.diffuse.as_ref().unwrap();
-    assert_eq!((t.scale, t.offset), (Vec2::new(2.0, 2.0), Vec2::new(0.25, 0.0)));
+    assert_eq!(
+        (t.scale, t.offset),
+        (Vec2::new(2.0, 2.0), Vec2::new(0.25, 0.0))
+    );
     let out = render_square(&mut l);
     let albedo = &out.film.aovs.as_ref().unwrap().albedo;
     assert_pixels(
         "obj map_Kd",
         |k| albedo[k],
         // The square's (x, 1 − y) is OBJ's (u, v) flipped to glTF's convention.
-        |uv| img.sample(uv * 2.0 + Vec2::new(0.25, 0.0), (REPEAT, REPEAT)).truncate(),
+        |uv| {
+            img.sample(uv * 2.0 + Vec2::new(0.25, 0.0), (REPEAT, REPEAT))
+                .truncate()
+        },
         (Vec2::ZERO, 1.0),
     );
 }
@@ -258,11 +269,19 @@ fn missing_or_broken_texture_warns_and_falls_back_to_the_factor() {
     ] {
         let mut l = load(&obj_with_map(name, Some(map)));
         let w = l.warnings.join("\n");
-        assert_has(&w, &[file, "material 'red'", "cannot be used", "uses its factor"]);
+        assert_has(
+            &w,
+            &[file, "material 'red'", "cannot be used", "uses its factor"],
+        );
         assert!(l.scene.materials[0].textures.diffuse.is_none());
         let out = render_square(&mut l);
         let bits = |o: &RenderOutput| -> Vec<u32> {
-            o.film.rgb.iter().flat_map(|c| c.to_array()).map(f32::to_bits).collect()
+            o.film
+                .rgb
+                .iter()
+                .flat_map(|c| c.to_array())
+                .map(f32::to_bits)
+                .collect()
         };
         assert!(bits(&out) == bits(&reference), "{name}: the image changed");
         assert_eq!(out.counts, reference.counts);
@@ -282,6 +301,9 @@ fn texture_files_obey_the_file_size_cap() {
         ..Limits::default()
     };
     let l = scene::load_model(&path, &ModelOptions::default(), &limits).unwrap();
-    assert_has(&l.warnings.join("\n"), &["big.png", "over the limit", "--max-file-size"]);
+    assert_has(
+        &l.warnings.join("\n"),
+        &["big.png", "over the limit", "--max-file-size"],
+    );
     assert!(l.scene.materials[0].textures.diffuse.is_none());
 }

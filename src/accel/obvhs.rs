@@ -24,13 +24,13 @@
 
 use super::watertight::{PackedTriangle, ShearedRay, TriangleHit};
 use super::{BuildStats, Geometry, Hit, Intersector, ObvhsPreset, Ray, TriangleSoup};
+use crate::mesh::filter::Filters;
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray as ORay, RayHit};
-use crate::mesh::filter::Filters;
 use obvhs::BvhBuildParams;
 use std::time::{Duration, Instant};
 

@@ -35,10 +35,11 @@ pub mod header_layout {
 }
 
 pub use layout::{
-    RTCBounds, RTCFeatureFlags, RTCFilterFunctionN, RTCFilterFunctionNArguments, RTCHit, RTCHit16, RTCHit4, RTCHit8, RTCIntersectArguments,
-    RTCOccludedArguments, RTCRay, RTCRay16, RTCRay4, RTCRay8, RTCRayHit, RTCRayHit16, RTCRayHit4,
-    RTCRayHit8, RTCRayQueryContext, RTCRayQueryFlags, RTC_MAX_INSTANCE_LEVEL_COUNT, RTC_VERSION,
-    RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH,
+    RTCBounds, RTCFeatureFlags, RTCFilterFunctionN, RTCFilterFunctionNArguments, RTCHit, RTCHit16,
+    RTCHit4, RTCHit8, RTCIntersectArguments, RTCOccludedArguments, RTCRay, RTCRay16, RTCRay4,
+    RTCRay8, RTCRayHit, RTCRayHit16, RTCRayHit4, RTCRayHit8, RTCRayQueryContext, RTCRayQueryFlags,
+    RTC_MAX_INSTANCE_LEVEL_COUNT, RTC_VERSION, RTC_VERSION_MAJOR, RTC_VERSION_MINOR,
+    RTC_VERSION_PATCH,
 };
 
 pub use embree4_sys::{

@@ -143,6 +143,10 @@ impl Filters {
 
     /// Every filter that panicked.
     pub fn failures(&self) -> Vec<FilterFailure> {
-        self.0.iter().flatten().filter_map(|f| f.failure()).collect()
+        self.0
+            .iter()
+            .flatten()
+            .filter_map(|f| f.failure())
+            .collect()
     }
 }

@@ -474,13 +474,11 @@ impl Scene {
     /// Whether some mesh is alpha-tested (its rays pass where its cut-out is below the
     /// cut-off).
     pub fn has_alpha_cutouts(&self) -> bool {
-        self.meshes
-            .iter()
-            .any(|m| {
-                self.materials
-                    .get(m.material as usize)
-                    .is_some_and(|mat| mat.textures.alpha.is_some())
-            })
+        self.meshes.iter().any(|m| {
+            self.materials
+                .get(m.material as usize)
+                .is_some_and(|mat| mat.textures.alpha.is_some())
+        })
     }
 
     /// Whether emissive meshes light the scene: `render.area_lights` is not `"off"` and some

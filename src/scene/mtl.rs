@@ -16,8 +16,8 @@
 
 use super::error::Location;
 use super::excerpt::excerpt;
-use super::validate::{fmt_vec3, NON_NEGATIVE, RGB_NON_NEGATIVE, UNIT};
 use super::texture::mtl::{self as maps, MapStatement};
+use super::validate::{fmt_vec3, NON_NEGATIVE, RGB_NON_NEGATIVE, UNIT};
 use super::Material;
 use glam::Vec3;
 use std::collections::HashMap;
@@ -144,9 +144,13 @@ fn check_line(
                         .push(note(format!("ignored: {why}"))),
                 }
             } else {
-                index.map_notes.entry(current.clone()).or_default().push(note(
-                    "is not read (only map_Kd, map_Ks, map_Ke and map_d are)".into(),
-                ));
+                index
+                    .map_notes
+                    .entry(current.clone())
+                    .or_default()
+                    .push(note(
+                        "is not read (only map_Kd, map_Ks, map_Ke and map_d are)".into(),
+                    ));
             }
             return Ok(Some("\n".into()));
         }

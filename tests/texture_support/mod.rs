@@ -39,8 +39,8 @@ impl Img {
     }
 
     fn encode(&self, format: image::ImageFormat) -> Vec<u8> {
-        let img = image::RgbaImage::from_raw(self.w, self.h, self.px.as_flattened().to_vec())
-            .unwrap();
+        let img =
+            image::RgbaImage::from_raw(self.w, self.h, self.px.as_flattened().to_vec()).unwrap();
         let mut out = Vec::new();
         if format == image::ImageFormat::Jpeg {
             image::DynamicImage::ImageRgba8(img)

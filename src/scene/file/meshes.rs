@@ -309,7 +309,9 @@ fn read_obj(files: &dyn Files, spans: &Spans<'_>, e: &MeshEntry) -> Result<ObjDa
         Some(&reader)
     };
     let mut data = obj::parse(&label, &stem, &text, mtl)?;
-    obj::load_textures(&mut data, &|p| files.read_bytes(p).map_err(|e| e.to_string()));
+    obj::load_textures(&mut data, &|p| {
+        files.read_bytes(p).map_err(|e| e.to_string())
+    });
     Ok(data)
 }
 

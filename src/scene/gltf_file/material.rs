@@ -161,7 +161,10 @@ pub(super) fn map_all(
         };
         let mut unread = Vec::new();
         for (what, present) in [
-            ("metallicRoughnessTexture", pbr.metallic_roughness_texture().is_some()),
+            (
+                "metallicRoughnessTexture",
+                pbr.metallic_roughness_texture().is_some(),
+            ),
             ("normalTexture", mat.normal_texture().is_some()),
             ("occlusionTexture", mat.occlusion_texture().is_some()),
             (

@@ -43,7 +43,11 @@ impl Textures<'_> {
             ),
             gltf::image::Source::Uri { uri, .. } => {
                 if let Some(data) = uri.strip_prefix("data:") {
-                    (inside, decode_data_uri(data).map_err(|why| format!("its data URI cannot be read: {why}")))
+                    (
+                        inside,
+                        decode_data_uri(data)
+                            .map_err(|why| format!("its data URI cannot be read: {why}")),
+                    )
                 } else if uri.contains("://") || uri.starts_with('/') {
                     (
                         inside,

@@ -33,7 +33,9 @@ pub(crate) fn from_obj(path: &std::path::Path, disk: &Disk) -> Result<Model, Sce
         )
     };
     let mut data = obj::parse(&label, &stem, &text, Some(&reader))?;
-    obj::load_textures(&mut data, &|p| disk.read_scene(p).map_err(|e| e.to_string()));
+    obj::load_textures(&mut data, &|p| {
+        disk.read_scene(p).map_err(|e| e.to_string())
+    });
     let mut materials: Vec<Material> = Vec::new();
     let ids: Vec<Option<MaterialId>> = data
         .materials

@@ -340,7 +340,11 @@ mod tests {
         let t = Texture::new("s".into(), 1, 1, true, vec![[255, 188, 0, 128]]);
         let c = t.texel(0, 0);
         assert_eq!(c.x, 1.0);
-        assert!((c.y - 0.5).abs() < 0.003, "sRGB 188 is about 0.5 linear: {}", c.y);
+        assert!(
+            (c.y - 0.5).abs() < 0.003,
+            "sRGB 188 is about 0.5 linear: {}",
+            c.y
+        );
         assert_eq!(c.z, 0.0);
         assert_eq!(c.w, 128.0 / 255.0);
     }

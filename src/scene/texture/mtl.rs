@@ -62,7 +62,8 @@ pub(crate) fn parse(key: &str, line: usize, words: &[&str]) -> Result<MapStateme
         let mut args = Vec::new();
         i += 1;
         while args.len() < max && i < words.len() {
-            let numeric = min != max || option == "-mm" || option == "-boost" || option == "-texres";
+            let numeric =
+                min != max || option == "-mm" || option == "-boost" || option == "-texres";
             if numeric && words[i].parse::<f32>().is_err() {
                 break;
             }
@@ -75,7 +76,9 @@ pub(crate) fn parse(key: &str, line: usize, words: &[&str]) -> Result<MapStateme
         let nums: Vec<f32> = args.iter().filter_map(|a| a.parse().ok()).collect();
         match option {
             "-s" | "-o" if nums.iter().any(|v| !v.is_finite()) => {
-                return Err(format!("the option {option} has a value that is not finite"));
+                return Err(format!(
+                    "the option {option} has a value that is not finite"
+                ));
             }
             "-s" => m.scale = Vec2::new(nums[0], *nums.get(1).unwrap_or(&1.0)),
             "-o" => m.offset = Vec2::new(nums[0], *nums.get(1).unwrap_or(&0.0)),
