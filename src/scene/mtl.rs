@@ -13,6 +13,9 @@
 //! | `illum` 4, 6, 7, 9 or `d < 1` | `k_t = 1 − d` (or `max(Tf)`, or `1 − k_r`), `η = Ni` |
 //! | `illum` 0 / 1 | no ambient and no specular / no specular |
 //! | `Ke` | emission |
+//!
+//! The texture statements (`map_Kd`, `map_Ks`, `map_Ke`, `map_d`) are kept in the index for
+//! [`super::texture::mtl`]; the other maps are noted as not read.
 
 use super::error::Location;
 use super::excerpt::excerpt;
