@@ -1,4 +1,4 @@
-//! Writes a small alpha-tested scene for measuring the cost of cut-outs: a floor under a
+//! Writes a small alpha-tested scene for measuring the cost of cut-outs: a wall behind a
 //! grid of leaf-like quads whose base colour texture has holes (`alphaMode: MASK`, or
 //! `OPAQUE` for the same scene without cut-outs), as a `.gltf` with its buffer and texture
 //! in data URIs.
@@ -18,20 +18,23 @@ fn main() -> anyhow::Result<()> {
     let mut quad = |c: [f32; 4], corners: [[f32; 3]; 4]| {
         let base = (pos.len() / 3) as u32;
         for (k, p) in corners.iter().enumerate() {
-            pos.extend_from_slice(p);
+            // Stood up (y and z swapped): a wall with the leaves in front of it, which the
+            // default camera (looking along −z) sees whole.
+            pos.extend_from_slice(&[p[0], p[2], p[1]]);
             let (s, t) = ([0.0, 1.0, 1.0, 0.0][k], [1.0, 1.0, 0.0, 0.0][k]);
             uv.extend_from_slice(&[c[0] + s * c[2], c[1] + t * c[3]]);
         }
         idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
     };
-    // The floor first (its texture coordinates land on an opaque texel), then the leaves:
+    // The wall first (its texture coordinates land on an opaque texel), then the leaves:
     // tilted quads at staggered heights, each showing the whole hole pattern.
     let h = n as f32;
     quad(
         [0.1, 0.1, 0.0, 0.0],
         [[-h, 0.0, -h], [h, 0.0, -h], [h, 0.0, h], [-h, 0.0, h]],
     );
-    let floor_tris = idx.len();
+    // The wall's two triangles, six indices.
+    let floor_tris = 6;
     for j in 0..n {
         for i in 0..n {
             let (x, z) = (2.0 * i as f32 - h + 1.0, 2.0 * j as f32 - h + 1.0);
@@ -103,8 +106,9 @@ fn main() -> anyhow::Result<()> {
     });
     std::fs::write(out, serde_json::to_string(&doc)?)?;
     println!(
-        "{out}: {} leaves ({leaf_tris} triangles, alphaMode {mode}) over a floor",
-        n * n
+        "{out}: {} leaves ({} triangles, alphaMode {mode}) before a wall",
+        n * n,
+        leaf_tris / 3
     );
     Ok(())
 }
