@@ -374,7 +374,8 @@ fn a_panicking_filter_is_caught_and_reported() {
         let a = accel::build(b, &geoms).unwrap();
         assert!(a.filter_failures().is_empty());
         let hits: Vec<_> = rays.iter().map(|r| a.intersect(r)).collect();
-        let _ = rays.iter().map(|r| a.occluded(r)).count();
+        let blocked = rays.iter().filter(|r| a.occluded(r)).count();
+        assert!(blocked > 0, "{}", a.name());
         // Triangle 1's hits are kept (a panic accepts), triangle 0's rejected as asked.
         assert!(hits
             .iter()

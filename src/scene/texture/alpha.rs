@@ -39,7 +39,7 @@ impl HitFilter for AlphaFilter {
             Some(c) => texcoord(Some(c), [0, 1, 2], u, v),
             None => Vec2::ZERO,
         };
-        // Not `alpha < cutoff` negated: a NaN alpha keeps the hit (opaque).
-        !(self.cut.alpha(uv) < self.cut.cutoff)
+        // Only a definite `alpha < cutoff` passes the ray: a NaN alpha keeps the hit (opaque).
+        self.cut.alpha(uv).partial_cmp(&self.cut.cutoff) != Some(std::cmp::Ordering::Less)
     }
 }

@@ -1,8 +1,9 @@
 //! Textures: decoded images shared between the materials that use them ([`Texture`], behind
 //! an `Arc`), how a material samples one ([`TextureRef`]: wrap modes, the MTL `-s`/`-o`
 //! scale and offset, bilinear filtering, sRGB decoding of colour maps), the maps a material
-//! has ([`MaterialTextures`]) and alpha cut-outs ([`AlphaCut`], a mesh's [`alpha`] filter).
-//! Loading (PNG, JPEG, the cache that shares them) is in [`load`].
+//! has ([`MaterialTextures`]) and alpha cut-outs ([`AlphaCut`], and the hit filter that
+//! `alpha` makes of one). Loading (PNG, JPEG, the cache that shares them) is in `load`, MTL
+//! texture statements in `mtl`.
 //!
 //! Texture coordinates follow glTF's convention: `(0, 0)` is the top-left corner of the
 //! image, `v` grows downwards; OBJ's `vt` (origin bottom-left) is flipped when it is read.
