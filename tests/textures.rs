@@ -153,6 +153,10 @@ fn emissive_png_texture_pixels_match_the_texture_in_every_wrap_mode() {
         assert_eq!((t.image.width, t.image.height, t.image.srgb), (4, 4, true));
         let out = render_square(&mut l);
         assert!(out.effects.textures);
+        // What `whitted info` prints.
+        let report = out.effects.report();
+        let line = report.lines().find(|l| l.contains("textures")).unwrap();
+        assert!(line.contains(" on ") && line.contains("needed"), "{line}");
         assert_pixels(
             &format!("wrap {wrap:?}"),
             |k| out.film.rgb[k],
@@ -263,6 +267,10 @@ fn missing_or_broken_texture_warns_and_falls_back_to_the_factor() {
     let mut plain = load(&obj_with_map("tex-plain", None));
     let reference = render_square(&mut plain);
     assert!(!reference.effects.textures);
+    assert!(reference
+        .effects
+        .report()
+        .contains("no material has a colour texture"));
     for (name, map, file) in [
         ("tex-missing", "map_Kd nothere.png", "nothere.png"),
         ("tex-broken", "map_Kd broken.png", "broken.png"),
