@@ -68,6 +68,7 @@ pub(super) fn read(
             name: part.name.clone(),
             positions,
             normals,
+            uvs: part.uvs.clone(),
             triangles,
             material: own_materials.then_some(part.material as usize),
         });
@@ -79,6 +80,8 @@ pub(super) fn read(
         } else {
             Vec::new()
         },
+        // The glTF reader has attached the materials' textures already.
+        maps: Vec::new(),
         warnings: model.warnings,
         parse_time: start.elapsed(),
     })

@@ -17,6 +17,11 @@ pub(crate) trait Files: Sync {
     fn disk(&self) -> Option<&Disk> {
         None
     }
+
+    /// The bytes of a binary file (a texture image), under the same caps as text.
+    fn read_bytes(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        self.read(path).map(String::into_bytes)
+    }
 }
 
 /// The file system, refusing files over a size cap before reading them.
@@ -120,6 +125,10 @@ pub(crate) fn kind_of(t: &std::fs::FileType) -> &'static str {
 impl Files for Disk {
     fn disk(&self) -> Option<&Disk> {
         Some(self)
+    }
+
+    fn read_bytes(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        self.read_scene(path)
     }
 
     fn read(&self, path: &Path) -> std::io::Result<String> {
