@@ -238,37 +238,12 @@ fn normals_are_read_and_turned_by_the_inverse_transpose() {
     }
 }
 
-/// A floor quad (material 0) and a camera node looking down at it from z = 4.
+/// The lit floor of `gltf_support::lit_floor` in a fresh folder.
 fn lit_floor(material: Value, lights: Value, light_nodes: Value) -> PathBuf {
-    let mut d = Doc::default();
-    let pos = d.vec3(&[
-        [-20., -20., 0.],
-        [20., -20., 0.],
-        [20., 20., 0.],
-        [-20., 20., 0.],
-    ]);
-    let idx = d.indices(&SQUARE_IDX, U8);
-    let mut nodes = vec![
-        json!({ "mesh": 0 }),
-        json!({ "camera": 0, "translation": [0.3, 0.2, 4.0] }),
-    ];
-    let mut roots = vec![json!(0), json!(1)];
-    for n in light_nodes.as_array().unwrap() {
-        roots.push(json!(nodes.len()));
-        nodes.push(n.clone());
-    }
-    gltf(
-        "floor",
-        &d,
-        json!({
-            "extensionsUsed": ["KHR_lights_punctual"],
-            "extensions": { "KHR_lights_punctual": { "lights": lights } },
-            "materials": [material],
-            "meshes": [mesh(pos, Some(idx), Some(0))],
-            "cameras": [{ "type": "perspective", "perspective": { "yfov": 0.9, "znear": 0.01 } }],
-            "nodes": nodes,
-            "scenes": [{ "nodes": roots }]
-        }),
+    write(
+        &temp_dir("floor"),
+        "model.gltf",
+        gltf_support::lit_floor(material, lights, light_nodes),
     )
 }
 

@@ -6,7 +6,6 @@ mod gltf_support;
 mod scene_support;
 
 use glam::Vec3;
-use gltf_support::{mesh, Doc, U8};
 use scene_support::{assert_has, err, load, temp_dir};
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -124,38 +123,12 @@ fn toml_light_keys_are_refused_where_the_kind_does_not_take_them() {
     }
 }
 
-/// A floor quad, a camera node at z = 4 looking down, and the given lights and light nodes.
+/// The lit floor of `gltf_support::lit_floor` (a default material) in a fresh folder.
 fn lit_floor(lights: Value, light_nodes: Value) -> PathBuf {
-    let mut d = Doc::default();
-    let pos = d.vec3(&[
-        [-20., -20., 0.],
-        [20., -20., 0.],
-        [20., 20., 0.],
-        [-20., 20., 0.],
-    ]);
-    let idx = d.indices(&[0, 1, 2, 0, 2, 3], U8);
-    let mut nodes = vec![
-        json!({ "mesh": 0 }),
-        json!({ "camera": 0, "translation": [0.3, 0.2, 4.0] }),
-    ];
-    let mut roots = vec![json!(0), json!(1)];
-    for n in light_nodes.as_array().unwrap() {
-        roots.push(json!(nodes.len()));
-        nodes.push(n.clone());
-    }
-    let dir = temp_dir("lights");
-    let path = dir.join("model.gltf");
+    let path = temp_dir("lights").join("model.gltf");
     std::fs::write(
         &path,
-        d.gltf(json!({
-            "extensionsUsed": ["KHR_lights_punctual"],
-            "extensions": { "KHR_lights_punctual": { "lights": lights } },
-            "materials": [{}],
-            "meshes": [mesh(pos, Some(idx), Some(0))],
-            "cameras": [{ "type": "perspective", "perspective": { "yfov": 0.9, "znear": 0.01 } }],
-            "nodes": nodes,
-            "scenes": [{ "nodes": roots }]
-        })),
+        gltf_support::lit_floor(json!({}), lights, light_nodes),
     )
     .unwrap();
     path

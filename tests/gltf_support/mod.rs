@@ -143,3 +143,35 @@ pub fn mesh(position: usize, indices: Option<usize>, material: Option<usize>) ->
     }
     json!({ "primitives": [prim] })
 }
+
+/// The glTF text of a lit floor: a 40 × 40 quad in z = 0 (material 0, `material`), a camera
+/// node at (0.3, 0.2, 4) looking down at it, and the `KHR_lights_punctual` lights `lights`
+/// placed by the nodes `light_nodes`.
+pub fn lit_floor(material: Value, lights: Value, light_nodes: Value) -> String {
+    let mut d = Doc::default();
+    let pos = d.vec3(&[
+        [-20., -20., 0.],
+        [20., -20., 0.],
+        [20., 20., 0.],
+        [-20., 20., 0.],
+    ]);
+    let idx = d.indices(&[0, 1, 2, 0, 2, 3], U8);
+    let mut nodes = vec![
+        json!({ "mesh": 0 }),
+        json!({ "camera": 0, "translation": [0.3, 0.2, 4.0] }),
+    ];
+    let mut roots = vec![json!(0), json!(1)];
+    for n in light_nodes.as_array().expect("light nodes as a JSON array") {
+        roots.push(json!(nodes.len()));
+        nodes.push(n.clone());
+    }
+    d.gltf(json!({
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": { "KHR_lights_punctual": { "lights": lights } },
+        "materials": [material],
+        "meshes": [mesh(pos, Some(idx), Some(0))],
+        "cameras": [{ "type": "perspective", "perspective": { "yfov": 0.9, "znear": 0.01 } }],
+        "nodes": nodes,
+        "scenes": [{ "nodes": roots }]
+    }))
+}
