@@ -305,7 +305,7 @@ fn occluded_packets_in(
         ray.dir_y = p.dir_y;
         ray.dir_z = p.dir_z;
         ray.tfar = p.tmax;
-        // SAFETY: as for `intersect_packets`, for the ray part of the packet; `args` is
+        // SAFETY: as in `intersect_packets_in`, for the ray part of the packet; `args` is
         // initialised as the header's `rtcInitOccludedArguments` does.
         unsafe { sys::rtcOccluded16(valid.0.as_ptr(), scene.scene.0, &mut ray, &mut args) };
         // Embree sets tfar to -inf for occluded rays. An inactive lane keeps the caller's
