@@ -58,20 +58,9 @@ pub fn run(args: RenderArgs) -> anyhow::Result<ExitCode> {
     let (accel, build_time) = build(&scene)?;
 
     let bar = progress_bar(args.quiet);
-    let progress = |done: usize, total: usize| {
-        if let Some(b) = &bar {
-            b.set_length(total as u64);
-            b.set_position(done as u64);
-        }
-    };
+    let progress = progress_of(&bar);
     install_interrupt_handler();
-    let opts = RenderOptions {
-        threads: args.threads,
-        aovs: args.aovs,
-        progress: Some(&progress),
-        cancel: Some(&CANCEL),
-        ..Default::default()
-    };
+    let opts = render_options(&args, &progress);
     let out = render(&scene, accel.as_ref(), &opts)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -152,19 +141,8 @@ fn run_part(
     load_time: Duration,
 ) -> anyhow::Result<ExitCode> {
     let bar = progress_bar(args.quiet);
-    let progress = |done: usize, total: usize| {
-        if let Some(b) = &bar {
-            b.set_length(total as u64);
-            b.set_position(done as u64);
-        }
-    };
-    let opts = RenderOptions {
-        threads: args.threads,
-        aovs: args.aovs,
-        progress: Some(&progress),
-        cancel: Some(&CANCEL),
-        ..Default::default()
-    };
+    let progress = progress_of(&bar);
+    let opts = render_options(args, &progress);
     let grid = whitted::render::grid(scene, &opts);
     let flag = if args.crop.is_some() {
         "--crop"
@@ -313,6 +291,31 @@ fn output_path(args: &RenderArgs, name: &str, kind: Option<PartKind>) -> anyhow:
         );
     }
     Ok(output)
+}
+
+/// What a render reports its progress to: the bar, when there is one.
+fn progress_of(bar: &Option<indicatif::ProgressBar>) -> impl Fn(usize, usize) + Sync + '_ {
+    move |done, total| {
+        if let Some(b) = bar {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+        }
+    }
+}
+
+/// The options of a whole-frame or part render from the command line: its threads and
+/// layers, the progress bar and the interrupt flag.
+fn render_options<'a>(
+    args: &RenderArgs,
+    progress: &'a (dyn Fn(usize, usize) + Sync),
+) -> RenderOptions<'a> {
+    RenderOptions {
+        threads: args.threads,
+        aovs: args.aovs,
+        progress: Some(progress),
+        cancel: Some(&CANCEL),
+        ..Default::default()
+    }
 }
 
 /// A progress bar of finished tiles on a terminal's standard error, unless `quiet`.
