@@ -126,6 +126,11 @@ pub struct BenchArgs {
     /// are missing).
     #[arg(long)]
     pub doc: Option<PathBuf>,
+    /// Also write the report as one HTML page here: `--doc`'s document (else the run's
+    /// `results.md`) with its charts inline, values shown on hover, and sortable tables
+    /// (default with `--doc`: beside it, `.html` for `.md`).
+    #[arg(long)]
+    pub html: Option<PathBuf>,
 }
 
 /// Triangle counts from a `--series`-style list: comma-separated numbers, `1e5` style
@@ -436,6 +441,38 @@ fn update_doc(doc: &Path, rep: &BenchReport, plots: &[Chart]) -> anyhow::Result<
     Ok(())
 }
 
+/// Writes the HTML page of `--doc` (or of the run's `results.md`) where `--html` says, or
+/// beside `--doc`; nothing without either.
+fn write_page(args: &BenchArgs) -> anyhow::Result<()> {
+    let page = match (&args.html, &args.doc) {
+        (Some(p), _) => p.clone(),
+        (None, Some(doc)) => doc.with_extension("html"),
+        (None, None) => return Ok(()),
+    };
+    let source = args
+        .doc
+        .clone()
+        .unwrap_or_else(|| args.out.join("results.md"));
+    let md = std::fs::read_to_string(&source)
+        .with_context(|| format!("reading {}", source.display()))?;
+    let title = md
+        .lines()
+        .find_map(|l| l.strip_prefix("# "))
+        .unwrap_or("whitted bench")
+        .trim()
+        .to_string();
+    let html = whitted_tools::html::document(
+        &title,
+        &md,
+        &crate::paths::folder(&source),
+        &crate::paths::folder(&page),
+    );
+    whitted_tools::html::write(&page, &html)
+        .with_context(|| format!("writing {}", page.display()))?;
+    eprintln!("bench: wrote {}", page.display());
+    Ok(())
+}
+
 /// `whitted bench`: measures, prints the markdown report and writes the files.
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let (opts, sizes) = options(&args)?;
@@ -452,6 +489,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     if let Some(doc) = &args.doc {
         update_doc(doc, &rep, &plots)?;
     }
+    write_page(&args)?;
     eprintln!(
         "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv,scaling.csv,slopes.csv}}",
         args.out.display()

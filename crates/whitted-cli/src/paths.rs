@@ -1,6 +1,6 @@
-//! Links written into markdown documents: paths as seen from the document's folder.
+//! Links written into markdown documents and pages: paths as seen from the document's folder.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// `target` as a link from the markdown file `doc`: relative to `doc`'s folder when `target`
 /// lies under it (compared as given, then as absolute paths, so that `./out` and `out` agree;
@@ -19,6 +19,14 @@ pub fn link_from(doc: &Path, target: &Path) -> String {
         .strip_prefix(resolved(base))
         .map(|r| r.display().to_string())
         .unwrap_or_else(|_| target.display().to_string())
+}
+
+/// The folder of `file` (`.` for a bare file name).
+pub fn folder(file: &Path) -> PathBuf {
+    match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
 }
 
 #[cfg(test)]

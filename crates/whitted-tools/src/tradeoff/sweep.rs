@@ -88,8 +88,8 @@ pub struct SweepResult {
     pub base: RenderSettings,
     /// Every measured setting, base first.
     pub points: Vec<Point>,
-    /// Images of the points worth showing (by label).
-    pub films: Vec<(String, Film)>,
+    /// The first run's image of every point, in the order of `points`.
+    pub images: Vec<Film>,
     /// Whether the scene's emitters light it (so the area-light knob applies).
     pub has_area_lights: bool,
     /// Whether a material reflects or refracts (so recursion depth can matter).
@@ -97,6 +97,14 @@ pub struct SweepResult {
 }
 
 impl SweepResult {
+    /// The points worth showing in a document (see [`shown`]), each with its image.
+    pub fn shown(&self) -> impl Iterator<Item = (&Point, &Film)> {
+        self.points
+            .iter()
+            .zip(&self.images)
+            .filter(|(p, _)| shown(p.knob, &p.value))
+    }
+
     /// Whether `p` is at the reference's noise floor (see [`Reference::at_floor`]).
     pub fn at_floor(&self, p: &Point) -> bool {
         self.reference.at_floor(&p.error)
@@ -215,12 +223,12 @@ pub fn run(
         })
         .collect();
     let base = scene.render.clone();
-    let films = measure(&mut scene, &mut points, &builds, &reference, opts, progress)?;
+    let images = measure(&mut scene, &mut points, &builds, &reference, opts, progress)?;
     Ok(SweepResult {
         reference,
         base,
         points,
-        films,
+        images,
         has_area_lights,
         has_mirrors,
     })
@@ -274,7 +282,8 @@ fn build_all(planned: &[Planned], scene: &Scene) -> Result<Vec<Build>, TradeoffE
 }
 
 /// Renders every point `opts.runs` times, interleaved, recording its times; the first run
-/// also measures its rays and error and keeps the images worth showing, which it returns.
+/// also measures its rays and error and keeps its image; returns the images, in the order of
+/// `points`.
 fn measure(
     scene: &mut Scene,
     points: &mut [Point],
@@ -282,8 +291,8 @@ fn measure(
     reference: &Reference,
     opts: &SweepOptions,
     progress: &dyn Fn(&str),
-) -> Result<Vec<(String, Film)>, TradeoffError> {
-    let mut films = Vec::new();
+) -> Result<Vec<Film>, TradeoffError> {
+    let mut images = Vec::with_capacity(points.len());
     let render_opts = RenderOptions {
         threads: opts.threads,
         ..Default::default()
@@ -303,9 +312,7 @@ fn measure(
                 p.build_time = build.seconds;
                 p.rays = out.counts.total();
                 p.error = compare(&out.film, &reference.film, exposure, true);
-                if shown(p.knob, &p.value) {
-                    films.push((p.label(), out.film));
-                }
+                images.push(out.film);
                 progress(&format!(
                     "{} {:.3}s flip {:.4}",
                     p.label(),
@@ -315,5 +322,5 @@ fn measure(
             }
         }
     }
-    Ok(films)
+    Ok(images)
 }

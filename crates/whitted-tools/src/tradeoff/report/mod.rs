@@ -1,18 +1,22 @@
 //! What a sweep writes: CSV ([`csv()`]), Pareto plots ([`pareto_plot`], SVG), error images
-//! next to the reference ([`error_image`], PNG), and a markdown section with tables, a
+//! next to the reference ([`error_image`], PNG), a markdown section with tables, a
 //! reading of the results and recommendations ([`budget_recommendations`],
-//! [`class_reading`]).
+//! [`class_reading`]), and for the HTML page ([`page()`]) every setting's image
+//! ([`viewer`]).
 
 mod chart;
 mod csv;
 mod image;
+mod page;
 mod readings;
 mod recommend;
 mod section;
+pub mod viewer;
 
 pub use self::chart::pareto_plot;
 pub use self::csv::csv;
 pub use self::image::error_image;
+pub use self::page::{page, ScenePart};
 pub use self::recommend::{budget_recommendations, class_reading, BUDGETS};
 use super::sweep::SweepResult;
 use super::TradeoffError;
@@ -48,13 +52,14 @@ pub fn write(
         &|e| e.rmse,
         &dir.join("pareto-rmse.svg"),
     )?;
-    for (label, film) in &r.films {
+    for (p, film) in r.shown() {
+        let label = p.label();
         error_image(
             r,
-            label,
+            &label,
             film,
             exposure,
-            &dir.join(format!("{}.png", slug(label))),
+            &dir.join(format!("{}.png", slug(&label))),
         )?;
     }
     Ok(section::markdown(r, scene_name, link_prefix))

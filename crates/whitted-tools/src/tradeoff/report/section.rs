@@ -38,11 +38,12 @@ pub(super) fn markdown(r: &SweepResult, scene_name: &str, link_prefix: &str) -> 
         md,
         "\nSelected settings (left), the reference (middle) and the FLIP error map (right):\n"
     );
-    for (label, _) in &r.films {
+    for (p, _) in r.shown() {
+        let label = p.label();
         let _ = writeln!(
             md,
             "`{label}`\n\n![{label}]({link_prefix}/{}.png)\n",
-            slug(label)
+            slug(&label)
         );
     }
     let _ = writeln!(md, "Raw numbers: [{link_prefix}/sweep.csv]({link_prefix}/sweep.csv); RMSE plot: [{link_prefix}/pareto-rmse.svg]({link_prefix}/pareto-rmse.svg).\n");
