@@ -91,6 +91,19 @@ fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
         |t: &str| t[t.find("BEGIN RESULTS").unwrap()..t.find("END RESULTS").unwrap()].to_string();
     assert_eq!(main(&d), main(&e));
     assert!(dir.join("sphere_build_time.svg").is_file());
+    // The page beside the document: the whole document, its charts inline, nothing from
+    // the network.
+    let page = std::fs::read_to_string(dir.join("doc.html")).unwrap();
+    assert!(page.contains("<h1 id=\"title\">Title</h1>"), "{page}");
+    assert!(page.contains("<p>kept</p>"));
+    for chart in ["scattered_build_time", "sphere_ray_cost_camera"] {
+        assert!(
+            page.contains(&format!("<figcaption>{chart}</figcaption>")),
+            "{chart} not inline"
+        );
+    }
+    assert!(page.contains("<table class=\"sortable\">"));
+    assert!(!page.contains("src=\"http"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
