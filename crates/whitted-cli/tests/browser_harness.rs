@@ -56,7 +56,12 @@ fn all(img: &RgbaImage, c: Rgba<u8>) -> bool {
 }
 
 /// The image's rectangle in the click page: 40 × 40 at (100, 20).
-const SHOWN: Rect = Rect { x: 100.0, y: 20.0, width: 40.0, height: 40.0 };
+const SHOWN: Rect = Rect {
+    x: 100.0,
+    y: 20.0,
+    width: 40.0,
+    height: 40.0,
+};
 
 const CLICK_PAGE: &str = r##"
 <svg width="80" height="80" style="position:absolute; left:0; top:0">
@@ -96,8 +101,14 @@ fn clicks_and_pixels(chromium: &mut Browser, dir: &Path) -> Result<()> {
     p.click_selector(".mark")?;
     assert_eq!(p.eval(src)?, "blue.png");
     let shot = p.screenshot()?;
-    assert!(all(&crop(&shot, SHOWN), BLUE), "after the click the image is blue");
-    assert!(!is_blank(&shot), "the page draws a circle and an image on white");
+    assert!(
+        all(&crop(&shot, SHOWN), BLUE),
+        "after the click the image is blue"
+    );
+    assert!(
+        !is_blank(&shot),
+        "the page draws a circle and an image on white"
+    );
 
     // Inside the SVG's box but outside the circle: the listener does not fire.
     p.click_at(5.0, 5.0)?;
@@ -114,30 +125,54 @@ fn clicks_and_pixels(chromium: &mut Browser, dir: &Path) -> Result<()> {
 
     assert_eq!(p.errors(), Vec::<String>::new());
     let requests = p.requests();
-    assert_eq!(requests.len(), 3, "the page and its two images: {requests:?}");
-    assert!(requests.iter().all(|u| u.starts_with("file:")), "{requests:?}");
+    assert_eq!(
+        requests.len(),
+        3,
+        "the page and its two images: {requests:?}"
+    );
+    assert!(
+        requests.iter().all(|u| u.starts_with("file:")),
+        "{requests:?}"
+    );
     Ok(())
 }
 
 fn errors_are_recorded(chromium: &mut Browser, dir: &Path) -> Result<()> {
-    let path = page(dir, "console.html", "<script>console.error('bad thing', 42)</script>");
+    let path = page(
+        dir,
+        "console.html",
+        "<script>console.error('bad thing', 42)</script>",
+    );
     let mut p = chromium.open(&path, 200, 100)?;
     let errors = p.errors();
     assert_eq!(errors.len(), 1, "{errors:?}");
-    assert!(errors[0].starts_with("console.error: bad thing 42 (file:"), "{errors:?}");
+    assert!(
+        errors[0].starts_with("console.error: bad thing 42 (file:"),
+        "{errors:?}"
+    );
     assert!(errors[0].ends_with("console.html:1)"), "{errors:?}");
     drop(p);
 
-    let path = page(dir, "throws.html", "<p>x</p>\n<script>\nthrow new Error('boom')</script>");
+    let path = page(
+        dir,
+        "throws.html",
+        "<p>x</p>\n<script>\nthrow new Error('boom')</script>",
+    );
     let mut p = chromium.open(&path, 200, 100)?;
     let errors = p.errors();
     assert_eq!(errors.len(), 1, "{errors:?}");
-    assert!(errors[0].starts_with("uncaught exception: Error: boom"), "{errors:?}");
+    assert!(
+        errors[0].starts_with("uncaught exception: Error: boom"),
+        "{errors:?}"
+    );
     assert!(errors[0].ends_with("throws.html:3)"), "{errors:?}");
     // A script that throws in eval is an error with its text; a promise is awaited.
     let e = p.eval("null.x").unwrap_err();
     assert!(format!("{e:#}").contains("TypeError"), "{e:#}");
-    assert_eq!(p.eval("new Promise(r => setTimeout(() => r([1, 'a']), 10))")?, json!([1, "a"]));
+    assert_eq!(
+        p.eval("new Promise(r => setTimeout(() => r([1, 'a']), 10))")?,
+        json!([1, "a"])
+    );
     assert_eq!(p.eval("undefined")?, serde_json::Value::Null);
     drop(p);
 
@@ -145,15 +180,23 @@ fn errors_are_recorded(chromium: &mut Browser, dir: &Path) -> Result<()> {
     let mut p = chromium.open(&path, 200, 100)?;
     let errors = p.errors();
     assert!(
-        errors.iter().any(|e| e.starts_with("failed to load file:") && e.contains("/missing.png: net::ERR_FILE_NOT_FOUND")),
+        errors.iter().any(|e| e.starts_with("failed to load file:")
+            && e.contains("/missing.png: net::ERR_FILE_NOT_FOUND")),
         "{errors:?}"
     );
     drop(p);
 
-    let path = page(dir, "remote.html", r#"<img src="http://example.com/x.png">"#);
+    let path = page(
+        dir,
+        "remote.html",
+        r#"<img src="http://example.com/x.png">"#,
+    );
     let mut p = chromium.open(&path, 200, 100)?;
     let requests = p.requests();
-    assert!(requests.iter().any(|u| u == "http://example.com/x.png"), "{requests:?}");
+    assert!(
+        requests.iter().any(|u| u == "http://example.com/x.png"),
+        "{requests:?}"
+    );
     let errors = p.errors();
     assert!(
         errors.iter().any(|e| e == "failed to load http://example.com/x.png: net::ERR_INTERNET_DISCONNECTED"),
@@ -197,7 +240,11 @@ impl Server {
                 let _ = s.write_all(&png_bytes);
             }
         });
-        Server { port, connections, stop }
+        Server {
+            port,
+            connections,
+            stop,
+        }
     }
 }
 
@@ -216,8 +263,17 @@ fn network_is_off(chromium: &mut Browser, dir: &Path) -> Result<()> {
     let mut p = chromium.open(&path, 200, 100)?;
     assert!(p.requests().contains(&url));
     let errors = p.errors();
-    assert!(errors.iter().any(|e| e.starts_with(&format!("failed to load {url}: "))), "{errors:?}");
-    assert_eq!(server.connections.load(Ordering::Relaxed), 0, "offline, nothing reaches the server");
+    assert!(
+        errors
+            .iter()
+            .any(|e| e.starts_with(&format!("failed to load {url}: "))),
+        "{errors:?}"
+    );
+    assert_eq!(
+        server.connections.load(Ordering::Relaxed),
+        0,
+        "offline, nothing reaches the server"
+    );
     // The same page with the network on: the request does reach it and the image loads.
     p.set_offline(false)?;
     p.navigate(&browser::file_url(&path)?)?;
@@ -255,7 +311,12 @@ fn screenshots(chromium: &mut Browser, dir: &Path) -> Result<()> {
     assert_eq!(far.dimensions(), (30, 20));
     assert!(all(&far, BLUE));
     let requests = p.requests();
-    assert!(requests.iter().all(|u| u.starts_with("file:") || u.starts_with("data:")), "{requests:?}");
+    assert!(
+        requests
+            .iter()
+            .all(|u| u.starts_with("file:") || u.starts_with("data:")),
+        "{requests:?}"
+    );
     assert_eq!(p.errors(), Vec::<String>::new());
     Ok(())
 }
@@ -265,7 +326,11 @@ fn harness_in_a_real_chromium() -> Result<()> {
     let Some(mut chromium) = Browser::launch() else {
         return Ok(());
     };
-    eprintln!("browser: {} ({})", chromium.version(), chromium.executable().display());
+    eprintln!(
+        "browser: {} ({})",
+        chromium.version(),
+        chromium.executable().display()
+    );
     let dir = TempDir::new("browser-harness")?;
     clicks_and_pixels(&mut chromium, dir.path())?;
     errors_are_recorded(&mut chromium, dir.path())?;
@@ -281,24 +346,41 @@ fn finding_the_browser() -> Result<()> {
     let empty = dir.path().join("empty");
     std::fs::create_dir(&empty)?;
     let e = browser::find_chromium_in(None, empty.as_os_str()).unwrap_err();
-    assert!(e.contains("chromium, chromium-browser, google-chrome"), "{e}");
+    assert!(
+        e.contains("chromium, chromium-browser, google-chrome"),
+        "{e}"
+    );
 
     let bin = dir.path().join("bin");
     std::fs::create_dir(&bin)?;
     let fake = bin.join("chromium-browser");
     // A browser that says something and exits at once, as a broken installation would.
-    std::fs::write(&fake, "#!/bin/sh\necho 'fake browser: cannot start' >&2\nexit 3\n")?;
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\necho 'fake browser: cannot start' >&2\nexit 3\n",
+    )?;
     use std::os::unix::fs::PermissionsExt;
     std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755))?;
     let path = std::env::join_paths([empty.clone(), bin.clone()])?;
     assert_eq!(browser::find_chromium_in(None, &path), Ok(fake.clone()));
     // WHITTED_CHROMIUM, when set, is the only place looked at.
     let e = browser::find_chromium_in(Some(dir.path().join("nope").into()), &path).unwrap_err();
-    assert!(e.contains("WHITTED_CHROMIUM=") && e.contains("not an executable file"), "{e}");
-    assert_eq!(browser::find_chromium_in(Some(fake.clone().into()), empty.as_os_str()), Ok(fake.clone()));
+    assert!(
+        e.contains("WHITTED_CHROMIUM=") && e.contains("not an executable file"),
+        "{e}"
+    );
+    assert_eq!(
+        browser::find_chromium_in(Some(fake.clone().into()), empty.as_os_str()),
+        Ok(fake.clone())
+    );
 
-    let e = Browser::start(&fake).err().expect("the fake browser does not start");
+    let e = Browser::start(&fake)
+        .err()
+        .expect("the fake browser does not start");
     let e = format!("{e:#}");
-    assert!(e.contains("exited") && e.contains("fake browser: cannot start"), "{e}");
+    assert!(
+        e.contains("exited") && e.contains("fake browser: cannot start"),
+        "{e}"
+    );
     Ok(())
 }

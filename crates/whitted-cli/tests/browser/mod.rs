@@ -78,7 +78,10 @@ pub fn find_chromium_in(
         return if executable(&p) {
             Ok(p)
         } else {
-            Err(format!("WHITTED_CHROMIUM={} is not an executable file", p.display()))
+            Err(format!(
+                "WHITTED_CHROMIUM={} is not an executable file",
+                p.display()
+            ))
         };
     }
     for name in NAMES {
@@ -162,9 +165,9 @@ impl Cdp {
         loop {
             match self.ws.read() {
                 Ok(Message::Text(t)) => {
-                    return serde_json::from_str(t.as_str())
-                        .map(Some)
-                        .with_context(|| format!("the browser sent a message that is not JSON: {t}"))
+                    return serde_json::from_str(t.as_str()).map(Some).with_context(|| {
+                        format!("the browser sent a message that is not JSON: {t}")
+                    })
                 }
                 Ok(Message::Close(c)) => bail!("the browser closed the connection ({c:?})"),
                 Ok(_) => {}
@@ -192,7 +195,10 @@ impl Cdp {
         let deadline = Instant::now() + timeout;
         loop {
             let Some(msg) = self.read(deadline)? else {
-                bail!("the browser did not answer {method} within {} s", timeout.as_secs())
+                bail!(
+                    "the browser did not answer {method} within {} s",
+                    timeout.as_secs()
+                )
             };
             if msg.get("id").and_then(Value::as_u64) == Some(id) {
                 if let Some(e) = msg.get("error") {
@@ -500,14 +506,18 @@ impl PageLog {
             "Network.loadingFailed" => {
                 let id = p["requestId"].as_str().unwrap_or("");
                 let url = self.urls.get(id).map_or("?", String::as_str);
-                let why = p["blockedReason"].as_str().map_or(String::new(), |b| format!(", blocked: {b}"));
+                let why = p["blockedReason"]
+                    .as_str()
+                    .map_or(String::new(), |b| format!(", blocked: {b}"));
                 let text = p["errorText"].as_str().unwrap_or("");
-                self.errors.push(format!("failed to load {url}: {text}{why}"));
+                self.errors
+                    .push(format!("failed to load {url}: {text}{why}"));
             }
             "Network.responseReceived" => {
                 let r = &p["response"];
                 if r["status"].as_u64().is_some_and(|s| s >= 400) {
-                    self.errors.push(format!("HTTP {} for {}", r["status"], r["url"]));
+                    self.errors
+                        .push(format!("HTTP {} for {}", r["status"], r["url"]));
                 }
             }
             "Runtime.consoleAPICalled" => {
@@ -524,7 +534,10 @@ impl PageLog {
             }
             "Runtime.exceptionThrown" => {
                 let d = &p["exceptionDetails"];
-                let text = d["exception"]["description"].as_str().or(d["text"].as_str()).unwrap_or("");
+                let text = d["exception"]["description"]
+                    .as_str()
+                    .or(d["text"].as_str())
+                    .unwrap_or("");
                 let at = location(d.get("url"), d.get("lineNumber"));
                 self.errors.push(format!("uncaught exception: {text}{at}"));
             }
@@ -532,11 +545,16 @@ impl PageLog {
                 let e = &p["entry"];
                 if e["level"] == "error" {
                     let at = location(e.get("url"), e.get("lineNumber"));
-                    self.errors.push(format!("log ({}): {}{at}", e["source"].as_str().unwrap_or("?"), e["text"].as_str().unwrap_or("")));
+                    self.errors.push(format!(
+                        "log ({}): {}{at}",
+                        e["source"].as_str().unwrap_or("?"),
+                        e["text"].as_str().unwrap_or("")
+                    ));
                 }
             }
             "Page.lifecycleEvent" if p["name"] == "load" => {
-                self.loaded.push(p["loaderId"].as_str().unwrap_or("").to_string());
+                self.loaded
+                    .push(p["loaderId"].as_str().unwrap_or("").to_string());
             }
             "Inspector.targetCrashed" => self.errors.push("the page crashed".into()),
             _ => {}
@@ -569,14 +587,18 @@ impl Page<'_> {
             .partition(|e| e["sessionId"].as_str() == Some(self.session.as_str()));
         self.browser.cdp().events = rest;
         for e in mine {
-            self.log.record(e["method"].as_str().unwrap_or(""), &e["params"]);
+            self.log
+                .record(e["method"].as_str().unwrap_or(""), &e["params"]);
         }
     }
 
     /// A command in this page's session.
     fn cmd(&mut self, method: &str, params: Value) -> Result<Value> {
         let session = self.session.clone();
-        let r = self.browser.cdp().call(Some(&session), method, params, TIMEOUT);
+        let r = self
+            .browser
+            .cdp()
+            .call(Some(&session), method, params, TIMEOUT);
         self.absorb();
         r.map_err(|e| anyhow!("{e:#}; {}", self.browser.log_tail()))
     }
@@ -585,7 +607,8 @@ impl Page<'_> {
     /// request that is not `file:` or `data:` fails.
     pub fn set_offline(&mut self, offline: bool) -> Result<()> {
         let params = json!({ "offline": offline, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1 });
-        self.cmd("Network.emulateNetworkConditions", params).map(drop)
+        self.cmd("Network.emulateNetworkConditions", params)
+            .map(drop)
     }
 
     /// Loads `url` in this tab and waits for its `load` event and decoded images.
@@ -598,7 +621,11 @@ impl Page<'_> {
         let deadline = Instant::now() + TIMEOUT;
         while !self.log.loaded.contains(&loader) {
             if !self.browser.cdp().pump(deadline)? {
-                bail!("{url} did not finish loading within {} s; {}", TIMEOUT.as_secs(), self.browser.log_tail());
+                bail!(
+                    "{url} did not finish loading within {} s; {}",
+                    TIMEOUT.as_secs(),
+                    self.browser.log_tail()
+                );
             }
             self.absorb();
         }
@@ -616,7 +643,10 @@ impl Page<'_> {
         let params = json!({ "expression": js, "returnByValue": true, "awaitPromise": true, "userGesture": true });
         let r = self.cmd("Runtime.evaluate", params)?;
         if let Some(d) = r.get("exceptionDetails") {
-            let text = d["exception"]["description"].as_str().or(d["text"].as_str()).unwrap_or("");
+            let text = d["exception"]["description"]
+                .as_str()
+                .or(d["text"].as_str())
+                .unwrap_or("");
             let line = d["lineNumber"].as_u64().unwrap_or(0) + 1;
             bail!("the script threw at its line {line}: {text}\nscript: {js}");
         }
@@ -626,7 +656,9 @@ impl Page<'_> {
     /// Round trip, so that events sent before now are in the log.
     fn flush(&mut self) {
         if let Err(e) = self.cmd("Runtime.evaluate", json!({ "expression": "0" })) {
-            self.log.errors.push(format!("the browser stopped answering: {e:#}"));
+            self.log
+                .errors
+                .push(format!("the browser stopped answering: {e:#}"));
         }
     }
 
@@ -664,7 +696,12 @@ impl Page<'_> {
             bail!("no element matches {css:?}");
         };
         let n = |i: usize| r[i].as_f64().unwrap_or(0.0);
-        Ok(Rect { x: n(0), y: n(1), width: n(2), height: n(3) })
+        Ok(Rect {
+            x: n(0),
+            y: n(1),
+            width: n(2),
+            height: n(3),
+        })
     }
 
     /// The centre of the element `css`, in view, checked to be the element a user would hit
@@ -682,7 +719,10 @@ impl Page<'_> {
         );
         match self.eval(&js)?.as_str() {
             Some("") => Ok((x, y)),
-            other => bail!("the centre ({x}, {y}) of {css:?} is covered by {}", other.unwrap_or("?")),
+            other => bail!(
+                "the centre ({x}, {y}) of {css:?} is covered by {}",
+                other.unwrap_or("?")
+            ),
         }
     }
 
@@ -723,7 +763,9 @@ impl Page<'_> {
     /// The viewport as the browser draws it, as PNG bytes.
     pub fn screenshot_png(&mut self) -> Result<Vec<u8>> {
         let r = self.cmd("Page.captureScreenshot", json!({ "format": "png" }))?;
-        let data = r["data"].as_str().ok_or_else(|| anyhow!("Page.captureScreenshot gave no data"))?;
+        let data = r["data"]
+            .as_str()
+            .ok_or_else(|| anyhow!("Page.captureScreenshot gave no data"))?;
         base64::engine::general_purpose::STANDARD
             .decode(data)
             .context("the screenshot is not base64")
@@ -749,21 +791,28 @@ impl Page<'_> {
         let png = self.screenshot_png()?;
         let tmp = path.with_extension("png.partial");
         fs::write(&tmp, png).with_context(|| format!("writing {}", tmp.display()))?;
-        fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+        fs::rename(&tmp, path)
+            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
     }
 }
 
 impl Drop for Page<'_> {
     fn drop(&mut self) {
         let target = json!({ "targetId": self.target });
-        let _ = self.browser.cdp().call(None, "Target.closeTarget", target, Duration::from_secs(5));
+        let _ = self
+            .browser
+            .cdp()
+            .call(None, "Target.closeTarget", target, Duration::from_secs(5));
     }
 }
 
 /// The pixels of `img` inside `r` (rounded outwards, clipped to the image).
 pub fn crop(img: &RgbaImage, r: Rect) -> RgbaImage {
     let clamp = |v: f64, max: u32| v.clamp(0.0, max as f64) as u32;
-    let (x0, y0) = (clamp(r.x.floor(), img.width()), clamp(r.y.floor(), img.height()));
+    let (x0, y0) = (
+        clamp(r.x.floor(), img.width()),
+        clamp(r.y.floor(), img.height()),
+    );
     let (x1, y1) = (
         clamp((r.x + r.width).ceil(), img.width()),
         clamp((r.y + r.height).ceil(), img.height()),
