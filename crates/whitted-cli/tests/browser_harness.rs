@@ -6,7 +6,8 @@
 //!   an `<img>` beside it switches between two PNGs, in its `src` and in the screenshot's
 //!   pixels; a click beside the circle changes nothing; hover enters and leaves.
 //! - `console.error`, an uncaught exception, a missing relative image and a request to the
-//!   network all show in `errors()`; a good page has none.
+//!   network all show in `errors()`, so does a dialog (accepted at once); a good page has
+//!   none. A script that never finishes fails after the time-out.
 //! - The network is off: a page's request to a server on this machine never reaches it,
 //!   and does once the network is switched on.
 //! - A page's screenshot is not blank, a plain white page's is; element screenshots follow
@@ -124,6 +125,7 @@ fn clicks_and_pixels(chromium: &mut Browser, dir: &Path) -> Result<()> {
     assert!(format!("{e:#}").contains("covered by"), "{e:#}");
 
     assert_eq!(p.errors(), Vec::<String>::new());
+    assert_eq!(p.broken_images()?, Vec::<String>::new());
     let requests = p.requests();
     assert_eq!(
         requests.len(),
@@ -174,6 +176,30 @@ fn errors_are_recorded(chromium: &mut Browser, dir: &Path) -> Result<()> {
         json!([1, "a"])
     );
     assert_eq!(p.eval("undefined")?, serde_json::Value::Null);
+    // A script that never finishes is an error after the time-out, and the page still works.
+    p.set_timeout(Duration::from_secs(1));
+    let e = p.eval("new Promise(() => {})").unwrap_err();
+    let e = format!("{e:#}");
+    assert!(
+        e.contains("did not answer Runtime.evaluate within 1.0 s"),
+        "{e}"
+    );
+    p.set_timeout(browser::TIMEOUT);
+    assert_eq!(p.eval("1 + 1")?, 2);
+    drop(p);
+
+    // A dialog would wait for a user: it is accepted at once, and recorded.
+    let path = page(
+        dir,
+        "alert.html",
+        "<script>alert('hello')</script><p id=after>after</p>",
+    );
+    let mut p = chromium.open(&path, 200, 100)?;
+    assert_eq!(
+        p.eval("document.getElementById('after').textContent")?,
+        "after"
+    );
+    assert_eq!(p.errors(), ["a dialog opened (alert): hello"]);
     drop(p);
 
     let path = page(dir, "missing.html", r#"<img src="missing.png">"#);
@@ -183,6 +209,11 @@ fn errors_are_recorded(chromium: &mut Browser, dir: &Path) -> Result<()> {
         errors.iter().any(|e| e.starts_with("failed to load file:")
             && e.contains("/missing.png: net::ERR_FILE_NOT_FOUND")),
         "{errors:?}"
+    );
+    let broken = p.broken_images()?;
+    assert!(
+        broken.len() == 1 && broken[0].ends_with("/missing.png"),
+        "{broken:?}"
     );
     drop(p);
 

@@ -19,10 +19,12 @@
 //! the browser's own log, so no test can hang on a browser that stops answering.
 #![allow(dead_code)]
 
-use std::collections::HashMap;
+mod cdp;
+mod events;
+mod page;
+
 use std::ffi::{OsStr, OsString};
 use std::fs::{self, File};
-use std::io::ErrorKind;
 use std::net::{Ipv4Addr, SocketAddr, TcpStream};
 use std::os::unix::fs::PermissionsExt;
 use std::os::unix::process::CommandExt;
@@ -32,10 +34,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
-use base64::Engine;
-use image::RgbaImage;
 use serde_json::{json, Value};
-use tungstenite::{Message, WebSocket};
+
+use cdp::Cdp;
+pub use page::{crop, distinct_colours, is_blank, Page, Rect};
 
 /// The longest any single step may take: the browser's start, one protocol command, a page
 /// load. Generous, since the machine may be busy with builds; a step that takes it fails.
@@ -139,93 +141,6 @@ pub fn file_url(path: &Path) -> Result<String> {
     Ok(url)
 }
 
-/// One websocket to the browser: commands by id, and the events that arrive meanwhile.
-struct Cdp {
-    ws: WebSocket<TcpStream>,
-    next_id: u64,
-    /// Events not yet taken by a page, oldest first.
-    events: Vec<Value>,
-}
-
-impl Cdp {
-    fn send(&mut self, session: Option<&str>, method: &str, params: Value) -> Result<u64> {
-        self.next_id += 1;
-        let mut msg = json!({ "id": self.next_id, "method": method, "params": params });
-        if let Some(s) = session {
-            msg["sessionId"] = json!(s);
-        }
-        self.ws
-            .send(Message::text(msg.to_string()))
-            .with_context(|| format!("sending {method} to the browser"))?;
-        Ok(self.next_id)
-    }
-
-    /// The next message, or `None` when `deadline` passes first.
-    fn read(&mut self, deadline: Instant) -> Result<Option<Value>> {
-        loop {
-            match self.ws.read() {
-                Ok(Message::Text(t)) => {
-                    return serde_json::from_str(t.as_str()).map(Some).with_context(|| {
-                        format!("the browser sent a message that is not JSON: {t}")
-                    })
-                }
-                Ok(Message::Close(c)) => bail!("the browser closed the connection ({c:?})"),
-                Ok(_) => {}
-                Err(tungstenite::Error::Io(e))
-                    if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) =>
-                {
-                    if Instant::now() >= deadline {
-                        return Ok(None);
-                    }
-                }
-                Err(e) => return Err(e).context("reading from the browser"),
-            }
-        }
-    }
-
-    /// Sends a command and waits for its answer, keeping the events that arrive first.
-    fn call(
-        &mut self,
-        session: Option<&str>,
-        method: &str,
-        params: Value,
-        timeout: Duration,
-    ) -> Result<Value> {
-        let id = self.send(session, method, params)?;
-        let deadline = Instant::now() + timeout;
-        loop {
-            let Some(msg) = self.read(deadline)? else {
-                bail!(
-                    "the browser did not answer {method} within {} s",
-                    timeout.as_secs()
-                )
-            };
-            if msg.get("id").and_then(Value::as_u64) == Some(id) {
-                if let Some(e) = msg.get("error") {
-                    bail!("{method} failed: {e}");
-                }
-                return Ok(msg.get("result").cloned().unwrap_or(Value::Null));
-            }
-            if msg.get("method").is_some() {
-                self.events.push(msg);
-            }
-        }
-    }
-
-    /// Reads one more message into `events`; false when `deadline` passed first.
-    fn pump(&mut self, deadline: Instant) -> Result<bool> {
-        match self.read(deadline)? {
-            Some(msg) => {
-                if msg.get("method").is_some() {
-                    self.events.push(msg);
-                }
-                Ok(true)
-            }
-            None => Ok(false),
-        }
-    }
-}
-
 /// A running headless Chromium with its own profile folder; killed, with its whole process
 /// group, and the folder removed on drop.
 pub struct Browser {
@@ -235,6 +150,8 @@ pub struct Browser {
     dir: TempDir,
     exe: PathBuf,
     version: String,
+    /// How long one command or page load may take.
+    timeout: Duration,
 }
 
 impl Browser {
@@ -246,9 +163,16 @@ impl Browser {
             Ok(exe) => exe,
             Err(why) => {
                 if require_chromium() {
-                    panic!("WHITTED_REQUIRE_CHROMIUM=1 but there is no browser: {why}; install Chromium with `{INSTALL}`");
+                    panic!(
+                        "WHITTED_REQUIRE_CHROMIUM=1 but there is no browser: {why}; \
+                         install Chromium with `{INSTALL}`"
+                    );
                 }
-                eprintln!("skipped the browser tests: {why}; install Chromium with `{INSTALL}` (or point WHITTED_CHROMIUM at one), or set WHITTED_REQUIRE_CHROMIUM=1 to make this a failure");
+                eprintln!(
+                    "skipped the browser tests: {why}; install Chromium with `{INSTALL}` (or \
+                     point WHITTED_CHROMIUM at one), or set WHITTED_REQUIRE_CHROMIUM=1 to make \
+                     this a failure"
+                );
                 return None;
             }
         };
@@ -297,6 +221,7 @@ impl Browser {
             dir,
             exe: exe.to_path_buf(),
             version: String::new(),
+            timeout: TIMEOUT,
         };
         let ws_url = b.wait_for_port(&profile.join("DevToolsActivePort"))?;
         b.connect(&ws_url)?;
@@ -308,6 +233,11 @@ impl Browser {
     /// The browser's `product` (e.g. `Chrome/156.0.8078.149`; headless reports `HeadlessChrome`).
     pub fn version(&self) -> &str {
         &self.version
+    }
+
+    /// How long one command or page load may take from now on ([`TIMEOUT`] at first).
+    pub fn set_timeout(&mut self, timeout: Duration) {
+        self.timeout = timeout;
     }
 
     /// The executable that runs.
@@ -384,7 +314,8 @@ impl Browser {
 
     /// A browser-level command (no session).
     fn call(&mut self, method: &str, params: Value) -> Result<Value> {
-        let r = self.cdp().call(None, method, params, TIMEOUT);
+        let timeout = self.timeout;
+        let r = self.cdp().call(None, method, params, timeout);
         r.map_err(|e| anyhow!("{e:#}; {}", self.log_tail()))
     }
 
@@ -407,7 +338,7 @@ impl Browser {
             browser: self,
             session,
             target,
-            log: PageLog::default(),
+            log: events::PageLog::default(),
         };
         for domain in ["Page", "Runtime", "Log", "Network"] {
             page.cmd(&format!("{domain}.enable"), json!({}))?;
@@ -444,391 +375,4 @@ impl Drop for Browser {
         }
         let _ = self.child.wait();
     }
-}
-
-/// A viewport rectangle in CSS pixels (= screenshot pixels).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rect {
-    pub x: f64,
-    pub y: f64,
-    pub width: f64,
-    pub height: f64,
-}
-
-impl Rect {
-    pub fn centre(&self) -> (f64, f64) {
-        (self.x + self.width / 2.0, self.y + self.height / 2.0)
-    }
-}
-
-/// What a page did, from its session's events.
-#[derive(Default)]
-struct PageLog {
-    /// Every URL requested, in order.
-    requests: Vec<String>,
-    urls: HashMap<String, String>,
-    /// Failed loads, console errors, exceptions, log errors, crashes: one line each.
-    errors: Vec<String>,
-    /// Every console message, as "level: text".
-    console: Vec<String>,
-    /// Loader ids whose `load` lifecycle event arrived.
-    loaded: Vec<String>,
-}
-
-/// Where an event happened, as " (url:line)" when known (lines 1-based).
-fn location(url: Option<&Value>, line: Option<&Value>) -> String {
-    let url = url.and_then(Value::as_str).unwrap_or("");
-    match line.and_then(Value::as_u64) {
-        _ if url.is_empty() => String::new(),
-        Some(l) => format!(" ({url}:{})", l + 1),
-        None => format!(" ({url})"),
-    }
-}
-
-/// A remote object as text: its value, else its description.
-fn remote_text(o: &Value) -> String {
-    match o.get("value") {
-        Some(Value::String(s)) => s.clone(),
-        Some(v) => v.to_string(),
-        None => o["description"].as_str().unwrap_or("").to_string(),
-    }
-}
-
-impl PageLog {
-    fn record(&mut self, method: &str, p: &Value) {
-        match method {
-            "Network.requestWillBeSent" => {
-                let url = p["request"]["url"].as_str().unwrap_or("").to_string();
-                let id = p["requestId"].as_str().unwrap_or("").to_string();
-                self.requests.push(url.clone());
-                self.urls.insert(id, url);
-            }
-            "Network.loadingFailed" => {
-                let id = p["requestId"].as_str().unwrap_or("");
-                let url = self.urls.get(id).map_or("?", String::as_str);
-                let why = p["blockedReason"]
-                    .as_str()
-                    .map_or(String::new(), |b| format!(", blocked: {b}"));
-                let text = p["errorText"].as_str().unwrap_or("");
-                self.errors
-                    .push(format!("failed to load {url}: {text}{why}"));
-            }
-            "Network.responseReceived" => {
-                let r = &p["response"];
-                if r["status"].as_u64().is_some_and(|s| s >= 400) {
-                    self.errors
-                        .push(format!("HTTP {} for {}", r["status"], r["url"]));
-                }
-            }
-            "Runtime.consoleAPICalled" => {
-                let level = p["type"].as_str().unwrap_or("log");
-                let args = p["args"].as_array().map(Vec::as_slice).unwrap_or(&[]);
-                let text: Vec<String> = args.iter().map(remote_text).collect();
-                let text = text.join(" ");
-                let frame = &p["stackTrace"]["callFrames"][0];
-                let at = location(frame.get("url"), frame.get("lineNumber"));
-                if matches!(level, "error" | "assert") {
-                    self.errors.push(format!("console.{level}: {text}{at}"));
-                }
-                self.console.push(format!("{level}: {text}"));
-            }
-            "Runtime.exceptionThrown" => {
-                let d = &p["exceptionDetails"];
-                let text = d["exception"]["description"]
-                    .as_str()
-                    .or(d["text"].as_str())
-                    .unwrap_or("");
-                let at = location(d.get("url"), d.get("lineNumber"));
-                self.errors.push(format!("uncaught exception: {text}{at}"));
-            }
-            "Log.entryAdded" => {
-                let e = &p["entry"];
-                if e["level"] == "error" {
-                    let at = location(e.get("url"), e.get("lineNumber"));
-                    self.errors.push(format!(
-                        "log ({}): {}{at}",
-                        e["source"].as_str().unwrap_or("?"),
-                        e["text"].as_str().unwrap_or("")
-                    ));
-                }
-            }
-            "Page.lifecycleEvent" if p["name"] == "load" => {
-                self.loaded
-                    .push(p["loaderId"].as_str().unwrap_or("").to_string());
-            }
-            "Inspector.targetCrashed" => self.errors.push("the page crashed".into()),
-            _ => {}
-        }
-    }
-}
-
-/// The script that waits for every `<img>` to be decoded (or to have failed) and for two
-/// frames to be drawn, so that a screenshot shows what the page now says.
-const SETTLE: &str = "(async () => {
-  await Promise.all(Array.from(document.images, img => img.decode().catch(() => null)));
-  await new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)));
-  return true;
-})()";
-
-/// One open tab, attached through its own session; closed on drop.
-pub struct Page<'b> {
-    browser: &'b mut Browser,
-    session: String,
-    target: String,
-    log: PageLog,
-}
-
-impl Page<'_> {
-    /// Takes this session's events into the log (others stay for their pages).
-    fn absorb(&mut self) {
-        let events = std::mem::take(&mut self.browser.cdp().events);
-        let (mine, rest): (Vec<Value>, Vec<Value>) = events
-            .into_iter()
-            .partition(|e| e["sessionId"].as_str() == Some(self.session.as_str()));
-        self.browser.cdp().events = rest;
-        for e in mine {
-            self.log
-                .record(e["method"].as_str().unwrap_or(""), &e["params"]);
-        }
-    }
-
-    /// A command in this page's session.
-    fn cmd(&mut self, method: &str, params: Value) -> Result<Value> {
-        let session = self.session.clone();
-        let r = self
-            .browser
-            .cdp()
-            .call(Some(&session), method, params, TIMEOUT);
-        self.absorb();
-        r.map_err(|e| anyhow!("{e:#}; {}", self.browser.log_tail()))
-    }
-
-    /// Turns the emulated network off (as [`Browser::open`] does) or on: offline, every
-    /// request that is not `file:` or `data:` fails.
-    pub fn set_offline(&mut self, offline: bool) -> Result<()> {
-        let params = json!({ "offline": offline, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1 });
-        self.cmd("Network.emulateNetworkConditions", params)
-            .map(drop)
-    }
-
-    /// Loads `url` in this tab and waits for its `load` event and decoded images.
-    pub fn navigate(&mut self, url: &str) -> Result<()> {
-        let r = self.cmd("Page.navigate", json!({ "url": url }))?;
-        if let Some(e) = r["errorText"].as_str().filter(|e| !e.is_empty()) {
-            bail!("navigating to {url} failed: {e}");
-        }
-        let loader = r["loaderId"].as_str().unwrap_or("").to_string();
-        let deadline = Instant::now() + TIMEOUT;
-        while !self.log.loaded.contains(&loader) {
-            if !self.browser.cdp().pump(deadline)? {
-                bail!(
-                    "{url} did not finish loading within {} s; {}",
-                    TIMEOUT.as_secs(),
-                    self.browser.log_tail()
-                );
-            }
-            self.absorb();
-        }
-        self.settle()
-    }
-
-    /// Waits for pending images to decode and two frames to be drawn.
-    pub fn settle(&mut self) -> Result<()> {
-        self.eval(SETTLE).map(drop)
-    }
-
-    /// Runs `js` as an expression in the page and returns its value (a promise is awaited;
-    /// `undefined` is `Null`). A script that throws is an error carrying the exception's text.
-    pub fn eval(&mut self, js: &str) -> Result<Value> {
-        let params = json!({ "expression": js, "returnByValue": true, "awaitPromise": true, "userGesture": true });
-        let r = self.cmd("Runtime.evaluate", params)?;
-        if let Some(d) = r.get("exceptionDetails") {
-            let text = d["exception"]["description"]
-                .as_str()
-                .or(d["text"].as_str())
-                .unwrap_or("");
-            let line = d["lineNumber"].as_u64().unwrap_or(0) + 1;
-            bail!("the script threw at its line {line}: {text}\nscript: {js}");
-        }
-        Ok(r["result"].get("value").cloned().unwrap_or(Value::Null))
-    }
-
-    /// Round trip, so that events sent before now are in the log.
-    fn flush(&mut self) {
-        if let Err(e) = self.cmd("Runtime.evaluate", json!({ "expression": "0" })) {
-            self.log
-                .errors
-                .push(format!("the browser stopped answering: {e:#}"));
-        }
-    }
-
-    /// Everything that went wrong so far: failed loads (with URL and reason), console errors
-    /// and assertions, uncaught exceptions (with URL and line), log errors, a crash.
-    pub fn errors(&mut self) -> Vec<String> {
-        self.flush();
-        self.log.errors.clone()
-    }
-
-    /// Every URL the page requested, in order (the page itself first).
-    pub fn requests(&mut self) -> Vec<String> {
-        self.flush();
-        self.log.requests.clone()
-    }
-
-    /// Every console message so far, as "level: text".
-    pub fn console(&mut self) -> Vec<String> {
-        self.flush();
-        self.log.console.clone()
-    }
-
-    /// The viewport rectangle of the first element matching `css`, scrolled into view first.
-    pub fn rect(&mut self, css: &str) -> Result<Rect> {
-        let js = format!(
-            "(() => {{ const el = document.querySelector({sel});
-               if (!el) return null;
-               el.scrollIntoView({{ block: 'center', inline: 'center' }});
-               const r = el.getBoundingClientRect();
-               return [r.x, r.y, r.width, r.height]; }})()",
-            sel = json!(css)
-        );
-        let v = self.eval(&js)?;
-        let Some(r) = v.as_array().filter(|a| a.len() == 4) else {
-            bail!("no element matches {css:?}");
-        };
-        let n = |i: usize| r[i].as_f64().unwrap_or(0.0);
-        Ok(Rect {
-            x: n(0),
-            y: n(1),
-            width: n(2),
-            height: n(3),
-        })
-    }
-
-    /// The centre of the element `css`, in view, checked to be the element a user would hit
-    /// there (not covered by another one).
-    fn target_point(&mut self, css: &str) -> Result<(f64, f64)> {
-        let r = self.rect(css)?;
-        if r.width <= 0.0 || r.height <= 0.0 {
-            bail!("{css:?} has no area to point at ({r:?})");
-        }
-        let (x, y) = r.centre();
-        let js = format!(
-            "(() => {{ const el = document.querySelector({sel}); const hit = document.elementFromPoint({x}, {y});
-               return hit && (el === hit || el.contains(hit)) ? '' : (hit ? hit.outerHTML.slice(0, 120) : 'nothing'); }})()",
-            sel = json!(css)
-        );
-        match self.eval(&js)?.as_str() {
-            Some("") => Ok((x, y)),
-            other => bail!(
-                "the centre ({x}, {y}) of {css:?} is covered by {}",
-                other.unwrap_or("?")
-            ),
-        }
-    }
-
-    fn mouse(&mut self, kind: &str, x: f64, y: f64, button: &str) -> Result<()> {
-        let buttons = if kind == "mousePressed" { 1 } else { 0 };
-        let click_count = if button == "none" { 0 } else { 1 };
-        let params = json!({ "type": kind, "x": x, "y": y, "button": button, "buttons": buttons, "clickCount": click_count });
-        self.cmd("Input.dispatchMouseEvent", params).map(drop)
-    }
-
-    /// Moves the mouse to (`x`, `y`) in the viewport (hover), then lets the page settle.
-    pub fn move_mouse(&mut self, x: f64, y: f64) -> Result<()> {
-        self.mouse("mouseMoved", x, y, "none")?;
-        self.settle()
-    }
-
-    /// A left click at (`x`, `y`): the mouse moves there, presses and releases, as a user's
-    /// would; then the page settles (new images decoded).
-    pub fn click_at(&mut self, x: f64, y: f64) -> Result<()> {
-        self.mouse("mouseMoved", x, y, "none")?;
-        self.mouse("mousePressed", x, y, "left")?;
-        self.mouse("mouseReleased", x, y, "left")?;
-        self.settle()
-    }
-
-    /// Clicks the centre of the first element matching `css` (scrolled into view).
-    pub fn click_selector(&mut self, css: &str) -> Result<()> {
-        let (x, y) = self.target_point(css)?;
-        self.click_at(x, y)
-    }
-
-    /// Moves the mouse over the centre of the first element matching `css`.
-    pub fn hover_selector(&mut self, css: &str) -> Result<()> {
-        let (x, y) = self.target_point(css)?;
-        self.move_mouse(x, y)
-    }
-
-    /// The viewport as the browser draws it, as PNG bytes.
-    pub fn screenshot_png(&mut self) -> Result<Vec<u8>> {
-        let r = self.cmd("Page.captureScreenshot", json!({ "format": "png" }))?;
-        let data = r["data"]
-            .as_str()
-            .ok_or_else(|| anyhow!("Page.captureScreenshot gave no data"))?;
-        base64::engine::general_purpose::STANDARD
-            .decode(data)
-            .context("the screenshot is not base64")
-    }
-
-    /// The viewport as the browser draws it.
-    pub fn screenshot(&mut self) -> Result<RgbaImage> {
-        let png = self.screenshot_png()?;
-        Ok(image::load_from_memory_with_format(&png, image::ImageFormat::Png)?.to_rgba8())
-    }
-
-    /// The pixels of the first element matching `css` (scrolled into view; the part inside
-    /// the viewport).
-    pub fn screenshot_selector(&mut self, css: &str) -> Result<RgbaImage> {
-        let r = self.rect(css)?;
-        let shot = self.screenshot()?;
-        Ok(crop(&shot, r))
-    }
-
-    /// Writes the viewport as a PNG to `path` (through a temporary file beside it, so that a
-    /// failure leaves no partial file).
-    pub fn save_screenshot(&mut self, path: &Path) -> Result<()> {
-        let png = self.screenshot_png()?;
-        let tmp = path.with_extension("png.partial");
-        fs::write(&tmp, png).with_context(|| format!("writing {}", tmp.display()))?;
-        fs::rename(&tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-    }
-}
-
-impl Drop for Page<'_> {
-    fn drop(&mut self) {
-        let target = json!({ "targetId": self.target });
-        let _ = self
-            .browser
-            .cdp()
-            .call(None, "Target.closeTarget", target, Duration::from_secs(5));
-    }
-}
-
-/// The pixels of `img` inside `r` (rounded outwards, clipped to the image).
-pub fn crop(img: &RgbaImage, r: Rect) -> RgbaImage {
-    let clamp = |v: f64, max: u32| v.clamp(0.0, max as f64) as u32;
-    let (x0, y0) = (
-        clamp(r.x.floor(), img.width()),
-        clamp(r.y.floor(), img.height()),
-    );
-    let (x1, y1) = (
-        clamp((r.x + r.width).ceil(), img.width()),
-        clamp((r.y + r.height).ceil(), img.height()),
-    );
-    image::imageops::crop_imm(img, x0, y0, x1 - x0, y1 - y0).to_image()
-}
-
-/// How many different colours `img` has.
-pub fn distinct_colours(img: &RgbaImage) -> usize {
-    let mut colours: Vec<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-    colours.sort_unstable();
-    colours.dedup();
-    colours.len()
-}
-
-/// Whether `img` is one flat colour (nothing drawn on the background), or empty.
-pub fn is_blank(img: &RgbaImage) -> bool {
-    distinct_colours(img) <= 1
 }
