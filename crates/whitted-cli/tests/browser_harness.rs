@@ -139,35 +139,38 @@ fn clicks_and_pixels(chromium: &mut Browser, dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Opens the page `name` made of `body` and checks that it has one error, which starts with
+/// `start` and ends with `end`.
+fn one_error<'b>(
+    chromium: &'b mut Browser,
+    dir: &Path,
+    (name, body): (&str, &str),
+    (start, end): (&str, &str),
+) -> Result<browser::Page<'b>> {
+    let mut p = chromium.open(&page(dir, name, body), 200, 100)?;
+    let errors = p.errors();
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(
+        errors[0].starts_with(start) && errors[0].ends_with(end),
+        "{errors:?}"
+    );
+    Ok(p)
+}
+
 fn errors_are_recorded(chromium: &mut Browser, dir: &Path) -> Result<()> {
-    let path = page(
-        dir,
+    let console = (
         "console.html",
         "<script>console.error('bad thing', 42)</script>",
     );
-    let mut p = chromium.open(&path, 200, 100)?;
-    let errors = p.errors();
-    assert_eq!(errors.len(), 1, "{errors:?}");
-    assert!(
-        errors[0].starts_with("console.error: bad thing 42 (file:"),
-        "{errors:?}"
-    );
-    assert!(errors[0].ends_with("console.html:1)"), "{errors:?}");
-    drop(p);
+    let said = ("console.error: bad thing 42 (file:", "console.html:1)");
+    drop(one_error(chromium, dir, console, said)?);
 
-    let path = page(
-        dir,
+    let throws = (
         "throws.html",
         "<p>x</p>\n<script>\nthrow new Error('boom')</script>",
     );
-    let mut p = chromium.open(&path, 200, 100)?;
-    let errors = p.errors();
-    assert_eq!(errors.len(), 1, "{errors:?}");
-    assert!(
-        errors[0].starts_with("uncaught exception: Error: boom"),
-        "{errors:?}"
-    );
-    assert!(errors[0].ends_with("throws.html:3)"), "{errors:?}");
+    let said = ("uncaught exception: Error: boom", "throws.html:3)");
+    let mut p = one_error(chromium, dir, throws, said)?;
     // A script that throws in eval is an error with its text; a promise is awaited.
     let e = p.eval("null.x").unwrap_err();
     assert!(format!("{e:#}").contains("TypeError"), "{e:#}");
@@ -189,17 +192,14 @@ fn errors_are_recorded(chromium: &mut Browser, dir: &Path) -> Result<()> {
     drop(p);
 
     // A dialog would wait for a user: it is accepted at once, and recorded.
-    let path = page(
-        dir,
+    let alert = (
         "alert.html",
         "<script>alert('hello')</script><p id=after>after</p>",
     );
-    let mut p = chromium.open(&path, 200, 100)?;
-    assert_eq!(
-        p.eval("document.getElementById('after').textContent")?,
-        "after"
-    );
-    assert_eq!(p.errors(), ["a dialog opened (alert): hello"]);
+    let said = ("a dialog opened (alert): ", "): hello");
+    let mut p = one_error(chromium, dir, alert, said)?;
+    let after = p.eval("document.getElementById('after').textContent")?;
+    assert_eq!(after, "after");
     drop(p);
 
     let path = page(dir, "missing.html", r#"<img src="missing.png">"#);

@@ -21,6 +21,7 @@ fn repo() -> PathBuf {
         .unwrap()
 }
 
+/// Whether Debian's apt tools are here (the script's Debian branch needs them).
 fn have_apt() -> bool {
     let found = |tool: &str| {
         Command::new("sh")
@@ -35,8 +36,12 @@ fn have_apt() -> bool {
     ok
 }
 
-/// A folder with a Debian 12 os-release and an /etc/apt whose bookworm source names a mirror.
-fn fake_system(name: &str) -> PathBuf {
+/// A folder with a Debian 12 os-release and an /etc/apt whose bookworm source names a
+/// mirror; `None` (after a note) without apt.
+fn fake_system(name: &str) -> Option<PathBuf> {
+    if !have_apt() {
+        return None;
+    }
     let d = std::env::temp_dir().join(format!("whitted-deps-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(d.join("apt/sources.list.d")).unwrap();
@@ -47,7 +52,7 @@ fn fake_system(name: &str) -> PathBuf {
         "Types: deb\nURIs: http://mirror.invalid/debian\nSuites: bookworm bookworm-updates\nComponents: main\n",
     )
     .unwrap();
-    d
+    Some(d)
 }
 
 /// Runs the script in a dry run with `policy` as apt's answer for chromium.
@@ -99,10 +104,9 @@ const TRIXIE_ONLY: &str = "chromium:
 
 #[test]
 fn chromium_comes_from_the_systems_own_suites() {
-    if !have_apt() {
+    let Some(sys) = fake_system("own") else {
         return;
-    }
-    let sys = fake_system("own");
+    };
     let o = dry_run(&sys, BOOKWORM, &["--chromium"], &[]);
     let t = text(&o);
     assert!(o.status.success(), "{t}");
@@ -130,10 +134,9 @@ fn chromium_comes_from_the_systems_own_suites() {
 
 #[test]
 fn chromium_never_through_the_trixie_pin() {
-    if !have_apt() {
+    let Some(sys) = fake_system("pin") else {
         return;
-    }
-    let sys = fake_system("pin");
+    };
     for (policy, says) in [
         (TRIXIE_ONLY, "has priority 100"),
         (
@@ -155,10 +158,9 @@ fn chromium_never_through_the_trixie_pin() {
 
 #[test]
 fn a_present_browser_is_left_alone() {
-    if !have_apt() {
+    let Some(sys) = fake_system("present") else {
         return;
-    }
-    let sys = fake_system("present");
+    };
     let fake = sys.join("my-chrome");
     std::fs::write(&fake, "#!/bin/sh\necho 'My Chrome 1.0'\n").unwrap();
     use std::os::unix::fs::PermissionsExt;
