@@ -98,7 +98,9 @@ fn the_tradeoff_page_holds_every_point_with_its_images() {
     }
     assert!(scene.join("points/reference.jpg").is_file());
     // The Pareto chart is inline, inside the scene's study section, before its viewer.
-    let study = &html[html.find("<section class=\"study\" id=\"study-example\">").unwrap()..];
+    let study = &html[html
+        .find("<section class=\"study\" id=\"study-example\">")
+        .unwrap()..];
     let chart = study.find("<figure class=\"chart\"><svg").unwrap();
     assert!(chart < study.find("<div class=\"viewer\">").unwrap());
     assert!(!html.contains("src=\"http"));
@@ -137,9 +139,24 @@ fn in_a_browser_picking_a_point_shows_that_setting() {
     assert_clean(&mut p);
     let study = "#study-example";
     let viewer = format!("{study} .viewer");
-    let shown = |p: &mut Page| text(p, &format!("document.querySelector('{viewer}').dataset.shown"));
-    let test_src = |p: &mut Page| text(p, &format!("document.querySelector('{viewer} .panels img.test').src"));
-    let flip_src = |p: &mut Page| text(p, &format!("document.querySelector('{viewer} img.flip').src"));
+    let shown = |p: &mut Page| {
+        text(
+            p,
+            &format!("document.querySelector('{viewer}').dataset.shown"),
+        )
+    };
+    let test_src = |p: &mut Page| {
+        text(
+            p,
+            &format!("document.querySelector('{viewer} .panels img.test').src"),
+        )
+    };
+    let flip_src = |p: &mut Page| {
+        text(
+            p,
+            &format!("document.querySelector('{viewer} img.flip').src"),
+        )
+    };
     // The chart and the three panels are drawn.
     let chart = p
         .screenshot_selector(&format!("{study} figure.chart svg"))
@@ -169,7 +186,10 @@ fn in_a_browser_picking_a_point_shows_that_setting() {
         .screenshot_selector(&format!("{viewer} .panels img.test"))
         .unwrap();
     assert_ne!(before, after, "the shown image's pixels did not change");
-    let info = text(&mut p, &format!("document.querySelector('{viewer} .info').textContent"));
+    let info = text(
+        &mut p,
+        &format!("document.querySelector('{viewer} .info').textContent"),
+    );
     assert!(info.starts_with("spp=1") && info.contains("FLIP"), "{info}");
     assert_eq!(
         text(&mut p, "location.hash"),
@@ -177,7 +197,10 @@ fn in_a_browser_picking_a_point_shows_that_setting() {
         "the pick is kept in the address"
     );
     assert_eq!(
-        text(&mut p, &format!("document.querySelector('{study} .mark.selected').dataset.key")),
+        text(
+            &mut p,
+            &format!("document.querySelector('{study} .mark.selected').dataset.key")
+        ),
         "spp=1"
     );
     // Hovering another point previews it; leaving the chart's points goes back to the pick.
@@ -203,7 +226,8 @@ fn in_a_browser_picking_a_point_shows_that_setting() {
     assert!(!is_blank(&slider));
     assert_clean(&mut p);
     // A pick written into the address (as a shared link carries it) is shown.
-    p.eval("location.hash = '#example%3Amodel%3Dblinn'").unwrap();
+    p.eval("location.hash = '#example%3Amodel%3Dblinn'")
+        .unwrap();
     p.settle().unwrap();
     assert_eq!(shown(&mut p), "model=blinn");
     assert_clean(&mut p);
@@ -269,7 +293,10 @@ fn in_a_browser_the_bench_page_shows_values_on_hover_and_sorts() {
     // Hovering a chart's mark shows its values at once, beside the pointer.
     p.hover_selector("figure.chart .mark").unwrap();
     assert_eq!(
-        text(&mut p, "getComputedStyle(document.getElementById('tip')).display"),
+        text(
+            &mut p,
+            "getComputedStyle(document.getElementById('tip')).display"
+        ),
         "block"
     );
     let tip = text(&mut p, "document.getElementById('tip').textContent");
@@ -285,9 +312,8 @@ fn in_a_browser_the_bench_page_shows_values_on_hover_and_sorts() {
     let column = format!(
         "Array.from(document.querySelector('table[data-test]').tBodies[0].rows).map(r => parseFloat(r.cells[{k}].textContent))"
     );
-    let values = |p: &mut Page| -> Vec<f64> {
-        serde_json::from_value(p.eval(&column).unwrap()).unwrap()
-    };
+    let values =
+        |p: &mut Page| -> Vec<f64> { serde_json::from_value(p.eval(&column).unwrap()).unwrap() };
     let original = values(&mut p);
     p.click_selector("th[data-test-col]").unwrap();
     let up = values(&mut p);
@@ -330,7 +356,8 @@ fn docs_screenshots() {
         "document.querySelectorAll('{chart}')[3].scrollIntoView()"
     ))
     .unwrap();
-    p.hover_selector(&format!("{chart}:nth-of-type(1) .mark")).unwrap();
+    p.hover_selector(&format!("{chart}:nth-of-type(1) .mark"))
+        .unwrap();
     p.settle().unwrap();
     p.save_screenshot(&shots.join("benchmarks.png")).unwrap();
 }
