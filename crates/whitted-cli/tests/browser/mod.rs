@@ -37,6 +37,8 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde_json::{json, Value};
 
 use cdp::Cdp;
+// Each test file that uses the harness compiles it anew and uses only part of it.
+#[allow(unused_imports)]
 pub use page::{crop, distinct_colours, is_blank, Page, Rect};
 
 /// The longest any single step may take: the browser's start, one protocol command, a page
