@@ -55,6 +55,24 @@ pub enum BenchError {
     /// An option is out of range.
     #[error("invalid benchmark option: {0}")]
     Option(String),
+    /// A file of a recorded run could not be read (`report::read`).
+    #[error("reading {path}: {reason}")]
+    ReadFile {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// A line of a recorded run's file is not what its writer writes (`report::read`).
+    #[error("{path}:{line}: {reason}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong (the column or key, what it holds and what would be accepted).
+        reason: String,
+    },
     /// Writing a plot failed.
     #[error("writing plot {path}: {reason}")]
     Plot {

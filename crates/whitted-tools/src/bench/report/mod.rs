@@ -2,16 +2,21 @@
 //! measurements, none is typed by hand.
 //!
 //! [`markdown`] is the whole report: the machine, the [`findings()`], the comparison tables
-//! ([`tables`]); [`csv`] has every figure, one file per kind; [`splice`] puts the report into
-//! a section of a longer document.
+//! ([`tables`]); [`csv`] has every figure, one file per kind, and [`machine_file`] the
+//! machine and run facts beside them; [`read`] reads such a directory back; [`splice`] puts
+//! the report into a section of a longer document.
 
 pub mod csv;
 pub mod findings;
+pub mod machine_file;
+pub mod read;
 pub mod series;
 pub mod tables;
 
 pub use csv::{builds_csv, paired_csv, renders_csv, scaling_csv, slopes_csv, throughput_csv};
 pub use findings::findings;
+pub use machine_file::machine_toml;
+pub use read::read_dir;
 
 use super::{BenchReport, Mode, SceneResult, SeriesKind, Subject, Workload};
 use crate::machine::{bytes_text, Cache};
