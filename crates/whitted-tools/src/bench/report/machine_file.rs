@@ -368,13 +368,16 @@ fn machine_row(facts: &mut RunFacts, run_time: &mut Option<f64>, key: &str, v: &
         "repetitions" => {
             let n: Vec<usize> = v
                 .split(", ")
+                .take(3)
                 .map(|p| p.split(' ').next()?.parse().ok())
                 .collect::<Option<_>>()?;
             facts.reps = (*n.first()?, *n.get(1)?, *n.get(2)?);
         }
         "run time" => *run_time = Some(parse_duration(v.split(" for ").next()?)?),
         _ => {
-            let (start, end) = v.strip_suffix(" at the end")?.split_once(" at the start, ")?;
+            let (start, end) = v
+                .strip_suffix(" at the end")?
+                .split_once(" at the start, ")?;
             e.load = (parse_load(start)?, parse_load(end)?);
         }
     }
@@ -404,7 +407,11 @@ pub(super) fn read_results_md(path: &str, text: &str) -> Result<RunFacts, BenchE
                 i += 1;
                 let Some(c) = cells(line) else { continue };
                 if c.len() != 2 {
-                    return Err(md_error(path, n, "a row of the machine table needs 2 cells"));
+                    return Err(md_error(
+                        path,
+                        n,
+                        "a row of the machine table needs 2 cells",
+                    ));
                 }
                 if c[0].is_empty() {
                     continue;
@@ -519,6 +526,9 @@ mod tests {
         assert_eq!(parse_duration("12 min 5 s"), Some(725.0));
         assert_eq!(parse_duration("40 s"), Some(40.0));
         assert_eq!(parse_load("–"), Some(None));
-        assert_eq!(parse_load("1.00 / 2.50 / 3.25"), Some(Some([1.0, 2.5, 3.25])));
+        assert_eq!(
+            parse_load("1.00 / 2.50 / 3.25"),
+            Some(Some([1.0, 2.5, 3.25]))
+        );
     }
 }

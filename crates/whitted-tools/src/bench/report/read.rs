@@ -148,7 +148,10 @@ impl Row<'_> {
         v.split(';')
             .map(|x| {
                 x.trim().parse::<f64>().map_err(|_| {
-                    self.error(col, format!("'{x}' is not a number (numbers separated by ;)"))
+                    self.error(
+                        col,
+                        format!("'{x}' is not a number (numbers separated by ;)"),
+                    )
                 })
             })
             .collect()
@@ -162,9 +165,15 @@ impl Row<'_> {
     /// A workload name.
     fn workload(&self) -> Result<Workload, BenchError> {
         let v = self.text("workload");
-        Workload::ALL.into_iter().find(|w| w.name() == v).ok_or_else(|| {
-            self.error("workload", format!("'{v}' is not camera, incoherent or shadow"))
-        })
+        Workload::ALL
+            .into_iter()
+            .find(|w| w.name() == v)
+            .ok_or_else(|| {
+                self.error(
+                    "workload",
+                    format!("'{v}' is not camera, incoherent or shadow"),
+                )
+            })
     }
 
     /// A calls (mode) name.
@@ -233,9 +242,12 @@ impl Scenes {
 /// The series a scene's name puts it in: `{series}-{triangles}` (`SeriesKind::name`, as the
 /// series name their sizes), with the scene's own triangle count.
 fn series_of(s: &SceneResult) -> Option<SeriesKind> {
-    SeriesKind::ALL
-        .into_iter()
-        .find(|k| s.name.strip_prefix(k.name()).and_then(|r| r.strip_prefix('-')) == Some(&s.triangles.to_string()))
+    SeriesKind::ALL.into_iter().find(|k| {
+        s.name
+            .strip_prefix(k.name())
+            .and_then(|r| r.strip_prefix('-'))
+            == Some(&s.triangles.to_string())
+    })
 }
 
 /// Reads `dir/name`; `Ok(None)` when it does not exist.
@@ -263,7 +275,15 @@ fn table(dir: &Path, name: &str, required: &[&str]) -> Result<Option<Table>, Ben
 /// The columns [`read_dir`] reads of each file (a file may have more; the writers' derived
 /// columns, such as Mrays/s, are recomputed from these).
 const THROUGHPUT: [&str; 10] = [
-    "scene", "triangles", "config", "workload", "calls", "threads", "rays", "median_s", "hits",
+    "scene",
+    "triangles",
+    "config",
+    "workload",
+    "calls",
+    "threads",
+    "rays",
+    "median_s",
+    "hits",
     "samples_s",
 ];
 const BUILDS: [&str; 8] = [
@@ -290,7 +310,14 @@ const PAIRED: [&str; 11] = [
     "q3",
 ];
 const RENDERS: [&str; 8] = [
-    "scene", "triangles", "config", "threads", "render_s", "rays", "trace_share", "reps",
+    "scene",
+    "triangles",
+    "config",
+    "threads",
+    "render_s",
+    "rays",
+    "trace_share",
+    "reps",
 ];
 
 /// Rebuilds the report of a run from the files `whitted bench` wrote into `dir`.
