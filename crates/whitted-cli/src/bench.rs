@@ -1,5 +1,6 @@
 //! `whitted bench`: the whole backend comparison in one process, printed as
-//! markdown and written as CSV, SVG charts and (with `--doc`) a section of a markdown file.
+//! markdown and written as CSV, SVG charts and (with `--doc`) a section of a markdown file;
+//! with `--replot`, the charts of a recorded run drawn again from its files.
 
 use crate::args::whole;
 use anyhow::Context;
@@ -126,6 +127,57 @@ pub struct BenchArgs {
     /// are missing).
     #[arg(long)]
     pub doc: Option<PathBuf>,
+    /// Measure nothing: read the run recorded in this folder (its CSV files, and machine.toml
+    /// or, for older runs, results.md) and draw its charts again into it.
+    #[arg(long, value_name = "DIR", conflicts_with_all = MEASURING)]
+    pub replot: Option<PathBuf>,
+}
+
+/// The options that say what to measure or where to write a new run: meaningless with
+/// `--replot`.
+const MEASURING: [&str; 24] = [
+    "scenes",
+    "series_only",
+    "tessellation",
+    "sphere_sizes",
+    "bunny_levels",
+    "bunny_scene",
+    "quick",
+    "reps",
+    "tries",
+    "build_reps",
+    "render_reps",
+    "render_configs",
+    "render_single_thread",
+    "render_pixels",
+    "threads",
+    "rays",
+    "series",
+    "series_rays",
+    "configs",
+    "series_configs",
+    "tessellation_configs",
+    "tessellation_rays",
+    "out",
+    "doc",
+];
+
+/// `whitted bench --replot DIR`: reads the recorded run and writes its charts again, into
+/// the same folder, naming each.
+fn replot(dir: &Path) -> anyhow::Result<ExitCode> {
+    let rep = report::read_dir(dir)?;
+    let plots = bench::plot::write_all(&rep, dir)?;
+    for p in &plots {
+        eprintln!("bench: wrote {}", p.path.display());
+    }
+    eprintln!(
+        "bench: redrew {} charts of {} scenes and {} series from {}",
+        plots.len(),
+        rep.scenes.len(),
+        rep.series.len(),
+        dir.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Triangle counts from a `--series`-style list: comma-separated numbers, `1e5` style
@@ -393,6 +445,7 @@ fn write_files(out: &Path, rep: &BenchReport, md: &str) -> anyhow::Result<Vec<Ch
     write(&out.join("renders.csv"), &report::renders_csv(rep))?;
     write(&out.join("scaling.csv"), &report::scaling_csv(rep))?;
     write(&out.join("slopes.csv"), &report::slopes_csv(rep))?;
+    write(&out.join("machine.toml"), &report::machine_toml(rep))?;
     let plots = bench::plot::write_all(rep, out)?;
     for p in &plots {
         eprintln!("bench: wrote {}", p.path.display());
@@ -438,6 +491,9 @@ fn update_doc(doc: &Path, rep: &BenchReport, plots: &[Chart]) -> anyhow::Result<
 
 /// `whitted bench`: measures, prints the markdown report and writes the files.
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &args.replot {
+        return replot(dir);
+    }
     let (opts, sizes) = options(&args)?;
     let mut rep = BenchReport {
         env: environment(),
@@ -453,7 +509,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         update_doc(doc, &rep, &plots)?;
     }
     eprintln!(
-        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv,scaling.csv,slopes.csv}}",
+        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv,scaling.csv,slopes.csv,machine.toml}}",
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)

@@ -94,6 +94,87 @@ fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The SVG files in `dir`, sorted.
+fn charts_in(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn bench_replot_redraws_the_charts_of_a_recorded_run_and_names_a_bad_line() {
+    let dir = scratch("bench-replot");
+    let whitted = || Command::new(env!("CARGO_BIN_EXE_whitted"));
+    let out = whitted()
+        .args(["bench", "--quick", "--series-only", "--series", "300,2000"])
+        .args(["--series-configs", "embree-low,obvhs-bvh2-fastest"])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join("machine.toml").is_file());
+    let charts = charts_in(&dir);
+    assert_eq!(charts.len(), 4, "{charts:?}");
+    for c in &charts {
+        std::fs::remove_file(c).unwrap();
+    }
+    let replot = || {
+        whitted()
+            .arg("bench")
+            .arg("--replot")
+            .arg(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = replot();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(charts_in(&dir), charts);
+    for c in &charts {
+        assert!(
+            stderr.contains(&format!("wrote {}", c.display())),
+            "{stderr}"
+        );
+        let text = std::fs::read_to_string(c).unwrap();
+        assert!(text.starts_with("<svg"), "{}", c.display());
+    }
+
+    // Measuring options mean nothing with --replot: a usage error.
+    let out = whitted()
+        .args(["bench", "--quick", "--replot"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+
+    // A garbled line: the error names file and line, and no chart is written.
+    let path = dir.join("throughput.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let cut = &lines[2][..lines[2].len() / 2];
+    lines[2] = cut;
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    for c in &charts {
+        std::fs::remove_file(c).unwrap();
+    }
+    let out = replot();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("throughput.csv:3: "), "{stderr}");
+    assert!(charts_in(&dir).is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn export_direct_writes_a_scene_whitted_loads() {
     let dir = scratch("export-direct");
