@@ -1,7 +1,7 @@
 //! The machine and run facts of a recorded run, which the CSV files do not hold: written as
-//! `machine.toml` beside them ([`machine_toml`]) and read back from it ([`read_machine_toml`]),
-//! or, for a run recorded before that file existed, from the "Machine and run" tables and the
-//! memory-latency table of its `results.md` ([`read_results_md`]).
+//! `machine.toml` beside them ([`machine_toml`]) and read back from it by
+//! [`read_dir`](super::read_dir), or, for a run recorded before that file existed, from the
+//! "Machine and run" tables and the memory-latency table of its `results.md`.
 //!
 //! `machine.toml` holds the [`Environment`] (the caches as `[[cache]]` tables, the measured
 //! latency as `[[latency]]`), the repetitions, the run times and the scenes skipped, and per
@@ -97,7 +97,7 @@ struct MachineFile {
 }
 
 /// `machine.toml` of a run: the machine and the run facts the CSV files do not hold (see the
-/// module's documentation), read back by [`read_machine_toml`].
+/// module's documentation), read back by [`read_dir`](super::read_dir).
 pub fn machine_toml(r: &BenchReport) -> String {
     let e = &r.env;
     let file = MachineFile {
