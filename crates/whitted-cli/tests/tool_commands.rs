@@ -16,6 +16,24 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// `whitted bench --quick` of the scattered series alone, 300 and 2000 triangles, with the
+/// configurations `configs`, into `out`.
+fn quick_series_bench(out: &Path, configs: &str) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_whitted"));
+    c.args(["bench", "--quick", "--series-only", "--series", "300,2000"])
+        .args(["--series-configs", configs])
+        .arg("--out")
+        .arg(out);
+    c
+}
+
+/// The standard error of a command that must have succeeded.
+fn succeeded(out: &std::process::Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    stderr
+}
+
 #[test]
 fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
     let dir = scratch("bench-cli");
@@ -23,23 +41,12 @@ fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
     let before = "# Title\n\n<!-- BEGIN RESULTS -->\nold\n<!-- END RESULTS -->\n\nkept\n\
                   <!-- BEGIN TESSELLATION -->\nold tessellation\n<!-- END TESSELLATION -->\n";
     std::fs::write(&doc, before).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
-        .args(["bench", "--quick", "--series-only", "--series", "300,2000"])
-        .args([
-            "--series-configs",
-            "embree-low,raw-embree-low,obvhs-bvh2-fastest",
-        ])
-        .arg("--out")
-        .arg(&dir)
+    let out = quick_series_bench(&dir, "embree-low,raw-embree-low,obvhs-bvh2-fastest")
         .arg("--doc")
         .arg(&doc)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("### Scaling, scattered"), "{stdout}");
     for f in [
@@ -78,11 +85,7 @@ fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
         .arg(&doc)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let e = std::fs::read_to_string(&doc).unwrap();
     assert!(!e.contains("old tessellation"), "{e}");
     assert!(e.contains("### Scaling, one bumpy sphere"), "{e}");
@@ -109,17 +112,10 @@ fn charts_in(dir: &Path) -> Vec<PathBuf> {
 fn bench_replot_redraws_the_charts_of_a_recorded_run_and_names_a_bad_line() {
     let dir = scratch("bench-replot");
     let whitted = || Command::new(env!("CARGO_BIN_EXE_whitted"));
-    let out = whitted()
-        .args(["bench", "--quick", "--series-only", "--series", "300,2000"])
-        .args(["--series-configs", "embree-low,obvhs-bvh2-fastest"])
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        &quick_series_bench(&dir, "embree-low,obvhs-bvh2-fastest")
+            .output()
+            .unwrap(),
     );
     assert!(dir.join("machine.toml").is_file());
     let charts = charts_in(&dir);
@@ -135,9 +131,7 @@ fn bench_replot_redraws_the_charts_of_a_recorded_run_and_names_a_bad_line() {
             .output()
             .unwrap()
     };
-    let out = replot();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    let stderr = succeeded(&replot());
     assert_eq!(charts_in(&dir), charts);
     for c in &charts {
         assert!(

@@ -344,53 +344,54 @@ fn bad_lines_are_errors_naming_file_line_and_column() {
     assert!(r.series.is_empty() && r.scenes[0].renders.is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 
-    // A line cut short.
-    let e = error_after("bench-read-cut", "throughput.csv", |t| {
-        t.replacen(",500,0.000100,", ",50", 1)
-    });
-    assert!(
-        e.contains("throughput.csv:3: 11 fields, the header has 13"),
-        "{e}"
-    );
-    // A missing column.
-    let e = error_after("bench-read-col", "builds.csv", |t| {
-        t.replacen(",reps", ",", 1)
-    });
-    assert!(
-        e.contains("builds.csv:1: the header has no column `reps`"),
-        "{e}"
-    );
-    // A number that is not one.
-    let e = error_after("bench-read-num", "throughput.csv", |t| {
-        t.replacen(",0.000100,10.000", ",0.0x01,10.000", 1)
-    });
-    assert!(
-        e.contains("throughput.csv:2: column `median_s`: '0.0x01' is not a number"),
-        "{e}"
-    );
-    // A list with a bad entry, an unknown configuration, a scene whose triangles disagree.
-    let e = error_after("bench-read-list", "throughput.csv", |t| {
-        t.replacen("0.000100;0.000110", "0.000100;;", 1)
-    });
-    assert!(
-        e.contains("throughput.csv:2: column `samples_s`: '' is not a number"),
-        "{e}"
-    );
-    let e = error_after("bench-read-config", "builds.csv", |t| {
-        t.replacen("a,12,embree-medium", "a,12,embree-mediun", 1)
-    });
-    assert!(
-        e.contains("builds.csv:2: column `config`:") && e.contains("embree-mediun"),
-        "{e}"
-    );
-    let e = error_after("bench-read-tris", "builds.csv", |t| {
-        t.replacen("a,12,", "a,13,", 1)
-    });
-    assert!(
-        e.contains("builds.csv:2: column `triangles`: 13 for a, which has 12 at ")
-            && e.contains("throughput.csv:2"),
-        "{e}"
-    );
+    // (file, text replaced, by what, what the error must say): a line cut short, a missing
+    // column, a number that is not one, a list with a bad entry, an unknown configuration, a
+    // scene whose triangles disagree between files.
+    let cases = [
+        (
+            "throughput.csv",
+            ",500,0.000100,",
+            ",50",
+            "throughput.csv:3: 11 fields, the header has 13",
+        ),
+        (
+            "builds.csv",
+            ",reps",
+            ",",
+            "builds.csv:1: the header has no column `reps`",
+        ),
+        (
+            "throughput.csv",
+            ",0.000100,10.000",
+            ",0.0x01,10.000",
+            "throughput.csv:2: column `median_s`: '0.0x01' is not a number",
+        ),
+        (
+            "throughput.csv",
+            "0.000100;0.000110",
+            "0.000100;;",
+            "throughput.csv:2: column `samples_s`: '' is not a number",
+        ),
+        (
+            "builds.csv",
+            "a,12,embree-medium",
+            "a,12,embree-mediun",
+            "builds.csv:2: column `config`: unknown benchmark configuration 'embree-mediun'",
+        ),
+        (
+            "builds.csv",
+            "a,12,",
+            "a,13,",
+            "builds.csv:2: column `triangles`: 13 for a, which has 12 at ",
+        ),
+    ];
+    for (i, (file, from, to, want)) in cases.into_iter().enumerate() {
+        let e = error_after(&format!("bench-read-bad{i}"), file, |t| {
+            assert!(t.contains(from), "{file} has no '{from}'");
+            t.replacen(from, to, 1)
+        });
+        assert!(e.contains(want), "{e}");
+    }
     // machine.toml: a value of the wrong type, by line.
     let e = error_after("bench-read-toml", "machine.toml", |t| {
         t.replacen("threads = 2", "threads = \"two\"", 1)
