@@ -255,6 +255,14 @@ fn the_recorded_run_reads_with_its_machine_facts_from_results_md() {
     assert_eq!(r.env.latency[0], (16 << 10, 1.4));
     assert_eq!(r.env.latency[16], (1 << 30, 398.9));
     assert_eq!(r.reps, (3, 3, 3));
+    // The image sizes under each scene's and each series' heading.
+    assert_eq!(
+        (r.scenes[0].ray_image, r.scenes[0].render_image),
+        ((362, 362), (512, 512, 4))
+    );
+    assert_eq!(r.scenes[4].render_image, (960, 640, 4));
+    let bunny = r.series_of(SeriesKind::Bunny).unwrap();
+    assert!(bunny.sizes.iter().all(|s| s.ray_image == (296, 222)));
     // The first row of throughput.csv, and the renders.
     let t = &r.scenes[0].throughput[0];
     assert_eq!(

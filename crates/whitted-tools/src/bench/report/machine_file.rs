@@ -10,7 +10,7 @@
 //! series (`[[series]]`) what was skipped.
 
 use super::BenchReport;
-use crate::bench::{BenchError, Environment};
+use crate::bench::{BenchError, Environment, SeriesKind};
 use crate::machine::Cache;
 use serde::{Deserialize, Serialize};
 
@@ -179,6 +179,9 @@ pub(super) struct RunFacts {
     pub scenes: Vec<SceneFacts>,
     /// Per series name, what it skipped.
     pub series_skipped: Vec<(String, Vec<String>)>,
+    /// Per series, the camera-ray image of every size (from `results.md`, which has no
+    /// per-size facts).
+    pub series_ray_image: Vec<(SeriesKind, (u32, u32))>,
 }
 
 /// A scene's facts from `machine.toml`.
@@ -248,6 +251,7 @@ pub(super) fn read_machine_toml(path: &str, text: &str) -> Result<RunFacts, Benc
             })
             .collect(),
         series_skipped: f.series.into_iter().map(|s| (s.name, s.skipped)).collect(),
+        series_ray_image: Vec::new(),
     })
 }
 
@@ -325,6 +329,22 @@ fn parse_duration(s: &str) -> Option<f64> {
     Some(min * 60.0 + sec.trim().strip_suffix(" s")?.trim().parse::<f64>().ok()?)
 }
 
+/// "362×362" as (362, 362).
+fn parse_wh(s: &str) -> Option<(u32, u32)> {
+    let (w, h) = s.split_once('×')?;
+    Some((w.parse().ok()?, h.parse().ok()?))
+}
+
+/// The image sizes of a named scene's paragraph as `tables::scene_tables` writes it: "Rays:
+/// 362×362 camera rays, … Render: the scene's own Whitted frame, 512×512 at 4 spp."
+fn parse_scene_images(line: &str) -> Option<((u32, u32), (u32, u32, u32))> {
+    let rays = parse_wh(line.strip_prefix("Rays: ")?.split(' ').next()?)?;
+    let (_, render) = line.rsplit_once("Whitted frame, ")?;
+    let (wh, spp) = render.strip_suffix(" spp.")?.split_once(" at ")?;
+    let (w, h) = parse_wh(wh)?;
+    Some((rays, (w, h, spp.parse().ok()?)))
+}
+
 /// The cells of a markdown table row `| a | b |`; `None` for the header's rule `|---|---|`
 /// and for a line that is no row.
 fn cells(line: &str) -> Option<Vec<&str>> {
@@ -388,8 +408,9 @@ fn machine_row(facts: &mut RunFacts, run_time: &mut Option<f64>, key: &str, v: &
 /// the first "Machine and run" table (the run time of each section from the table at its
 /// head), the scenes skipped listed under it, and the memory-latency table. What the tables
 /// round is read as rounded: memory and cache sizes to the digits `bytes_text` writes,
-/// latencies to 0.1 ns, run times to the second. The per-scene facts of `machine.toml` are
-/// not in it.
+/// latencies to 0.1 ns, run times to the second. Also the image sizes of each named scene
+/// (under its heading) and the camera-ray image of each series (one for all its sizes); the
+/// other per-scene facts of `machine.toml` are not in it.
 pub(super) fn read_results_md(path: &str, text: &str) -> Result<RunFacts, BenchError> {
     let mut facts = RunFacts::default();
     let lines: Vec<&str> = text.lines().collect();
@@ -456,6 +477,47 @@ pub(super) fn read_results_md(path: &str, text: &str) -> Result<RunFacts, BenchE
             } else {
                 facts.run_time.main = run_time;
             }
+        } else if let Some(kind) = SeriesKind::ALL
+            .into_iter()
+            .find(|k| heading == format!("### {}", k.title()))
+        {
+            // "Rays per size: 256×256 camera rays, …" after the paragraph of what it varies.
+            let rays = lines[i..]
+                .iter()
+                .take_while(|l| !l.starts_with("### "))
+                .find_map(|l| l.strip_prefix("Rays per size: "));
+            if let Some(wh) = rays.and_then(|r| parse_wh(r.split(' ').next()?)) {
+                facts.series_ray_image.push((kind, wh));
+            }
+        } else if let Some(name) = heading
+            .strip_prefix("### ")
+            .filter(|h| h.ends_with(" triangles)"))
+            .and_then(|h| h.rsplit_once(" (").map(|(name, _)| name))
+        {
+            let Some((n, line)) = lines[i..]
+                .iter()
+                .enumerate()
+                .find(|(_, l)| !l.trim().is_empty())
+            else {
+                continue;
+            };
+            let Some((ray_image, render_image)) = parse_scene_images(line) else {
+                return Err(md_error(
+                    path,
+                    i + n + 1,
+                    format!(
+                        "expected the image sizes of {name} (\"Rays: 362×362 camera rays, … \
+                         Render: …, 512×512 at 4 spp.\")"
+                    ),
+                ));
+            };
+            facts.scenes.push(SceneFacts {
+                name: name.to_string(),
+                ray_image,
+                render_image,
+                load: None,
+                cpu_scaling: Vec::new(),
+            });
         } else if heading == "### Memory latency on this machine" {
             facts.env.latency.clear();
             while i < lines.len() && !lines[i].starts_with("### ") {

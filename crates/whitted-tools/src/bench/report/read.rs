@@ -120,14 +120,9 @@ impl Row<'_> {
         self.num(col, "a whole number")
     }
 
-    /// A finite decimal number.
+    /// A decimal number (`NaN` too: the writers write an undefined ratio so).
     fn real(&self, col: &str) -> Result<f64, BenchError> {
-        let v: f64 = self.num(col, "a number")?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.error(col, format!("'{v}' is not a finite number")))
-        }
+        self.num(col, "a number")
     }
 
     /// A whole number, or nothing (an empty field).
@@ -339,9 +334,10 @@ const RENDERS: [&str; 8] = [
 /// and the caches.
 ///
 /// Not in the files, so left empty: each build's wait share ([`BuildResult::waited`], `None`)
-/// and, without `machine.toml`, each scene's camera-ray and render image sizes (0), its load
-/// (`None`), the machine check's per-repetition ratios (empty: `scaling.csv` has only their
-/// median and quartiles) and what each series skipped. Figures are as rounded by the
+/// and, without `machine.toml`, each scene's load (`None`), the machine check's
+/// per-repetition ratios (empty: `scaling.csv` has only their median and quartiles), what
+/// each series skipped and the render image of the series' sizes (0; they render nothing);
+/// the image sizes come from `results.md` then. Figures are as rounded by the
 /// writers (seconds per pass to the microsecond, build times to the microsecond, ratios to
 /// 4 digits).
 ///
@@ -448,7 +444,11 @@ fn assemble(scenes: Vec<SceneResult>, facts: RunFacts) -> BenchReport {
             s.load = f.load;
             s.cpu_scaling.clone_from(&f.cpu_scaling);
         }
-        match series_of(&s) {
+        let kind = series_of(&s);
+        if let Some((_, wh)) = facts.series_ray_image.iter().find(|x| Some(x.0) == kind) {
+            s.ray_image = *wh;
+        }
+        match kind {
             None => r.scenes.push(s),
             Some(kind) => match r.series.iter_mut().find(|x| x.kind == kind) {
                 Some(x) => x.sizes.push(s),
