@@ -335,9 +335,12 @@ fn parse_wh(s: &str) -> Option<(u32, u32)> {
     Some((w.parse().ok()?, h.parse().ok()?))
 }
 
+/// A scene's camera-ray image (width, height) and render image (width, height, spp).
+type Images = ((u32, u32), (u32, u32, u32));
+
 /// The image sizes of a named scene's paragraph as `tables::scene_tables` writes it: "Rays:
 /// 362×362 camera rays, … Render: the scene's own Whitted frame, 512×512 at 4 spp."
-fn parse_scene_images(line: &str) -> Option<((u32, u32), (u32, u32, u32))> {
+fn parse_scene_images(line: &str) -> Option<Images> {
     let rays = parse_wh(line.strip_prefix("Rays: ")?.split(' ').next()?)?;
     let (_, render) = line.rsplit_once("Whitted frame, ")?;
     let (wh, spp) = render.strip_suffix(" spp.")?.split_once(" at ")?;
