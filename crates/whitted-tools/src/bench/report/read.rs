@@ -328,18 +328,21 @@ const RENDERS: [&str; 8] = [
 ///
 /// The machine and run facts come from `machine.toml` (see
 /// [`machine_toml`](super::machine_toml)); for a run recorded before that file existed,
-/// from the "Machine and run" tables and the memory-latency table of the `results.md` beside
-/// the CSV files, read as rounded there (memory, caches, latency, run times), and without
-/// the per-scene facts below. One of the two must be there: the charts need the thread count
-/// and the caches.
+/// from the `results.md` beside the CSV files: its "Machine and run" tables (the
+/// environment, caches from their "caches (/sys)" row, repetitions, run times, skipped
+/// scenes), its memory-latency table, and the image sizes under each scene's and series'
+/// heading, read as rounded there (memory and cache sizes as `bytes_text` writes them,
+/// latency to 0.1 ns, run times to the second). One of the two must be there: the charts need
+/// the thread count and the caches.
 ///
 /// Not in the files, so left empty: each build's wait share ([`BuildResult::waited`], `None`)
-/// and, without `machine.toml`, each scene's load (`None`), the machine check's
-/// per-repetition ratios (empty: `scaling.csv` has only their median and quartiles), what
-/// each series skipped and the render image of the series' sizes (0; they render nothing);
-/// the image sizes come from `results.md` then. Figures are as rounded by the
-/// writers (seconds per pass to the microsecond, build times to the microsecond, ratios to
-/// 4 digits).
+/// and the wait shares of files written before their `waited` / `others_share` columns
+/// existed; without `machine.toml`, also each scene's load (`None`), the machine check's
+/// per-repetition ratios ([`SceneResult::cpu_scaling`], empty: `scaling.csv` has only their
+/// median and quartiles), what each series skipped (and a series with no size measured at
+/// all), and the render image of the series' sizes (0; they render nothing). Figures are as
+/// rounded by the writers (seconds per pass to the microsecond, build times to the
+/// microsecond, ratios and shares to 4 digits, render seconds to 0.1 ms).
 ///
 /// A file that cannot be read, a line that does not have the header's columns, or a field
 /// that is not what its writer writes is an error naming the file, the line and the column.
