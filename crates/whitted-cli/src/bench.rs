@@ -1,5 +1,6 @@
 //! `whitted bench`: the whole backend comparison in one process, printed as
-//! markdown and written as CSV, SVG charts and (with `--doc`) a section of a markdown file.
+//! markdown and written as CSV, SVG charts and (with `--doc`) a section of a markdown file;
+//! with `--replot`, the charts of a recorded run drawn again from its files.
 
 use crate::args::whole;
 use anyhow::Context;
@@ -123,7 +124,7 @@ pub struct BenchArgs {
     /// replaced by the report of the scenes and the scattered series, and whose
     /// `<!-- BEGIN TESSELLATION -->` … `<!-- END TESSELLATION -->` section by that of the
     /// tessellation series, each only when the run measured it (appended when the markers
-    /// are missing).
+    /// are missing). With `--replot` it is only read, for its HTML page.
     #[arg(long)]
     pub doc: Option<PathBuf>,
     /// Also write the report as one HTML page here: `--doc`'s document (else the run's
@@ -131,6 +132,58 @@ pub struct BenchArgs {
     /// (default with `--doc`: beside it, `.html` for `.md`).
     #[arg(long)]
     pub html: Option<PathBuf>,
+    /// Measure nothing: read the run recorded in this folder (its CSV files, and machine.toml
+    /// or, for older runs, results.md) and draw its charts again into it, then write the
+    /// HTML page as a run would (`--doc`, `--html`).
+    #[arg(long, value_name = "DIR", conflicts_with_all = MEASURING)]
+    pub replot: Option<PathBuf>,
+}
+
+/// The options that say what to measure or where to write a new run: meaningless with
+/// `--replot`.
+const MEASURING: [&str; 23] = [
+    "scenes",
+    "series_only",
+    "tessellation",
+    "sphere_sizes",
+    "bunny_levels",
+    "bunny_scene",
+    "quick",
+    "reps",
+    "tries",
+    "build_reps",
+    "render_reps",
+    "render_configs",
+    "render_single_thread",
+    "render_pixels",
+    "threads",
+    "rays",
+    "series",
+    "series_rays",
+    "configs",
+    "series_configs",
+    "tessellation_configs",
+    "tessellation_rays",
+    "out",
+];
+
+/// `whitted bench --replot DIR`: reads the recorded run and writes its charts again, into
+/// the same folder, naming each.
+fn replot(dir: &Path, args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let rep = report::read_dir(dir)?;
+    let plots = bench::plot::write_all(&rep, dir)?;
+    for p in &plots {
+        eprintln!("bench: wrote {}", p.path.display());
+    }
+    eprintln!(
+        "bench: redrew {} charts of {} scenes and {} series from {}",
+        plots.len(),
+        rep.scenes.len(),
+        rep.series.len(),
+        dir.display()
+    );
+    write_page(args, dir)?;
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Triangle counts from a `--series`-style list: comma-separated numbers, `1e5` style
@@ -398,6 +451,7 @@ fn write_files(out: &Path, rep: &BenchReport, md: &str) -> anyhow::Result<Vec<Ch
     write(&out.join("renders.csv"), &report::renders_csv(rep))?;
     write(&out.join("scaling.csv"), &report::scaling_csv(rep))?;
     write(&out.join("slopes.csv"), &report::slopes_csv(rep))?;
+    write(&out.join("machine.toml"), &report::machine_toml(rep))?;
     let plots = bench::plot::write_all(rep, out)?;
     for p in &plots {
         eprintln!("bench: wrote {}", p.path.display());
@@ -441,9 +495,9 @@ fn update_doc(doc: &Path, rep: &BenchReport, plots: &[Chart]) -> anyhow::Result<
     Ok(())
 }
 
-/// Writes the HTML page of `--doc` (or of the run's `results.md`) where `--html` says, or
-/// beside `--doc`; nothing without either.
-fn write_page(args: &BenchArgs) -> anyhow::Result<()> {
+/// Writes the HTML page of `--doc` (or of the `results.md` of the run in `run_dir`) where
+/// `--html` says, or beside `--doc`; nothing without either.
+fn write_page(args: &BenchArgs, run_dir: &Path) -> anyhow::Result<()> {
     let page = match (&args.html, &args.doc) {
         (Some(p), _) => p.clone(),
         (None, Some(doc)) => doc.with_extension("html"),
@@ -452,7 +506,7 @@ fn write_page(args: &BenchArgs) -> anyhow::Result<()> {
     let source = args
         .doc
         .clone()
-        .unwrap_or_else(|| args.out.join("results.md"));
+        .unwrap_or_else(|| run_dir.join("results.md"));
     let md = std::fs::read_to_string(&source)
         .with_context(|| format!("reading {}", source.display()))?;
     let title = md
@@ -475,6 +529,9 @@ fn write_page(args: &BenchArgs) -> anyhow::Result<()> {
 
 /// `whitted bench`: measures, prints the markdown report and writes the files.
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &args.replot {
+        return replot(dir, &args);
+    }
     let (opts, sizes) = options(&args)?;
     let mut rep = BenchReport {
         env: environment(),
@@ -489,9 +546,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     if let Some(doc) = &args.doc {
         update_doc(doc, &rep, &plots)?;
     }
-    write_page(&args)?;
+    write_page(&args, &args.out)?;
     eprintln!(
-        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv,scaling.csv,slopes.csv}}",
+        "bench: wrote {}/{{results.md,throughput.csv,builds.csv,paired.csv,renders.csv,scaling.csv,slopes.csv,machine.toml}}",
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
