@@ -22,9 +22,11 @@ const LIBRARY: &[&[&str]] = &[
     &["render"],
 ];
 
-/// The tools crate's layers: shared helpers below the tools, which do not use each other.
+/// The tools crate's layers: shared helpers below the tools, which do not use each other,
+/// then the charts (drawn in the palette's colours), then the tools.
 const TOOLS: &[&[&str]] = &[
     &["machine", "palette", "stats"],
+    &["chart"],
     &["bench", "tradeoff", "fuzzing"],
 ];
 

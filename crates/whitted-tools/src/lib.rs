@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod chart;
 pub mod fuzzing;
 pub mod machine;
 pub mod palette;

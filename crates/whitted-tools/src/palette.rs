@@ -1,10 +1,33 @@
 //! The colours of every chart the tools draw: one fixed palette, so that a series keeps its
 //! colour from chart to chart.
 
-use plotters::style::RGBColor;
+/// A colour of 8-bit sRGB channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rgb(pub u8, pub u8, pub u8);
+
+impl Rgb {
+    /// Black, for the base point and the lines that are no series.
+    pub const BLACK: Rgb = Rgb(0, 0, 0);
+
+    /// A grey of the given level (0 black, 255 white).
+    pub const fn grey(level: u8) -> Rgb {
+        Rgb(level, level, level)
+    }
+
+    /// The colour with `1 - keep` of white mixed in: a paler line of the same series.
+    pub fn lighter(self, keep: f64) -> Rgb {
+        let mix = |c: u8| (f64::from(c) * keep + 255.0 * (1.0 - keep)).round() as u8;
+        Rgb(mix(self.0), mix(self.1), mix(self.2))
+    }
+
+    /// `#rrggbb`, as SVG attributes take it.
+    pub fn hex(self) -> String {
+        format!("#{:02x}{:02x}{:02x}", self.0, self.1, self.2)
+    }
+}
 
 /// The `i`-th colour of a fixed, distinguishable palette.
-pub fn colour(i: usize) -> RGBColor {
+pub fn colour(i: usize) -> Rgb {
     // A fixed, distinguishable palette (Tableau 20, dark then light).
     const C: [(u8, u8, u8); 20] = [
         (31, 119, 180),
@@ -29,5 +52,19 @@ pub fn colour(i: usize) -> RGBColor {
         (158, 218, 229),
     ];
     let (r, g, b) = C[i % C.len()];
-    RGBColor(r, g, b)
+    Rgb(r, g, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colours_are_hex_triplets() {
+        assert_eq!(colour(0).hex(), "#1f77b4");
+        assert_eq!(Rgb::grey(120).hex(), "#787878");
+        assert_eq!(colour(20), colour(0));
+        assert_eq!(Rgb::BLACK.lighter(0.5), Rgb::grey(128));
+        assert_eq!(colour(3).lighter(1.0), colour(3));
+    }
 }

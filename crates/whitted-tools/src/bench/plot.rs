@@ -1,152 +1,146 @@
-//! SVG charts of a [`BenchReport`] with `plotters`: ray throughput per subject per
-//! scene (one chart per workload); for each procedural series, per-ray cost against triangle
-//! count (log x axis, linear cost, so that a logarithmic growth is a straight line; Embree
-//! and obvhs in separate panels, each line with its fitted slope in the legend and the
-//! triangle counts where the structures outgrow the caches marked) and build time against
-//! triangle count (log-log, with the fitted exponent). SVG keeps text as text, so no font
-//! files are needed.
+//! The charts of a [`BenchReport`], as [`Figure`]s of the tools' chart module: ray
+//! throughput per subject per scene (one chart per workload); for each procedural series,
+//! per-ray cost against triangle count (log x axis, linear cost, so that a logarithmic
+//! growth is a straight line; Embree and obvhs in separate panels, each line with its fitted
+//! slope in the legend and the triangle counts where the structures outgrow the caches
+//! marked) and build time against triangle count (log-log, with the fitted exponent).
+//! [`figures`] builds them, [`write_all`] writes them as SVG files.
 
 use super::report::series::{boundaries, build_fit, cost_fit, crossing, Boundary};
 use super::{BenchError, BenchReport, Mode, SceneResult, Series, Subject, Workload};
+use crate::chart::{
+    count, significant, Axis, Bar, Bars, Figure, Layer, LegendEntry, Line, Panel, Point, Points,
+    Rgb, Rule, RuleAt, Symbol,
+};
 use crate::machine::Cache;
 use crate::palette::colour;
 use crate::stats::median;
-use plotters::coord::combinators::IntoLogRange;
-use plotters::coord::Shift;
-use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> BenchError {
-    BenchError::Plot {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    }
-}
+/// Width of every bench chart, pixels: room for the plot and a legend of long labels.
+const WIDTH: f64 = 1100.0;
+/// Radius of the measured points, pixels: large enough to hover.
+const RADIUS: f64 = 5.0;
+/// Grey of the cache lines and the fits' legend entry.
+const GREY: Rgb = Rgb::grey(105);
 
 /// Grouped bars: one group per scene, one bar per subject (batched calls, all threads).
-fn throughput_chart(r: &BenchReport, w: Workload, path: &Path) -> Result<(), BenchError> {
+fn throughput_figure(r: &BenchReport, w: Workload) -> Figure {
     let threads = r.env.threads.max(1);
     let subjects = r.scene_subjects();
-    let n = r.scenes.len();
-    let value = |s: &SceneResult, c: Subject| {
-        s.find(c, w, Mode::Batch, threads)
-            .map(|t| t.mrays())
-            .unwrap_or(0.0)
-    };
+    let value = |s: &SceneResult, c: Subject| s.find(c, w, Mode::Batch, threads).map(|t| t.mrays());
     let ymax = r
         .scenes
         .iter()
-        .flat_map(|s| subjects.iter().map(move |&c| value(s, c)))
+        .flat_map(|s| subjects.iter().filter_map(move |&c| value(s, c)))
         .fold(0.0, f64::max)
         .max(1e-3)
         * 1.1;
-    let root = SVGBackend::new(path, (1100, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-    let (chart_area, legend_area) = root.split_horizontally(860);
     let names: Vec<String> = r.scenes.iter().map(|s| s.name.clone()).collect();
-    let mut chart = ChartBuilder::on(&chart_area)
-        .caption(
-            format!(
-                "{} rays: Mrays/s, {threads} threads, batched calls",
-                w.name()
-            ),
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0f64..ymax)
-        .map_err(|e| plot_err(path, e))?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(n.max(1))
-        .x_label_formatter(&|x| {
-            let k = x.round();
-            if (x - k).abs() < 1e-6 && k >= 0.0 {
-                names.get(k as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
+    let layers = subjects
+        .iter()
+        .enumerate()
+        .map(|(ci, &c)| {
+            Layer::Bars(Bars {
+                series: c.label(),
+                colour: colour(ci),
+                slot: ci,
+                slots: subjects.len(),
+                bars: r
+                    .scenes
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(si, s)| {
+                        let v = value(s, c)?;
+                        Some(Bar {
+                            category: si,
+                            value: v,
+                            key: Some(format!("{}/{}", s.name, c.label())),
+                            hover: format!("{}, {c}: {} Mrays/s", s.name, significant(v)),
+                        })
+                    })
+                    .collect(),
+            })
         })
-        .y_desc("Mrays/s")
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
-    let width = 0.8 / subjects.len().max(1) as f64;
-    for (ci, &c) in subjects.iter().enumerate() {
-        let bars = r.scenes.iter().enumerate().map(|(si, s)| {
-            let x0 = si as f64 - 0.4 + ci as f64 * width;
-            Rectangle::new(
-                [(x0, 0.0), (x0 + width * 0.9, value(s, c))],
-                colour(ci).filled(),
-            )
-        });
-        chart.draw_series(bars).map_err(|e| plot_err(path, e))?;
+        .collect();
+    Figure {
+        width: WIDTH,
+        title: format!("{} rays: throughput with {threads} threads", w.name()),
+        notes: vec![format!(
+            "Million rays per second of each subject on each scene (batched calls, all {threads} threads); higher is faster."
+        )],
+        panels: vec![Panel {
+            x: Axis::categories("scene", names),
+            y: Axis::linear("throughput (Mrays/s)", (0.0, ymax)),
+            height: 420.0,
+            layers,
+            legend: subjects
+                .iter()
+                .enumerate()
+                .map(|(ci, c)| LegendEntry {
+                    text: c.label(),
+                    colour: colour(ci),
+                    symbol: Symbol::Swatch,
+                })
+                .collect(),
+            ..Panel::default()
+        }],
     }
-    legend(&legend_area, &subjects, path)?;
-    root.present().map_err(|e| plot_err(path, e))?;
-    Ok(())
-}
-
-/// The legend of the bar chart, drawn by hand beside it so that it never hides a bar.
-fn legend(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
-    subjects: &[Subject],
-    path: &Path,
-) -> Result<(), BenchError> {
-    for (ci, c) in subjects.iter().enumerate() {
-        let y = 40 + ci as i32 * 22;
-        area.draw(&Rectangle::new(
-            [(10, y), (26, y + 14)],
-            colour(ci).filled(),
-        ))
-        .map_err(|e| plot_err(path, e))?;
-        area.draw(&Text::new(
-            c.label(),
-            (34, y + 1),
-            ("sans-serif", 14).into_font(),
-        ))
-        .map_err(|e| plot_err(path, e))?;
-    }
-    Ok(())
 }
 
 /// The colour of a subject in the series' charts: by its place in `all`, so that a subject
 /// keeps its colour across panels and charts.
-fn colour_of(all: &[Subject], c: Subject) -> RGBColor {
+fn colour_of(all: &[Subject], c: Subject) -> Rgb {
     colour(all.iter().position(|&x| x == c).unwrap_or(0))
 }
 
 /// The log-scaled x range around the series' triangle counts.
-fn x_range(s: &Series) -> Option<(f64, f64)> {
-    let lo = s.sizes.first()?.triangles as f64;
-    let hi = s.sizes.last()?.triangles as f64;
-    Some((lo / 1.4, hi * 1.4))
+fn x_range(s: &Series) -> (f64, f64) {
+    let lo = s.sizes.first().map_or(1.0, |x| x.triangles as f64).max(1.0);
+    let hi = s.sizes.last().map_or(1.0, |x| x.triangles as f64).max(lo);
+    (lo / 1.4, hi * 1.4)
 }
 
-/// "1e3", "1.6e7" tick labels.
-fn count_label(x: f64) -> String {
-    super::report::series::short_count(x)
+/// A subject's measured points, each with its data and hover text (`unit` after the value).
+fn points(c: Subject, colour: Rgb, pts: &[(f64, f64)], unit: &str) -> Layer {
+    Layer::Points(Points {
+        series: c.label(),
+        colour,
+        points: pts
+            .iter()
+            .map(|&(x, y)| Point {
+                x,
+                y,
+                key: Some(c.label()),
+                hover: format!("{c}, {} triangles: {} {unit}", count(x), significant(y)),
+                label: None,
+                radius: RADIUS,
+            })
+            .collect(),
+    })
+}
+
+/// A subject's measured points joined by a line.
+fn line(colour: Rgb, pts: &[(f64, f64)]) -> Layer {
+    Layer::Line(Line {
+        points: pts.to_vec(),
+        colour,
+        width: 2.5,
+        dashed: false,
+    })
 }
 
 /// One panel of a cost chart: the subjects' lines (one thread, batched), their fits dashed,
 /// the cache crossings of their structures as vertical lines.
-#[allow(clippy::too_many_arguments)]
 fn cost_panel(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
     s: &Series,
     all: &[Subject],
-    subjects: &[Subject],
+    (name, subjects): &(&str, Vec<Subject>),
     w: Workload,
     threads: usize,
     bounds: &[Boundary],
-    title: &str,
-    path: &Path,
-) -> Result<(), BenchError> {
-    let Some((xmin, xmax)) = x_range(s) else {
-        return Ok(());
-    };
+) -> Panel {
+    let (xmin, xmax) = x_range(s);
     let pts: Vec<Vec<(f64, f64)>> = subjects
         .iter()
         .map(|&c| s.cost_points(c, w, threads))
@@ -158,21 +152,7 @@ fn cost_panel(
         .fold(0.0, f64::max)
         .max(1e-3)
         * 1.15;
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 17))
-        .margin(10)
-        .x_label_area_size(38)
-        .y_label_area_size(56)
-        .build_cartesian_2d((xmin..xmax).log_scale(), 0f64..ymax)
-        .map_err(|e| plot_err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc("triangles (log scale)")
-        .y_desc("ns per ray")
-        .x_label_formatter(&|x| count_label(*x))
-        .y_label_formatter(&|y| format!("{y:.0}"))
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
+    let mut layers = Vec::new();
     // Where the panel's structures outgrow each cache: the median over its subjects.
     for (k, bound) in bounds.iter().enumerate() {
         let xs: Vec<f64> = subjects
@@ -182,113 +162,70 @@ fn cost_panel(
         if xs.is_empty() {
             continue;
         }
-        let x = median(&xs);
-        if !(xmin..=xmax).contains(&x) {
-            continue;
-        }
-        let grey = RGBColor(120, 120, 120);
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(x, 0.0), (x, ymax)],
-                5,
-                4,
-                grey.stroke_width(1),
-            ))
-            .map_err(|e| plot_err(path, e))?;
-        // The label right of the line, or left of it near the right edge.
-        let text = format!("structures pass {}", bound.name);
-        let right = (xmax / x).log2() > 0.45 * (xmax / xmin).log2();
-        let style = ("sans-serif", 12).into_font().color(&grey);
-        let style = if right {
-            style
-        } else {
-            style.pos(Pos::new(HPos::Right, VPos::Top))
-        };
-        let at = if right { x * 1.05 } else { x / 1.05 };
-        chart
-            .draw_series(std::iter::once(Text::new(
-                text,
-                (at, ymax * (0.97 - 0.06 * k as f64)),
-                style,
-            )))
-            .map_err(|e| plot_err(path, e))?;
+        layers.push(Layer::Rule(Rule {
+            at: RuleAt::X(median(&xs)),
+            label: format!("structures pass {}", bound.name),
+            colour: GREY,
+            below: false,
+            row: k,
+        }));
     }
+    let mut legend = Vec::new();
     for (&c, p) in subjects.iter().zip(&pts) {
         if p.is_empty() {
             continue;
         }
         let col = colour_of(all, c);
-        let label = match cost_fit(s, c, w, threads) {
+        let text = match cost_fit(s, c, w, threads) {
             Some(f) => {
-                // Sampled geometrically, so that the line is straight on the log axis (a dashed
-                // series interpolates between its points in data space).
-                let line: Vec<(f64, f64)> = (0..=64)
-                    .map(|k| {
-                        let x = xmin * (xmax / xmin).powf(k as f64 / 64.0);
-                        (x, f.at(x.log2()))
-                    })
-                    .filter(|p| (0.0..=ymax).contains(&p.1))
-                    .collect();
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        line,
-                        4,
-                        4,
-                        col.mix(0.6).stroke_width(1),
-                    ))
-                    .map_err(|e| plot_err(path, e))?;
+                // Straight on the log axis: its two ends are the whole line.
+                let ends = [xmin, xmax].map(|x| (x, f.at(x.log2())));
+                layers.push(Layer::Line(Line {
+                    points: ends.to_vec(),
+                    colour: col.lighter(0.65),
+                    width: 1.5,
+                    dashed: true,
+                }));
                 format!("{c}: {:+.1} ns/doubling", f.slope)
             }
             None => c.label(),
         };
-        chart
-            .draw_series(LineSeries::new(p.clone(), col.stroke_width(2)))
-            .map_err(|e| plot_err(path, e))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-        chart
-            .draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))
-            .map_err(|e| plot_err(path, e))?;
+        layers.push(line(col, p));
+        layers.push(points(c, col, p, "ns per ray"));
+        legend.push(LegendEntry {
+            text,
+            colour: col,
+            symbol: Symbol::LineDot,
+        });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
-    Ok(())
+    legend.push(LegendEntry {
+        text: "fit a + b·log2(triangles)".into(),
+        colour: GREY,
+        symbol: Symbol::Dashed,
+    });
+    Panel {
+        title: Some(name.to_string()),
+        x: Axis::log("triangles (log scale)", (xmin, xmax)).counts(),
+        y: Axis::linear("ns per ray", (0.0, ymax)),
+        height: 330.0,
+        layers,
+        legend,
+        legend_below: false,
+    }
 }
 
 /// Per-ray cost of one ray kind against triangle count for a series: an Embree panel and an
 /// obvhs panel (where both are measured).
-fn cost_chart(r: &BenchReport, s: &Series, w: Workload, path: &Path) -> Result<(), BenchError> {
+fn cost_figure(r: &BenchReport, s: &Series, w: Workload) -> Figure {
     let all = s.subjects();
     let threads = s.thread_counts().first().copied().unwrap_or(1);
     let bounds = boundaries(r);
-    let groups: Vec<(&str, Vec<Subject>)> = [
-        (
-            "Embree",
-            all.iter()
-                .copied()
-                .filter(Subject::is_embree)
-                .collect::<Vec<_>>(),
-        ),
-        (
-            "obvhs",
-            all.iter().copied().filter(|c| !c.is_embree()).collect(),
-        ),
-    ]
-    .into_iter()
-    .filter(|(_, v)| !v.is_empty())
-    .collect();
-    if groups.is_empty() {
-        return Ok(());
-    }
-    let height = 440 * groups.len() as u32 + 40;
-    let root = SVGBackend::new(path, (980, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let (embree, obvhs): (Vec<Subject>, Vec<Subject>) =
+        all.iter().copied().partition(Subject::is_embree);
+    let groups: Vec<(&str, Vec<Subject>)> = [("Embree", embree), ("obvhs", obvhs)]
+        .into_iter()
+        .filter(|(_, v)| !v.is_empty())
+        .collect();
     let cache_text = if r.env.caches.is_empty() {
         "caches unknown".to_string()
     } else {
@@ -300,37 +237,28 @@ fn cost_chart(r: &BenchReport, s: &Series, w: Workload, path: &Path) -> Result<(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let root = root
-        .titled(
-            &format!(
-                "{} series, {} rays: cost per ray against triangles ({threads} thread, batched); {cache_text}",
-                s.kind.name(),
-                w.name()
-            ),
-            ("sans-serif", 18),
-        )
-        .map_err(|e| plot_err(path, e))?;
-    let panels = root.split_evenly((groups.len(), 1));
-    for ((name, subjects), area) in groups.iter().zip(&panels) {
-        cost_panel(
-            area,
-            s,
-            &all,
-            subjects,
-            w,
-            threads,
-            &bounds,
-            &format!("{name} (dashed: fitted a + b·log2 triangles)"),
-            path,
-        )?;
+    let thread_word = if threads == 1 { "thread" } else { "threads" };
+    Figure {
+        width: WIDTH,
+        title: format!(
+            "{} series, {} rays: cost per ray against triangles",
+            s.kind.name(),
+            w.name()
+        ),
+        notes: vec![
+            format!("{threads} {thread_word}, batched calls; lower is faster. Caches: {cache_text}."),
+            "Dashed: the fitted line a + b·log2(triangles), its slope b in the legend; grey verticals: where the structures outgrow a cache.".into(),
+        ],
+        panels: groups
+            .iter()
+            .map(|g| cost_panel(s, &all, g, w, threads, &bounds))
+            .collect(),
     }
-    root.present().map_err(|e| plot_err(path, e))?;
-    Ok(())
 }
 
 /// Build time against triangle count for a series, log-log, with each line's fitted
 /// exponent.
-fn build_chart(s: &Series, path: &Path) -> Result<(), BenchError> {
+fn build_figure(s: &Series) -> Figure {
     let all = s.subjects();
     let pts: Vec<Vec<(f64, f64)>> = all
         .iter()
@@ -341,69 +269,79 @@ fn build_chart(s: &Series, path: &Path) -> Result<(), BenchError> {
                 .collect()
         })
         .collect();
-    let Some((xmin, xmax)) = x_range(s) else {
-        return Ok(());
-    };
     let ys: Vec<f64> = pts.iter().flatten().map(|p| p.1).collect();
-    if ys.is_empty() {
-        return Ok(());
-    }
-    let ymin = ys.iter().copied().fold(f64::INFINITY, f64::min) / 1.5;
-    let ymax = ys.iter().copied().fold(0.0, f64::max) * 1.5;
-    let root = SVGBackend::new(path, (980, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{} series: build time against triangles (all threads; fitted exponent e of time ∝ triangles^e)",
-                s.kind.name()
-            ),
-            ("sans-serif", 17),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
-        .build_cartesian_2d((xmin..xmax).log_scale(), (ymin..ymax).log_scale())
-        .map_err(|e| plot_err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc("triangles (log scale)")
-        .y_desc("build time, ms (log scale)")
-        .x_label_formatter(&|x| count_label(*x))
-        .y_label_formatter(&|y| {
-            if *y >= 1.0 {
-                format!("{y:.0}")
-            } else {
-                format!("{y:.2}")
-            }
-        })
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
+    let ymin = ys.iter().copied().fold(f64::INFINITY, f64::min);
+    let ymax = ys.iter().copied().fold(0.0, f64::max);
+    let yrange = if ys.is_empty() {
+        (0.1, 10.0)
+    } else {
+        (ymin / 1.5, ymax * 1.5)
+    };
+    let mut layers = Vec::new();
+    let mut legend = Vec::new();
     for (&c, p) in all.iter().zip(&pts) {
         if p.is_empty() {
             continue;
         }
         let col = colour_of(&all, c);
-        let label = build_fit(s, c).map_or(c.label(), |f| format!("{c}: e = {:.2}", f.slope));
-        chart
-            .draw_series(LineSeries::new(p.clone(), col.stroke_width(2)))
-            .map_err(|e| plot_err(path, e))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-        chart
-            .draw_series(p.iter().map(|&q| Circle::new(q, 3, col.filled())))
-            .map_err(|e| plot_err(path, e))?;
+        layers.push(line(col, p));
+        layers.push(points(c, col, p, "ms"));
+        legend.push(LegendEntry {
+            text: build_fit(s, c).map_or(c.label(), |f| format!("{c}: e = {:.2}", f.slope)),
+            colour: col,
+            symbol: Symbol::LineDot,
+        });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
-    root.present().map_err(|e| plot_err(path, e))?;
-    Ok(())
+    Figure {
+        width: WIDTH,
+        title: format!("{} series: build time against triangles", s.kind.name()),
+        notes: vec![
+            "All threads; e in the legend is the fitted exponent of time ∝ triangles^e (1: linear)."
+                .into(),
+        ],
+        panels: vec![Panel {
+            x: Axis::log("triangles (log scale)", x_range(s)).counts(),
+            y: Axis::log("build time (ms, log scale)", yrange),
+            height: 440.0,
+            layers,
+            legend,
+            ..Panel::default()
+        }],
+    }
+}
+
+/// Every chart of the report, unwritten: its file name, the figure, and whether it belongs
+/// to the tessellation section of the document. The named scenes' throughput first
+/// (`throughput_{workload}.svg`), then for each series with sizes its build-time chart and
+/// one cost chart per ray kind (`{series}_build_time.svg`, `{series}_ray_cost_{workload}.svg`).
+pub fn figures(r: &BenchReport) -> Vec<(String, Figure, bool)> {
+    let mut out = Vec::new();
+    if !r.scenes.is_empty() {
+        for w in Workload::ALL {
+            out.push((
+                format!("throughput_{}.svg", w.name()),
+                throughput_figure(r, w),
+                false,
+            ));
+        }
+    }
+    for s in r.series.iter().filter(|s| !s.sizes.is_empty()) {
+        let tessellation = s.kind.is_tessellation();
+        let name = s.kind.name();
+        out.push((
+            format!("{name}_build_time.svg"),
+            build_figure(s),
+            tessellation,
+        ));
+        for w in Workload::ALL {
+            out.push((
+                format!("{name}_ray_cost_{}.svg", w.name()),
+                cost_figure(r, s, w),
+                tessellation,
+            ));
+        }
+    }
+    out
 }
 
 /// A chart written, and whether it belongs to the tessellation section of the document.
@@ -415,38 +353,18 @@ pub struct Chart {
     pub tessellation: bool,
 }
 
-/// Writes every chart into `dir` (which must exist): the named scenes' throughput, then for
-/// each series with sizes its build-time chart and one cost chart per ray kind
-/// (`{series}_build_time.svg`, `{series}_ray_cost_{workload}.svg`); returns the charts
+/// Writes every chart of [`figures`] into `dir` (which must exist); returns the charts
 /// written.
 pub fn write_all(r: &BenchReport, dir: &Path) -> Result<Vec<Chart>, BenchError> {
-    let mut out = Vec::new();
-    if !r.scenes.is_empty() {
-        for w in Workload::ALL {
-            let p = dir.join(format!("throughput_{}.svg", w.name()));
-            throughput_chart(r, w, &p)?;
-            out.push(Chart {
-                path: p,
-                tessellation: false,
-            });
-        }
-    }
-    for s in r.series.iter().filter(|s| !s.sizes.is_empty()) {
-        let tessellation = s.kind.is_tessellation();
-        let p = dir.join(format!("{}_build_time.svg", s.kind.name()));
-        build_chart(s, &p)?;
-        out.push(Chart {
-            path: p,
-            tessellation,
-        });
-        for w in Workload::ALL {
-            let p = dir.join(format!("{}_ray_cost_{}.svg", s.kind.name(), w.name()));
-            cost_chart(r, s, w, &p)?;
-            out.push(Chart {
-                path: p,
-                tessellation,
-            });
-        }
-    }
-    Ok(out)
+    figures(r)
+        .into_iter()
+        .map(|(name, figure, tessellation)| {
+            let path = dir.join(name);
+            figure.write(&path).map_err(|e| BenchError::Plot {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            })?;
+            Ok(Chart { path, tessellation })
+        })
+        .collect()
 }

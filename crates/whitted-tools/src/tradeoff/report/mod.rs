@@ -10,7 +10,7 @@ mod readings;
 mod recommend;
 mod section;
 
-pub use self::chart::pareto_plot;
+pub use self::chart::{pareto_figure, pareto_plot};
 pub use self::csv::csv;
 pub use self::image::error_image;
 pub use self::recommend::{budget_recommendations, class_reading, BUDGETS};
