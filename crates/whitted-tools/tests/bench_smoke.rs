@@ -146,9 +146,26 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
     let files = bench::plot::write_all(&rep, &dir).unwrap();
     assert_eq!(files.len(), 3 + 4 + 4);
     assert_eq!(files.iter().filter(|c| c.tessellation).count(), 4);
-    for f in files {
+    // The files are the figures a page can inline, each parsing as XML, every bar and point
+    // carrying its data and a hover text.
+    let figures = bench::plot::figures(&rep);
+    assert_eq!(figures.len(), files.len());
+    for ((name, figure, tessellation), f) in figures.iter().zip(&files) {
+        assert_eq!((&f.path, f.tessellation), (&dir.join(name), *tessellation));
         let text = std::fs::read_to_string(&f.path).unwrap();
-        assert!(text.starts_with("<svg"), "{}", f.path.display());
+        assert_eq!(text, figure.svg(), "{name}");
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let marks: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("mark"))
+            .collect();
+        assert!(!marks.is_empty(), "{name}");
+        for m in marks {
+            for a in ["data-series", "data-x", "data-y", "data-key"] {
+                assert!(m.attribute(a).is_some(), "{name}: a mark without {a}");
+            }
+            assert!(m.children().any(|c| c.has_tag_name("title")), "{name}");
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -165,8 +165,19 @@ pub fn svg(f: &Figure) -> String {
             s.text((MARGIN, y), &line, &TextStyle::new(NOTE, AXIS_TEXT));
         }
     }
+    // Panels share their left and right margins, so that stacked plots line up.
+    let gutters = (
+        f.panels
+            .iter()
+            .map(|p| y_label_width(p))
+            .fold(0.0, f64::max),
+        f.panels
+            .iter()
+            .map(|p| legend_width(p, f.width).1)
+            .fold(0.0, f64::max),
+    );
     for p in &f.panels {
-        y = panel(&mut s, p, y + 14.0, f.width);
+        y = panel(&mut s, p, y + 14.0, f.width, gutters);
     }
     s.finish(f.width, y + MARGIN)
 }
@@ -191,8 +202,18 @@ fn legend_width(p: &Panel, width: f64) -> (bool, f64) {
     }
 }
 
-/// Draws one panel from `top`; returns its bottom.
-fn panel(s: &mut Svg, p: &Panel, top: f64, width: f64) -> f64 {
+/// The width of the panel's widest y tick label.
+fn y_label_width(p: &Panel) -> f64 {
+    axis_ticks(&p.y, p.height, false)
+        .0
+        .iter()
+        .map(|t| text_width(&t.1, TICK))
+        .fold(0.0, f64::max)
+}
+
+/// Draws one panel from `top`, with room for `ytick_w` of y labels on the left and
+/// `legend_w` of legend on the right; returns its bottom.
+fn panel(s: &mut Svg, p: &Panel, top: f64, width: f64, (ytick_w, legend_w): (f64, f64)) -> f64 {
     let mut y = top;
     if let Some(t) = &p.title {
         y += PANEL_TITLE;
@@ -203,11 +224,8 @@ fn panel(s: &mut Svg, p: &Panel, top: f64, width: f64) -> f64 {
     }
     y += 6.0;
     let (yticks, yminor) = axis_ticks(&p.y, p.height, false);
-    let ytick_w = yticks
-        .iter()
-        .map(|t| text_width(&t.1, TICK))
-        .fold(0.0, f64::max);
-    let (below, legend_w) = legend_width(p, width);
+    let below = legend_width(p, width).0;
+    let legend_w = if below { 0.0 } else { legend_w };
     let plot = Rect {
         x0: MARGIN + 1.3 * AXIS_TITLE + 10.0 + ytick_w,
         y0: y,
