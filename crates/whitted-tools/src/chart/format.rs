@@ -3,12 +3,12 @@
 //! estimated width of a text, by which labels are laid out.
 
 /// A tick label: the shortest decimal of at most four significant digits, or `1e5`-style
-/// beyond 10⁵ and below 10⁻³.
+/// from 10⁵ and below 10⁻⁴.
 pub fn number(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return if v == 0.0 { "0".into() } else { v.to_string() };
     }
-    if !(1e-3..1e5).contains(&v.abs()) {
+    if !(1e-4..1e5).contains(&v.abs()) {
         return exponent(v);
     }
     let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
@@ -87,7 +87,8 @@ mod tests {
             (1234.0, "1234"),
             (1e5, "1e5"),
             (2.5e5, "2.5e5"),
-            (1e-4, "1e-4"),
+            (1e-4, "0.0001"),
+            (5e-4, "0.0005"),
             (5e-5, "5e-5"),
             (9.9996e6, "1e7"),
             (-0.02, "-0.02"),

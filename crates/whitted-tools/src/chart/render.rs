@@ -167,10 +167,7 @@ pub fn svg(f: &Figure) -> String {
     }
     // Panels share their left and right margins, so that stacked plots line up.
     let gutters = (
-        f.panels
-            .iter()
-            .map(|p| y_label_width(p))
-            .fold(0.0, f64::max),
+        f.panels.iter().map(y_label_width).fold(0.0, f64::max),
         f.panels
             .iter()
             .map(|p| legend_width(p, f.width).1)

@@ -35,6 +35,9 @@ fn inside(v: f64, lo: f64, hi: f64) -> bool {
 
 /// Ticks of a log axis over `[lo, hi]` (both above zero, `lo < hi`).
 pub fn log(lo: f64, hi: f64) -> Ticks {
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return linear(lo, hi);
+    }
     let decades = (hi / lo).log10();
     let k0 = lo.log10().floor() as i32;
     let k1 = hi.log10().ceil() as i32;
@@ -80,6 +83,13 @@ pub fn log(lo: f64, hi: f64) -> Ticks {
 /// Ticks of a linear axis over `[lo, hi]` (`lo < hi`): the multiples of the step of 1, 2 or
 /// 5 × 10^k that gives 5 to 10 of them (or the nearest to that).
 pub fn linear(lo: f64, hi: f64) -> Ticks {
+    if !(hi > lo && lo.is_finite() && hi.is_finite()) {
+        // An empty or broken range: nothing to divide, a single tick at most.
+        return Ticks {
+            major: [lo].into_iter().filter(|v| v.is_finite()).collect(),
+            minor: Vec::new(),
+        };
+    }
     let k = (hi - lo).log10().floor() as i32;
     let count = |m: f64, k: i32| {
         let step = scaled(m, k);
@@ -189,6 +199,14 @@ mod tests {
             let n = linear(lo, hi).major.len();
             assert!((5..=10).contains(&n), "{lo}..{hi}: {n}");
         }
+    }
+
+    #[test]
+    fn empty_or_broken_ranges_do_not_panic() {
+        assert_eq!(linear(3.0, 3.0).major, [3.0]);
+        assert!(linear(f64::NAN, 1.0).major.is_empty());
+        assert_eq!(log(0.0, 10.0).major.len(), 6, "linear steps 0, 2, ... 10");
+        assert_eq!(log(5.0, 5.0).major, [5.0]);
     }
 
     #[test]

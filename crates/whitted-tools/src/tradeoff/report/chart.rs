@@ -148,7 +148,7 @@ pub fn pareto_figure(
         width: 1000.0,
         title: title.into(),
         notes: vec![
-            "Each point is one setting; on the front (large, labelled), no other setting is both faster and more accurate. Lower left is better.".into(),
+            "Each point is one setting. On the front (large, labelled): no other setting is both faster and more accurate.".into(),
         ],
         panels: vec![Panel {
             title: None,
