@@ -7,7 +7,6 @@ use whitted_tools::chart::{
     Axis, Bar, Bars, Figure, Layer, LegendEntry, Line, Panel, Point, Points, Rect, Rgb, Rule,
     RuleAt, Symbol,
 };
-use whitted_tools::tradeoff::reference::ReferencePlan;
 use whitted_tools::tradeoff::report::pareto_figure;
 use whitted_tools::tradeoff::sweep::{self, SweepOptions};
 
@@ -218,20 +217,16 @@ fn pareto_marks_carry_their_points_and_front_labels_keep_apart() {
     s.camera.width = 32;
     s.camera.height = 32;
     let cache = scratch("sweep");
-    let opts = SweepOptions {
-        width: 32,
-        height: 32,
-        runs: 2,
+    // Tiny and quick: the marks' data and the labels' places are what is checked here.
+    let mut opts = SweepOptions {
         quick: true,
-        reference: ReferencePlan {
-            spp: 16,
-            area_samples: 8,
-            max_depth: 6,
-            brute_up_to: 0,
-        },
         cache_dir: cache.clone(),
         threads: Some(2),
+        ..SweepOptions::default()
     };
+    (opts.width, opts.height, opts.runs) = (32, 32, 2);
+    (opts.reference.spp, opts.reference.max_depth) = (16, 6);
+    (opts.reference.area_samples, opts.reference.brute_up_to) = (8, 0);
     let r = sweep::run(&s, &opts, &|_| {}).unwrap();
     type Metric = fn(&whitted_tools::tradeoff::metrics::ImageError) -> f64;
     let metrics: [(&str, Metric); 2] = [("mean FLIP error", |e| e.flip), ("RMSE", |e| e.rmse)];

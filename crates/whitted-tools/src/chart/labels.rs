@@ -20,25 +20,25 @@ pub struct Rect {
 }
 
 impl Rect {
+    /// The box from `(x0, y0)` to `(x1, y1)`.
+    pub const fn new(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
+        Rect { x0, y0, x1, y1 }
+    }
+
     /// The box of a circle.
     pub fn around((x, y): (f64, f64), r: f64) -> Rect {
-        Rect {
-            x0: x - r,
-            y0: y - r,
-            x1: x + r,
-            y1: y + r,
-        }
+        Rect::new(x - r, y - r, x + r, y + r)
     }
 
     /// The box of a text whose baseline starts at `(x, y)`: from the ascender (0.8 of the
     /// size above) to the descender (0.25 below).
     pub fn of_text((x, y): (f64, f64), text: &str, size: f64) -> Rect {
-        Rect {
-            x0: x,
-            y0: y - 0.8 * size,
-            x1: x + text_width(text, size),
-            y1: y + 0.25 * size,
-        }
+        Rect::new(
+            x,
+            y - 0.8 * size,
+            x + text_width(text, size),
+            y + 0.25 * size,
+        )
     }
 
     /// Whether the two boxes share any area (touching edges do not count).
@@ -53,12 +53,7 @@ impl Rect {
 
     /// The box grown by `m` on every side.
     pub fn grown(&self, m: f64) -> Rect {
-        Rect {
-            x0: self.x0 - m,
-            y0: self.y0 - m,
-            x1: self.x1 + m,
-            y1: self.y1 + m,
-        }
+        Rect::new(self.x0 - m, self.y0 - m, self.x1 + m, self.y1 + m)
     }
 
     /// The part of the segment from `a` to `b` inside the box (Liang–Barsky), if any.
@@ -134,12 +129,7 @@ const DIRECTIONS: [(f64, f64); 8] = [
 fn candidate((x, y): (f64, f64), (dx, dy): (f64, f64), d: f64, w: f64, h: f64) -> Rect {
     let cx = x + dx * d + dx.signum() * w / 2.0;
     let cy = y + dy * d + dy.signum() * h / 2.0;
-    Rect {
-        x0: cx - w / 2.0,
-        y0: cy - h / 2.0,
-        x1: cx + w / 2.0,
-        y1: cy + h / 2.0,
-    }
+    Rect::new(cx - w / 2.0, cy - h / 2.0, cx + w / 2.0, cy + h / 2.0)
 }
 
 /// The point of `r` nearest `p`.
@@ -203,12 +193,7 @@ mod tests {
 
     #[test]
     fn clipping_keeps_the_inside_part() {
-        let r = Rect {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 10.0,
-            y1: 10.0,
-        };
+        let r = Rect::new(0.0, 0.0, 10.0, 10.0);
         assert_eq!(
             r.clip((-5.0, 5.0), (15.0, 5.0)),
             Some(((0.0, 5.0), (10.0, 5.0)))
@@ -222,12 +207,7 @@ mod tests {
 
     #[test]
     fn crowded_labels_overlap_neither_each_other_nor_the_points() {
-        let bounds = Rect {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 600.0,
-            y1: 400.0,
-        };
+        let bounds = Rect::new(0.0, 0.0, 600.0, 400.0);
         // A tight cluster of twelve points, as equal settings give.
         let pts: Vec<(f64, f64)> = (0..12)
             .map(|i| (300.0 + 4.0 * i as f64, 200.0 + 3.0 * (i % 3) as f64))
@@ -260,37 +240,20 @@ mod tests {
 
     #[test]
     fn a_lone_label_sits_right_of_its_point() {
-        let bounds = Rect {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 600.0,
-            y1: 400.0,
+        let bounds = Rect::new(0.0, 0.0, 600.0, 400.0);
+        let one = |at: (f64, f64)| {
+            let w = Wanted {
+                at,
+                radius: 6.0,
+                text: "spp=16",
+            };
+            place(&[w], 13.0, &bounds, &[Rect::around(at, 6.0)], &[]).remove(0)
         };
-        let p = place(
-            &[Wanted {
-                at: (100.0, 100.0),
-                radius: 6.0,
-                text: "spp=16",
-            }],
-            13.0,
-            &bounds,
-            &[Rect::around((100.0, 100.0), 6.0)],
-            &[],
-        );
-        assert_eq!(p[0].rect.x0, 109.0);
-        assert!(p[0].leader.is_none());
+        let p = one((100.0, 100.0));
+        assert_eq!(p.rect.x0, 109.0);
+        assert!(p.leader.is_none());
         // Near the right edge it goes elsewhere, still inside.
-        let p = place(
-            &[Wanted {
-                at: (590.0, 100.0),
-                radius: 6.0,
-                text: "spp=16",
-            }],
-            13.0,
-            &bounds,
-            &[],
-            &[],
-        );
-        assert!(p[0].rect.within(&bounds) && p[0].rect.x1 < 590.0);
+        let p = one((590.0, 100.0));
+        assert!(p.rect.within(&bounds) && p.rect.x1 < 590.0);
     }
 }

@@ -223,12 +223,12 @@ fn panel(s: &mut Svg, p: &Panel, top: f64, width: f64, (ytick_w, legend_w): (f64
     let (yticks, yminor) = axis_ticks(&p.y, p.height, false);
     let below = legend_width(p, width).0;
     let legend_w = if below { 0.0 } else { legend_w };
-    let plot = Rect {
-        x0: MARGIN + 1.3 * AXIS_TITLE + 10.0 + ytick_w,
-        y0: y,
-        x1: width - MARGIN - legend_w,
-        y1: y + p.height,
-    };
+    let plot = Rect::new(
+        MARGIN + 1.3 * AXIS_TITLE + 10.0 + ytick_w,
+        y,
+        width - MARGIN - legend_w,
+        y + p.height,
+    );
     let (xticks, xminor) = axis_ticks(&p.x, plot.x1 - plot.x0, true);
     let mx = Map::new(&p.x, plot.x0, plot.x1);
     let my = Map::new(&p.y, plot.y1, plot.y0);
@@ -517,12 +517,7 @@ mod tests {
 
     #[test]
     fn polylines_are_clipped_into_runs() {
-        let r = Rect {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 10.0,
-            y1: 10.0,
-        };
+        let r = Rect::new(0.0, 0.0, 10.0, 10.0);
         let runs = clipped(
             &[
                 (-5.0, 5.0),
