@@ -139,7 +139,7 @@ fn nearest(r: &Rect, p: (f64, f64)) -> (f64, f64) {
 
 /// Places every label in turn (earlier ones win), at `size` pixels, inside `bounds`, clear
 /// of `obstacles` (every point, other texts) and of each other, and where possible clear of
-/// the `lines` (polylines drawn in the plot).
+/// the `lines` (polylines drawn in the plot) and of the leader lines placed before.
 pub fn place(
     wanted: &[Wanted],
     size: f64,
@@ -148,6 +148,8 @@ pub fn place(
     lines: &[Vec<(f64, f64)>],
 ) -> Vec<Placed> {
     let mut taken: Vec<Rect> = obstacles.to_vec();
+    // Leader lines drawn so far count as lines too.
+    let mut lines: Vec<Vec<(f64, f64)>> = lines.to_vec();
     let mut out = Vec::new();
     for w in wanted {
         let (tw, th) = (text_width(w.text, size), 1.05 * size);
@@ -182,6 +184,9 @@ pub fn place(
             (start, end)
         });
         taken.push(rect);
+        if let Some((a, b)) = leader {
+            lines.push(vec![a, b]);
+        }
         out.push(Placed { at, rect, leader });
     }
     out

@@ -153,7 +153,10 @@ pub fn pareto_figure(
         panels: vec![Panel {
             title: None,
             x: Axis::log(
-                format!("render time (s, median of {runs} runs, log scale)"),
+                format!(
+                    "render time (s, median of {runs} run{}, log scale)",
+                    if runs == 1 { "" } else { "s" }
+                ),
                 (x0 / MARGIN, x1 * MARGIN),
             ),
             y: Axis::log(log_title(metric_name), (y0 / MARGIN, y1 * MARGIN)),
