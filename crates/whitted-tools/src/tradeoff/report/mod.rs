@@ -13,7 +13,7 @@ mod recommend;
 mod section;
 pub mod viewer;
 
-pub use self::chart::pareto_plot;
+pub use self::chart::{pareto_figure, pareto_plot};
 pub use self::csv::csv;
 pub use self::image::error_image;
 pub use self::page::{page, ScenePart};
