@@ -115,6 +115,15 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<ExitCode> {
         command_line(&args),
         machine()
     );
+    if let (Some(doc), Some(page)) = (&args.doc, &html) {
+        let link = crate::paths::link_from(doc, page);
+        let _ = writeln!(
+            head,
+            "The same report is one HTML page, [{link}]({link}): pick a point on a Pareto chart \
+             (or a row of a table) to see that setting's image, its FLIP error map and the \
+             reference, side by side or under a slider.\n"
+        );
+    }
     let _ = writeln!(head, "{}\n", method(&args, &summary));
     head.push_str(&summary_table(&summary));
     head.push_str(&class_recommendations(&summary));
