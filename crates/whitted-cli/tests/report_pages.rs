@@ -330,7 +330,7 @@ fn in_a_browser_the_bench_page_shows_values_on_hover_and_sorts() {
 
 /// Writes the screenshots of the repository's own pages into `docs/screenshots/`: the
 /// tradeoff page with a point picked on the Cornell box's chart, and the benchmark page with
-/// a value shown on a chart. Run on purpose (it changes files under `docs/`).
+/// the value of a bar of its throughput chart shown. Run on purpose (it changes files under `docs/`).
 #[test]
 #[ignore = "writes docs/screenshots; run with --ignored after regenerating the pages"]
 fn docs_screenshots() {
@@ -340,24 +340,29 @@ fn docs_screenshots() {
     let docs = repo().join("docs");
     let shots = docs.join("screenshots");
     std::fs::create_dir_all(&shots).unwrap();
-    let mut p = b.open(&docs.join("tradeoffs.html"), 1280, 900).unwrap();
+    let mut p = b.open(&docs.join("tradeoffs.html"), 1480, 940).unwrap();
     assert_clean(&mut p);
-    p.click_selector("#study-cornell_box .mark[data-key='spp=16']")
+    p.click_selector("#study-cornell_box .mark[data-key='spp=64']")
         .unwrap();
-    p.eval("document.querySelector('#study-cornell_box figure.chart').scrollIntoView()")
+    p.eval("document.querySelector('#study-cornell_box figure.chart').scrollIntoView({block: 'start', inline: 'nearest'})")
         .unwrap();
     p.settle().unwrap();
     p.save_screenshot(&shots.join("tradeoffs.png")).unwrap();
     drop(p);
-    let mut p = b.open(&docs.join("benchmarks.html"), 1280, 900).unwrap();
+    let mut p = b.open(&docs.join("benchmarks.html"), 1480, 940).unwrap();
     assert_clean(&mut p);
-    let chart = "figure.chart:has(svg .mark) ";
-    p.eval(&format!(
-        "document.querySelectorAll('{chart}')[3].scrollIntoView()"
-    ))
+    // The camera rays' throughput chart, the value of a bar shown.
+    p.eval(
+        "(() => {
+          const fig = Array.from(document.querySelectorAll('figure.chart'))
+            .find(f => f.querySelector('figcaption').textContent === 'throughput_camera');
+          fig.scrollIntoView({block: 'start', inline: 'nearest'});
+          const marks = fig.querySelectorAll('.mark');
+          marks[21].setAttribute('data-shot', '');
+        })()",
+    )
     .unwrap();
-    p.hover_selector(&format!("{chart}:nth-of-type(1) .mark"))
-        .unwrap();
+    p.hover_selector(".mark[data-shot]").unwrap();
     p.settle().unwrap();
     p.save_screenshot(&shots.join("benchmarks.png")).unwrap();
 }
