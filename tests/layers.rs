@@ -23,10 +23,12 @@ const LIBRARY: &[&[&str]] = &[
 ];
 
 /// The tools crate's layers: shared helpers below the tools, which do not use each other,
-/// then the charts (drawn in the palette's colours), then the tools.
+/// then the charts (drawn in the palette's colours), the HTML pages (which escape as the
+/// charts do and inline them), then the tools.
 const TOOLS: &[&[&str]] = &[
     &["machine", "palette", "stats"],
     &["chart"],
+    &["html"],
     &["bench", "tradeoff", "fuzzing"],
 ];
 

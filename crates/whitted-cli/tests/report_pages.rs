@@ -342,7 +342,26 @@ fn docs_screenshots() {
     std::fs::create_dir_all(&shots).unwrap();
     let mut p = b.open(&docs.join("tradeoffs.html"), 1480, 940).unwrap();
     assert_clean(&mut p);
-    p.click_selector("#study-cornell_box .mark[data-key='spp=64']")
+    // A point of the spp line that no other point covers (equal settings of two knobs draw
+    // on top of each other), marked for the click.
+    let picked = p
+        .eval(
+            "(() => {
+              document.querySelector('#study-cornell_box figure.chart').scrollIntoView();
+              for (const key of ['spp=64', 'spp=32', 'spp=128', 'spp=8']) {
+                const m = document.querySelector(`#study-cornell_box .mark[data-key='${key}']`);
+                const r = m.getBoundingClientRect();
+                if (document.elementFromPoint(r.x + r.width / 2, r.y + r.height / 2) === m) {
+                  m.setAttribute('data-shot', '');
+                  return key;
+                }
+              }
+              return null;
+            })()",
+        )
+        .unwrap();
+    assert!(picked.is_string(), "every spp point is covered by another");
+    p.click_selector("#study-cornell_box .mark[data-shot]")
         .unwrap();
     p.eval("document.querySelector('#study-cornell_box figure.chart').scrollIntoView({block: 'start', inline: 'nearest'})")
         .unwrap();

@@ -16,6 +16,7 @@ pub mod ticks;
 
 pub use self::format::{count, number, significant, text_width};
 pub use self::labels::Rect;
+pub use self::svg::escape;
 pub use crate::palette::Rgb;
 use std::io::{self, Write};
 use std::path::Path;

@@ -14,21 +14,9 @@ const CSS: &str = include_str!("page.css");
 /// The page's script: sortable tables, hover values, the tradeoff viewer.
 const JS: &str = include_str!("page.js");
 
-/// `s` with the five characters HTML gives meaning to replaced by entities.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            _ => out.push(c),
-        }
-    }
-    out
-}
+/// `s` with the five characters HTML gives meaning to replaced by entities (the charts'
+/// escaping: the same rules hold for SVG text and HTML).
+pub use crate::chart::escape;
 
 /// JSON for a `<script type="application/json">` element: `</` written as `<\/` so that no
 /// string in it can end the element.
@@ -188,7 +176,7 @@ mod tests {
 
     #[test]
     fn escaping() {
-        assert_eq!(escape("a<b & \"c\"'"), "a&lt;b &amp; &quot;c&quot;&#39;");
+        assert_eq!(escape("a<b & \"c\"'"), "a&lt;b &amp; &quot;c&quot;&apos;");
         assert_eq!(
             script_json("{\"a\":\"</script>\"}"),
             "{\"a\":\"<\\/script>\"}"
