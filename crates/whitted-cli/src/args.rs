@@ -22,8 +22,11 @@ enum Command {
     /// Put part files together into the whole frame (byte for byte the whole-frame render).
     Merge(crate::merge::MergeArgs),
     /// Sweep the settings that trade accuracy for time against a cached reference; write
-    /// CSV, tables, Pareto plots and error images.
+    /// CSV, tables, Pareto plots, error images, a markdown report and its HTML page.
     Tradeoff(crate::tradeoff::TradeoffArgs),
+    /// How far two renders are apart, pixel by pixel (exit code 1 when beyond
+    /// --max-relative; by default any difference).
+    Compare(crate::compare::CompareArgs),
     /// Print a scene's meshes, materials, lights and effects analysis without rendering.
     Info {
         /// The scene file or model file (.gltf, .glb, .obj); the built-in scene when omitted.
@@ -290,6 +293,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Merge(args) => crate::merge::run(args),
         Command::Info { scene, overrides } => crate::info::run(scene.as_deref(), &overrides),
         Command::Tradeoff(args) => crate::tradeoff::run(args),
+        Command::Compare(args) => crate::compare::run(args),
         Command::Bench(args) => crate::bench::run(args),
         Command::ExportDirect(args) => crate::export::run(args),
         Command::PeerWorker(args) => crate::export::worker(args),

@@ -1,9 +1,11 @@
-//! The `whitted` command line: `render`, `merge`, `info` (and the benchmark commands).
+//! The `whitted` command line: `render`, `merge`, `info`, `compare` (and the benchmark
+//! commands).
 //!
 //! Argument parsing, progress display and summaries live here; `anyhow` is used only here.
 
 mod args;
 mod bench;
+mod compare;
 mod export;
 mod info;
 mod merge;
@@ -29,7 +31,7 @@ fn main() -> ExitCode {
 
 /// The error and its causes on one line, leaving out a cause whose text the message already
 /// contains (many library errors quote their source).
-fn message(e: &anyhow::Error) -> String {
+pub(crate) fn message(e: &anyhow::Error) -> String {
     let mut out = String::new();
     for cause in e.chain() {
         let text = cause.to_string();

@@ -280,3 +280,62 @@ fn export_direct_turns_an_emitter_into_the_point_light() {
     assert!(albedo(1).min_element() > 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn compare_says_whether_two_renders_are_the_same_pixels() {
+    let dir = scratch("compare");
+    let whitted = || Command::new(env!("CARGO_BIN_EXE_whitted"));
+    let render = |name: &str, extra: &[&str]| {
+        let out = whitted()
+            .args(["render", "--width", "48", "--height", "32"])
+            .args(extra)
+            .arg("-o")
+            .arg(dir.join(name))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    // One thread or two: the same pixels, though the files' headers (timings) differ.
+    render("a.exr", &["--spp", "1", "--threads", "1"]);
+    render("b.exr", &["--spp", "1", "--threads", "2"]);
+    render("c.exr", &["--spp", "4"]);
+    render("d.png", &["--spp", "1"]);
+    let compare = |a: &str, b: &str, extra: &[&str]| {
+        whitted()
+            .arg("compare")
+            .arg(dir.join(a))
+            .arg(dir.join(b))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let same = compare("a.exr", "b.exr", &[]);
+    assert_eq!(same.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&same.stdout).starts_with("0 of 1536 pixels differ"));
+    // More samples: other pixels, exit code 1, unless the bound allows it.
+    let other = compare("a.exr", "c.exr", &[]);
+    assert_eq!(other.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&other.stdout).to_string();
+    let differing: usize = text.split(' ').next().unwrap().parse().unwrap();
+    assert!(differing > 0 && differing <= 1536, "{text}");
+    assert_eq!(
+        compare("a.exr", "c.exr", &["--max-relative", "1"])
+            .status
+            .code(),
+        Some(0)
+    );
+    // Images that cannot be compared: exit code 2 and the reason.
+    let wrong = compare("a.exr", "missing.exr", &[]);
+    assert_eq!(wrong.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("missing.exr"));
+    let mixed = compare("a.exr", "d.png", &[]);
+    assert_eq!(mixed.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&mixed.stderr).contains("not the same kind"));
+    let png = compare("d.png", "d.png", &[]);
+    assert_eq!(png.status.code(), Some(0));
+    let _ = std::fs::remove_dir_all(&dir);
+}
