@@ -144,7 +144,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn compare(args: &CompareArgs) -> anyhow::Result<ExitCode> {
-    if !(args.max_relative >= 0.0) {
+    if args.max_relative.is_nan() || args.max_relative < 0.0 {
         bail!(
             "--max-relative {}: must be a number at least 0",
             args.max_relative
