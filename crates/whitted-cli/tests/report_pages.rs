@@ -11,23 +11,13 @@
 //! --ignored`), which reads the repository's own pages.
 
 mod browser;
+mod support;
 
 use browser::{is_blank, Browser, Page};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The repository's root, where `scenes/` lives.
-fn repo() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("whitted-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use support::{quick_series_bench, repo, scratch, succeeded};
 
 /// The labels (`knob=value`) of a sweep's points, from its CSV (without the reference's own
 /// rows).
@@ -68,11 +58,7 @@ fn quick_tradeoff(dir: &Path) -> PathBuf {
         .arg(dir.join("tradeoffs.md"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     dir.join("tradeoffs.html")
 }
 
@@ -242,20 +228,12 @@ fn quick_bench(dir: &Path) -> PathBuf {
         "# Bench\n\n<!-- BEGIN RESULTS -->\n<!-- END RESULTS -->\n",
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_whitted"))
-        .args(["bench", "--quick", "--series-only", "--series", "300,2000"])
-        .args(["--series-configs", "embree-low,obvhs-bvh2-fastest"])
-        .arg("--out")
-        .arg(dir)
+    let out = quick_series_bench(dir, "embree-low,obvhs-bvh2-fastest")
         .arg("--doc")
         .arg(&doc)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     dir.join("bench.html")
 }
 

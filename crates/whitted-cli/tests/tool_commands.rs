@@ -1,38 +1,11 @@
 //! The tools' subcommands end to end: `whitted bench` (tiny sizes; it measures nothing) and
 //! `whitted export-direct` (the peer benchmark's scene export).
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The repository's root, where `scenes/` lives.
-fn repo() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("whitted-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// `whitted bench --quick` of the scattered series alone, 300 and 2000 triangles, with the
-/// configurations `configs`, into `out`.
-fn quick_series_bench(out: &Path, configs: &str) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_whitted"));
-    c.args(["bench", "--quick", "--series-only", "--series", "300,2000"])
-        .args(["--series-configs", configs])
-        .arg("--out")
-        .arg(out);
-    c
-}
-
-/// The standard error of a command that must have succeeded.
-fn succeeded(out: &std::process::Output) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{stderr}");
-    stderr
-}
+use support::{quick_series_bench, repo, scratch, succeeded};
 
 #[test]
 fn bench_subcommand_writes_report_csv_charts_and_doc_section() {
@@ -194,11 +167,7 @@ fn export_direct_writes_a_scene_whitted_loads() {
         .args(["--spp", "2"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let loaded = whitted::scene::load(&dir.join("whitted.toml")).unwrap();
     let original = whitted::scene::load(&scene).unwrap();
     let s = loaded.scene;
@@ -250,11 +219,7 @@ fn export_direct_turns_an_emitter_into_the_point_light() {
         .arg(&out_dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let s = whitted::scene::load(&out_dir.join("whitted.toml"))
         .unwrap()
         .scene;
@@ -293,11 +258,7 @@ fn compare_says_whether_two_renders_are_the_same_pixels() {
             .arg(dir.join(name))
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
     };
     // One thread or two: the same pixels, though the files' headers (timings) differ.
     render("a.exr", &["--spp", "1", "--threads", "1"]);
