@@ -1,6 +1,7 @@
 //! The study's HTML page: the document's opening (method, summary, recommendations) and
-//! then each scene's section, its Pareto chart inline and followed by the scene's image
-//! viewer (see [`super::viewer`]), each scene in a `section.study` the page's script drives.
+//! then each scene's section, its FLIP Pareto chart inline and followed by the scene's image
+//! viewer (see [`super::viewer`]) and its RMSE chart, each scene in a `section.study` the
+//! page's script drives (a point of either chart picks the setting).
 
 use crate::html::{self, markdown::Converted};
 use std::path::Path;
@@ -18,6 +19,8 @@ pub struct ScenePart {
 
 /// The file name of the chart the viewer follows.
 const CHART: &str = "pareto-flip.svg";
+/// The scene's other chart, shown below the viewer.
+const RMSE_CHART: &str = "pareto-rmse.svg";
 
 /// The page: `head` (markdown of the document's opening) then every scene; markdown links
 /// are relative to `doc_dir`, the page is for `page_dir`.
@@ -40,7 +43,10 @@ pub fn page(
                     html::escape(&file.display().to_string())
                 )
             });
-            Some(format!("{chart}\n{}", s.viewer))
+            // The RMSE chart (a link in the markdown) below the viewer: its points pick too.
+            let rmse = html::inline_svg(&file.with_file_name(RMSE_CHART), "Pareto: RMSE")
+                .unwrap_or_default();
+            Some(format!("{chart}\n{}{rmse}", s.viewer))
         };
         let Converted { html, headings } = html::convert(&s.markdown, doc_dir, page_dir, &extra);
         body.html.push_str(&format!(
