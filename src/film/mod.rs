@@ -457,6 +457,13 @@ fn text(s: &str) -> exr::prelude::AttributeValue {
     exr::prelude::AttributeValue::Text(exr::prelude::Text::from(ascii.as_str()))
 }
 
+/// Writes `bytes` to `path` whole or not at all, as the images are written (see
+/// `write_atomically`): a temporary file beside the target, synced, renamed over it, removed
+/// on failure. For other files a program writes next to its images (reports, charts).
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomically(path, |w| w.write_all(bytes).map_err(|e| e.to_string()))
+}
+
 /// Writes `path` through `encode` into a temporary file beside its final target, synced and
 /// renamed over the target, so that a failed or interrupted write leaves nothing behind.
 fn write_atomically(

@@ -451,7 +451,7 @@ fn write_files(out: &Path, rep: &BenchReport, md: &str) -> anyhow::Result<Vec<Ch
     write(&out.join("renders.csv"), &report::renders_csv(rep))?;
     write(&out.join("scaling.csv"), &report::scaling_csv(rep))?;
     write(&out.join("slopes.csv"), &report::slopes_csv(rep))?;
-    write(&out.join("machine.toml"), &report::machine_toml(rep))?;
+    write(&out.join("machine.toml"), &report::machine_toml(rep)?)?;
     let plots = bench::plot::write_all(rep, out)?;
     for p in &plots {
         eprintln!("bench: wrote {}", p.path.display());
@@ -469,7 +469,7 @@ fn with_charts(doc: &Path, section: &str, charts: &[&Chart]) -> String {
             section.push_str(&format!(
                 "![{}]({})\n\n",
                 c.path.file_stem().unwrap_or_default().to_string_lossy(),
-                rel
+                whitted_tools::html::markdown::target(&rel)
             ));
         }
     }

@@ -119,9 +119,10 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<ExitCode> {
         let link = crate::paths::link_from(doc, page);
         let _ = writeln!(
             head,
-            "The same report is one HTML page, [{link}]({link}): pick a point on a Pareto chart \
+            "The same report is one HTML page, [{link}]({}): pick a point on a Pareto chart \
              (or a row of a table) to see that setting's image, its FLIP error map and the \
-             reference, side by side or under a slider.\n"
+             reference, side by side or under a slider.\n",
+            whitted_tools::html::markdown::target(&link)
         );
     }
     let _ = writeln!(head, "{}\n", method(&args, &summary));

@@ -210,6 +210,17 @@ fn in_a_browser_picking_a_point_shows_that_setting() {
     assert_eq!(hidden(&mut p, ".panels"), Value::Bool(true));
     let slider = p.screenshot_selector(&format!("{viewer} .slider")).unwrap();
     assert!(!is_blank(&slider));
+    // A real click on the range control, a fifth of the way along, moves the line there.
+    let r = p.rect(&format!("{viewer} .slider input")).unwrap();
+    p.click_at(r.x + 0.2 * r.width, r.y + r.height / 2.0)
+        .unwrap();
+    let width = text(
+        &mut p,
+        &format!("document.querySelector('{viewer} .slider .over').style.width"),
+    );
+    let percent: f64 = width.trim_end_matches('%').parse().unwrap();
+    // The thumb's own width keeps a click from landing exactly on its value.
+    assert!((10.0..=30.0).contains(&percent), "{width}");
     assert_clean(&mut p);
     // A pick written into the address (as a shared link carries it) is shown.
     p.eval("location.hash = '#example%3Amodel%3Dblinn'")

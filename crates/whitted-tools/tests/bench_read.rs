@@ -29,7 +29,7 @@ fn write_run(dir: &Path, r: &BenchReport) {
         ("builds.csv", report::builds_csv(r)),
         ("paired.csv", report::paired_csv(r)),
         ("renders.csv", report::renders_csv(r)),
-        ("machine.toml", report::machine_toml(r)),
+        ("machine.toml", report::machine_toml(r).unwrap()),
     ];
     for (name, text) in files {
         std::fs::write(dir.join(name), text).unwrap();
@@ -178,7 +178,7 @@ fn a_run_written_by_the_writers_reads_back_equal_as_rounded() {
     for (name, text) in [
         ("builds.csv", report::builds_csv(&back)),
         ("paired.csv", report::paired_csv(&back)),
-        ("machine.toml", report::machine_toml(&back)),
+        ("machine.toml", report::machine_toml(&back).unwrap()),
     ] {
         assert_eq!(
             text,
@@ -328,6 +328,7 @@ fn tiny_machine() -> String {
         env,
         ..Default::default()
     })
+    .unwrap()
 }
 
 /// The error `read_dir` gives after `file`'s text is replaced by `edit` of it.

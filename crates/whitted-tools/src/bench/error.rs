@@ -73,6 +73,12 @@ pub enum BenchError {
         /// What is wrong (the column or key, what it holds and what would be accepted).
         reason: String,
     },
+    /// The machine facts could not be written as TOML.
+    #[error("machine.toml: the run's facts cannot be written as TOML: {reason}")]
+    MachineToml {
+        /// Why.
+        reason: String,
+    },
     /// Writing a plot failed.
     #[error("writing plot {path}: {reason}")]
     Plot {

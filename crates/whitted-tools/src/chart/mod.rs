@@ -18,7 +18,7 @@ pub use self::format::{count, number, significant, text_width};
 pub use self::labels::Rect;
 pub use self::svg::escape;
 pub use crate::palette::Rgb;
-use std::io::{self, Write};
+use std::io;
 use std::path::Path;
 
 /// A chart: a title, notes under it, and panels stacked top to bottom.
@@ -278,23 +278,7 @@ impl Figure {
     /// Writes [`Figure::svg`] to `path` through a temporary file beside it, renamed over it,
     /// so that a failed write leaves the old file (or none), never a partial one.
     pub fn write(&self, path: &Path) -> io::Result<()> {
-        let name = path
-            .file_name()
-            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
-        let tmp = path.with_file_name(format!(
-            ".{}.partial-{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
-        let result = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(self.svg().as_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result
+        whitted::film::write_file_atomically(path, self.svg().as_bytes())
+            .map_err(|e| io::Error::other(e.to_string()))
     }
 }

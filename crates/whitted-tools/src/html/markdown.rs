@@ -37,8 +37,17 @@ pub struct Converted {
 
 /// Converts `md` to HTML, images through `image`.
 pub fn to_html(md: &str, image: ImageHook) -> Converted {
+    to_html_after(md, image, &[])
+}
+
+/// [`to_html`] for a part of a page that follows other parts: its heading ids differ from
+/// those of `earlier`.
+pub fn to_html_after(md: &str, image: ImageHook, earlier: &[Heading]) -> Converted {
     let mut c = Converter {
-        out: Converted::default(),
+        out: Converted {
+            html: String::new(),
+            headings: earlier.to_vec(),
+        },
         image,
         paragraph: Vec::new(),
         lists: Vec::new(),
@@ -99,6 +108,7 @@ pub fn to_html(md: &str, image: ImageHook) -> Converted {
         i += 1;
     }
     c.close_blocks();
+    c.out.headings.drain(..earlier.len());
     c.out
 }
 
@@ -183,7 +193,7 @@ impl Converter<'_> {
             self.out.html.push_str(&self.inline(&text));
             return;
         }
-        if let Some((alt, src)) = lone_image(&text) {
+        if let Some((alt, src)) = lone_image(&text).filter(|(_, src)| safe_link(src)) {
             match (self.image)(alt, src) {
                 Some(html) => self.out.html.push_str(&html),
                 None => {
@@ -319,6 +329,11 @@ impl Converter<'_> {
                 }
             }
             if let Some((alt, src, len)) = link_at(rest, true) {
+                if !safe_link(src) {
+                    out.push_str(&escape(alt));
+                    i += len;
+                    continue;
+                }
                 match (self.image)(alt, src) {
                     Some(html) => out.push_str(&html),
                     None => {
@@ -330,6 +345,11 @@ impl Converter<'_> {
                 continue;
             }
             if let Some((label, href, len)) = link_at(rest, false) {
+                if !safe_link(href) {
+                    out.push_str(&self.inline(label));
+                    i += len;
+                    continue;
+                }
                 let _ = write!(
                     out,
                     "<a href=\"{}\">{}</a>",
@@ -401,13 +421,48 @@ fn link_at(s: &str, image: bool) -> Option<(&str, &str, usize)> {
         return None;
     }
     let after = &body[close + 2..];
-    let end = after.find(')')?;
-    let target = &after[..end];
-    if target.contains(char::is_whitespace) {
+    // `<…>` holds a target with spaces or parentheses (see [`target`]).
+    let (target, written) = if let Some(inner) = after.strip_prefix('<') {
+        let end = inner.find(">)")?;
+        (&inner[..end], end + 2)
+    } else {
+        let end = after.find(')')?;
+        (&after[..end], end)
+    };
+    if written == target.len() && target.contains(char::is_whitespace) {
         return None;
     }
-    let len = (if image { 2 } else { 1 }) + label.len() + 2 + target.len() + 1;
+    let len = (if image { 2 } else { 1 }) + label.len() + 2 + written + 1;
     Some((label, target, len))
+}
+
+/// `link` as a markdown link target: in `<…>` when it holds spaces or parentheses, which
+/// would otherwise end it.
+pub fn target(link: &str) -> String {
+    if link.contains(|c: char| c.is_whitespace() || c == '(' || c == ')') {
+        format!("<{link}>")
+    } else {
+        link.to_string()
+    }
+}
+
+/// Whether a link may be written as one: a relative path or anchor, or `http:`, `https:`,
+/// `mailto:` (never `javascript:` or `data:`, which could run or show what the document
+/// did not mean).
+fn safe_link(link: &str) -> bool {
+    match scheme(link) {
+        None => true,
+        Some(s) => ["http", "https", "mailto"].contains(&s.to_ascii_lowercase().as_str()),
+    }
+}
+
+/// The scheme of a link (`https` of `https://…`), if it has one.
+pub fn scheme(link: &str) -> Option<&str> {
+    let (s, _) = link.split_once(':')?;
+    let mut chars = s.chars();
+    let first = chars.next()?;
+    (first.is_ascii_alphabetic() && chars.all(|c| c.is_ascii_alphanumeric() || "+.-".contains(c)))
+        .then_some(s)
 }
 
 /// The alt text and link of a paragraph that is a single image.
@@ -546,9 +601,28 @@ mod tests {
     }
 
     #[test]
+    fn targets_with_spaces_and_unsafe_links() {
+        assert_eq!(target("my runs/a.svg"), "<my runs/a.svg>");
+        assert_eq!(target("a.svg"), "a.svg");
+        let c = to_html("![c](<my runs/a (1).svg>)\n", &|_, src| {
+            Some(format!("[{src}]"))
+        });
+        assert_eq!(c.html, "[my runs/a (1).svg]\n");
+        assert_eq!(
+            html("[x](javascript:alert) [y](HTTPS://e.org) ![z](data:image/png;base64,AA)"),
+            "<p>x <a href=\"HTTPS://e.org\">y</a> z</p>\n"
+        );
+        assert_eq!(scheme("C:/x"), Some("C"));
+        assert_eq!(scheme("a/b:c"), None);
+    }
+
+    #[test]
     fn heading_ids_are_unique() {
         let c = to_html("## Charts\n## Charts\n## `x` y\n", &|_, _| None);
         let ids: Vec<&str> = c.headings.iter().map(|h| h.id.as_str()).collect();
         assert_eq!(ids, ["charts", "charts-2", "x-y"]);
+        let next = to_html_after("## Charts\n", &|_, _| None, &c.headings);
+        assert_eq!(next.headings.len(), 1);
+        assert_eq!(next.headings[0].id, "charts-3");
     }
 }

@@ -49,9 +49,34 @@ pub fn page(title: &str, body: &Converted) -> String {
 }
 
 /// The chart at `path` as an inline figure with `caption`, or `None` when it is not a
-/// readable SVG file.
+/// readable SVG file or holds anything active (a script, an event attribute, a link, foreign
+/// content): charts of our own have none, and any other SVG is only linked, as an image,
+/// where the browser runs nothing of it.
 pub fn inline_svg(path: &Path, caption: &str) -> Option<String> {
     let text = std::fs::read_to_string(path).ok()?;
+    let lower = text.to_ascii_lowercase();
+    let active = [
+        "<script",
+        "<foreignobject",
+        "href",
+        "javascript:",
+        "<iframe",
+        "<!entity",
+    ]
+    .iter()
+    .any(|t| lower.contains(t))
+        || lower.match_indices(" on").any(|(k, _)| {
+            lower[k + 3..].starts_with(|c: char| c.is_ascii_alphabetic()) && {
+                let name: String = lower[k + 3..]
+                    .chars()
+                    .take_while(char::is_ascii_alphabetic)
+                    .collect();
+                lower[k + 3 + name.len()..].trim_start().starts_with('=')
+            }
+        });
+    if active {
+        return None;
+    }
     let start = text.find("<svg")?;
     let svg = text[start..].trim_end();
     svg.ends_with("</svg>").then(|| {
@@ -101,10 +126,10 @@ pub fn relative(from: &Path, target: &Path) -> String {
 
 /// Where a markdown document's links point when its HTML page is written elsewhere: a link
 /// of the document in `doc_dir` as the page in `page_dir` must write it, and the file it
-/// names. Links with a scheme (`https:`), anchors and absolute paths are kept.
+/// names. Links with a scheme (`https:`, `mailto:`), anchors and absolute paths are kept.
 pub fn rebase(link: &str, doc_dir: &Path, page_dir: &Path) -> (String, PathBuf) {
     let file = doc_dir.join(link);
-    if link.contains("://") || link.starts_with('#') || Path::new(link).is_absolute() {
+    if markdown::scheme(link).is_some() || link.starts_with('#') || Path::new(link).is_absolute() {
         return (link.to_string(), PathBuf::from(link));
     }
     (relative(page_dir, &file), file)
@@ -113,11 +138,13 @@ pub fn rebase(link: &str, doc_dir: &Path, page_dir: &Path) -> (String, PathBuf) 
 /// Converts the markdown `md` of a document in `doc_dir` for a page to be written in
 /// `page_dir`: links rebased, SVG charts inlined, other images linked; `extra` may replace
 /// any image with HTML of its own (it gets the alt text and the file).
+/// Heading ids differ from those of `earlier` (the page's parts before this one).
 pub fn convert(
     md: &str,
     doc_dir: &Path,
     page_dir: &Path,
     extra: &dyn Fn(&str, &Path) -> Option<String>,
+    earlier: &[Heading],
 ) -> Converted {
     let md = rebase_links(md, doc_dir, page_dir);
     let hook = |alt: &str, src: &str| {
@@ -130,44 +157,79 @@ pub fn convert(
         }
         None
     };
-    markdown::to_html(&md, &hook)
+    markdown::to_html_after(&md, &hook, earlier)
 }
 
 /// The page of a whole markdown document (see [`convert`]).
 pub fn document(title: &str, md: &str, doc_dir: &Path, page_dir: &Path) -> String {
-    page(title, &convert(md, doc_dir, page_dir, &|_, _| None))
+    page(title, &convert(md, doc_dir, page_dir, &|_, _| None, &[]))
 }
 
-/// Writes `html` to `path` whole or not at all (a temporary file renamed into place).
-pub fn write(path: &Path, html: &str) -> std::io::Result<()> {
+/// Writes `html` to `path` whole or not at all (creating its folder).
+pub fn write(path: &Path, html: &str) -> Result<(), whitted::film::OutputError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
+        std::fs::create_dir_all(dir).map_err(|e| whitted::film::OutputError::Write {
+            path: dir.to_path_buf(),
+            reason: e.to_string(),
+        })?;
     }
-    let tmp = path.with_extension("html.part");
-    std::fs::write(&tmp, html)?;
-    std::fs::rename(&tmp, path)
+    whitted::film::write_file_atomically(path, html.as_bytes())
 }
 
-/// `md` with the targets of its links and images rebased from `doc_dir` to `page_dir`.
+/// `md` with the targets of its links and images rebased from `doc_dir` to `page_dir`
+/// (outside code spans and fenced blocks, where `](` is text).
 fn rebase_links(md: &str, doc_dir: &Path, page_dir: &Path) -> String {
     if normal(doc_dir) == normal(page_dir) {
         return md.to_string();
     }
     let mut out = String::with_capacity(md.len());
-    let mut rest = md;
+    let mut fenced = false;
+    for line in md.split_inclusive('\n') {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+        }
+        if fenced {
+            out.push_str(line);
+            continue;
+        }
+        // Even pieces between backticks are text, odd ones code.
+        for (k, piece) in line.split('`').enumerate() {
+            if k > 0 {
+                out.push('`');
+            }
+            if k % 2 == 1 {
+                out.push_str(piece);
+            } else {
+                rebase_piece(piece, doc_dir, page_dir, &mut out);
+            }
+        }
+    }
+    out
+}
+
+/// One stretch of text with its link targets rebased (see [`rebase_links`]).
+fn rebase_piece(text: &str, doc_dir: &Path, page_dir: &Path, out: &mut String) {
+    let mut rest = text;
     while let Some(k) = rest.find("](") {
         out.push_str(&rest[..k + 2]);
         rest = &rest[k + 2..];
-        let end = rest.find(')').unwrap_or(rest.len());
-        let link = &rest[..end];
-        if link.contains(char::is_whitespace) || link.is_empty() {
+        let (link, written) = match rest.strip_prefix('<') {
+            Some(inner) => match inner.find(">)") {
+                Some(end) => (&inner[..end], end + 2),
+                None => continue,
+            },
+            None => {
+                let end = rest.find(')').unwrap_or(rest.len());
+                (&rest[..end], end)
+            }
+        };
+        if link.is_empty() || (written == link.len() && link.contains(char::is_whitespace)) {
             continue;
         }
-        out.push_str(&rebase(link, doc_dir, page_dir).0);
-        rest = &rest[end..];
+        out.push_str(&markdown::target(&rebase(link, doc_dir, page_dir).0));
+        rest = &rest[written..];
     }
     out.push_str(rest);
-    out
 }
 
 #[cfg(test)]
@@ -201,6 +263,26 @@ mod tests {
             ),
             "see ![c](d/a.svg) and [x](https://e.org)"
         );
+    }
+
+    #[test]
+    fn only_inactive_svg_is_inlined() {
+        let dir = std::env::temp_dir().join(format!("whitted-svg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("a.svg");
+        let chart =
+            "<svg xmlns=\"http://www.w3.org/2000/svg\"><circle class=\"mark\" data-x=\"1\"/></svg>";
+        std::fs::write(&file, chart).unwrap();
+        assert!(inline_svg(&file, "c").unwrap().contains(chart));
+        for active in [
+            "<svg><script>alert(1)</script></svg>",
+            "<svg><circle onclick = \"x()\"/></svg>",
+            "<svg><a href=\"x\"><text>t</text></a></svg>",
+        ] {
+            std::fs::write(&file, active).unwrap();
+            assert_eq!(inline_svg(&file, "c"), None, "{active}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

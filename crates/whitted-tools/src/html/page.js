@@ -122,9 +122,10 @@
 
   document.querySelectorAll("table.sortable").forEach(sortable);
   const viewers = Array.from(document.querySelectorAll("section.study")).map(viewer);
-  viewers.forEach(function (v) { v.select(v.first, true); });
+  viewers.forEach(function (v) { if (v.first) v.select(v.first, true); });
   function fromHash() {
-    const h = decodeURIComponent(location.hash.slice(1));
+    let h;
+    try { h = decodeURIComponent(location.hash.slice(1)); } catch (e) { return; } // not ours
     const at = h.indexOf(":");
     if (at < 0) return;
     const v = viewers.find(function (x) { return x.scene === h.slice(0, at); });

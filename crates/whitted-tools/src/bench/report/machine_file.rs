@@ -98,7 +98,7 @@ struct MachineFile {
 
 /// `machine.toml` of a run: the machine and the run facts the CSV files do not hold (see the
 /// module's documentation), read back by [`read_dir`](super::read_dir).
-pub fn machine_toml(r: &BenchReport) -> String {
+pub fn machine_toml(r: &BenchReport) -> Result<String, BenchError> {
     let e = &r.env;
     let file = MachineFile {
         cpu: e.cpu.clone(),
@@ -155,12 +155,13 @@ pub fn machine_toml(r: &BenchReport) -> String {
             })
             .collect(),
     };
-    // Plain data of strings, numbers and arrays: TOML can hold every value of it.
-    let body = toml::to_string(&file).unwrap_or_default();
-    format!(
+    let body = toml::to_string(&file).map_err(|e| BenchError::MachineToml {
+        reason: e.to_string(),
+    })?;
+    Ok(format!(
         "# The machine and the run, beside the CSV files of `whitted bench`: what they do not \
          hold.\n# reps: throughput, build, render repetitions; run times in seconds.\n{body}"
-    )
+    ))
 }
 
 /// What [`read_machine_toml`] gives beside the [`Environment`]: the report's run-level

@@ -31,7 +31,7 @@ pub fn page(
     doc_dir: &Path,
     page_dir: &Path,
 ) -> String {
-    let mut body = html::convert(head, doc_dir, page_dir, &|_, _| None);
+    let mut body = html::convert(head, doc_dir, page_dir, &|_, _| None, &[]);
     for s in scenes {
         let extra = |alt: &str, file: &Path| {
             if file.file_name()? != CHART {
@@ -48,7 +48,8 @@ pub fn page(
                 .unwrap_or_default();
             Some(format!("{chart}\n{}{rmse}", s.viewer))
         };
-        let Converted { html, headings } = html::convert(&s.markdown, doc_dir, page_dir, &extra);
+        let Converted { html, headings } =
+            html::convert(&s.markdown, doc_dir, page_dir, &extra, &body.headings);
         body.html.push_str(&format!(
             "<section class=\"study\" id=\"study-{}\">\n{html}</section>\n",
             html::escape(&s.name)

@@ -4,6 +4,7 @@
 use super::readings::knob_lines;
 use super::recommend::{budget_recommendations, class_reading};
 use super::{percent, slug, times, MEASURABLE};
+use crate::html::markdown::target;
 use crate::tradeoff::sweep::{light_samples, SweepResult};
 use std::fmt::Write as _;
 
@@ -13,7 +14,8 @@ pub(super) fn markdown(r: &SweepResult, scene_name: &str, link_prefix: &str) -> 
     let _ = writeln!(md, "## {scene_name}\n");
     let _ = writeln!(md, "{}\n", reference_paragraph(r));
     let _ = writeln!(md, "{}\n", noise_paragraph(r));
-    let _ = writeln!(md, "![Pareto: FLIP]({link_prefix}/pareto-flip.svg)\n");
+    let link = |file: &str| target(&format!("{link_prefix}/{file}"));
+    let _ = writeln!(md, "![Pareto: FLIP]({})\n", link("pareto-flip.svg"));
     let _ = writeln!(md, "Reading (generated from the numbers below):\n");
     md.push_str(&knob_lines(r));
     let _ = writeln!(md, "{}", recommendations_line(r));
@@ -42,11 +44,16 @@ pub(super) fn markdown(r: &SweepResult, scene_name: &str, link_prefix: &str) -> 
         let label = p.label();
         let _ = writeln!(
             md,
-            "`{label}`\n\n![{label}]({link_prefix}/{}.png)\n",
-            slug(&label)
+            "`{label}`\n\n![{label}]({})\n",
+            link(&format!("{}.png", slug(&label)))
         );
     }
-    let _ = writeln!(md, "Raw numbers: [{link_prefix}/sweep.csv]({link_prefix}/sweep.csv); RMSE plot: [{link_prefix}/pareto-rmse.svg]({link_prefix}/pareto-rmse.svg).\n");
+    let _ = writeln!(
+        md,
+        "Raw numbers: [{link_prefix}/sweep.csv]({}); RMSE plot: [{link_prefix}/pareto-rmse.svg]({}).\n",
+        link("sweep.csv"),
+        link("pareto-rmse.svg")
+    );
     md
 }
 

@@ -28,17 +28,15 @@ fn file_name(k: usize, label: &str, flip: bool) -> String {
     )
 }
 
-/// Writes `rgb` (8-bit sRGB, `w`×`h`) as a JPEG.
+/// Writes `rgb` (8-bit sRGB, `w`×`h`) as a JPEG, whole or not at all.
 fn jpeg(rgb: Vec<u8>, w: u32, h: u32, path: &Path) -> Result<(), TradeoffError> {
     let img = image::RgbImage::from_raw(w, h, rgb)
         .ok_or_else(|| io(path, "image buffer of the wrong size"))?;
-    let tmp = path.with_extension("jpg.part");
-    let file = std::fs::File::create(&tmp).map_err(|e| io(&tmp, e))?;
-    let mut enc =
-        image::codecs::jpeg::JpegEncoder::new_with_quality(std::io::BufWriter::new(file), QUALITY);
-    enc.encode_image(&img).map_err(|e| io(&tmp, e))?;
-    drop(enc);
-    std::fs::rename(&tmp, path).map_err(|e| io(path, e))
+    let mut bytes = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, QUALITY)
+        .encode_image(&img)
+        .map_err(|e| io(path, e))?;
+    whitted::film::write_file_atomically(path, &bytes).map_err(|e| io(path, e))
 }
 
 /// Writes the reference and every point's image and FLIP map into `dir`/[`IMAGES`]
@@ -142,10 +140,10 @@ pub fn block(r: &SweepResult, name: &str, link: &str) -> String {
          <figure><img class=\"reference\" src=\"{reference}\" width=\"{dw}\" height=\"{dh}\" alt=\"reference\"><figcaption>the reference</figcaption></figure>\n\
          <figure><img class=\"flip\" width=\"{dw}\" height=\"{dh}\" alt=\"FLIP error map\"><figcaption>FLIP error map (black: none, yellow: most)</figcaption></figure>\n\
          </div>\n\
-         <div class=\"slider\" hidden style=\"width:{dw}px\">\
+         <div class=\"slider\" hidden><div class=\"stage\" style=\"width:{dw}px;height:{dh}px\">\
          <img src=\"{reference}\" width=\"{dw}\" height=\"{dh}\" alt=\"reference\">\
-         <div class=\"over\" style=\"width:50%\"><img class=\"test\" width=\"{dw}\" height=\"{dh}\" alt=\"setting\"></div>\
-         <input type=\"range\" min=\"0\" max=\"100\" value=\"50\" aria-label=\"setting (left) against the reference (right)\">\
+         <div class=\"over\" style=\"width:50%\"><img class=\"test\" width=\"{dw}\" height=\"{dh}\" alt=\"setting\"></div></div>\
+         <input type=\"range\" min=\"0\" max=\"100\" value=\"50\" style=\"width:{dw}px\" aria-label=\"setting (left) against the reference (right)\">\
          <div class=\"note\">left of the line: the setting; right: the reference</div></div>\n\
          <script type=\"application/json\" class=\"viewer-data\">{}</script>\n\
          </div>\n",
