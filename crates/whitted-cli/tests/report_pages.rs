@@ -195,6 +195,24 @@ fn in_a_browser_picking_a_point_shows_that_setting() {
     assert_eq!(shown(&mut p), "spp=16");
     p.hover_selector(&format!("{viewer} .info")).unwrap();
     assert_eq!(shown(&mut p), "spp=1");
+    // The points' table sorts its settings with their numbers as numbers.
+    p.eval(&format!(
+        "document.querySelector('{study} tr[data-key]').closest('table').tHead.rows[0].cells[0].setAttribute('data-sort-test', '')"
+    ))
+    .unwrap();
+    p.click_selector("th[data-sort-test]").unwrap();
+    let order: Vec<String> = serde_json::from_value(
+        p.eval(&format!(
+            "Array.from(document.querySelectorAll('{study} tr[data-key]')).map(r => r.dataset.key)"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let at = |k: &str| order.iter().position(|x| x == k).unwrap();
+    assert!(
+        at("spp=1") < at("spp=4") && at("spp=4") < at("spp=16"),
+        "{order:?}"
+    );
     // A row of the points' table picks its setting too.
     p.click_selector(&format!("{study} tr[data-key='depth=0']"))
         .unwrap();

@@ -16,7 +16,8 @@
     if (a.blank || b.blank) return (a.blank ? 1 : 0) - (b.blank ? 1 : 0);
     if (a.num !== undefined && b.num !== undefined) return a.num - b.num;
     const x = a.num !== undefined ? String(a.num) : a.text, y = b.num !== undefined ? String(b.num) : b.text;
-    return x < y ? -1 : x > y ? 1 : 0;
+    // Numbers inside text count as numbers: spp=4 before spp=16.
+    return x.localeCompare(y, "en", { numeric: true });
   }
   function sortable(table) {
     const heads = table.querySelectorAll("thead th");
