@@ -7,7 +7,7 @@ mod scene_support;
 
 use glam::{DVec3, Vec3};
 use gltf_support::{mesh, Doc, U16, U32, U8};
-use scene_support::{assert_has, temp_dir};
+use scene_support::{assert_has, floor_point, temp_dir};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use whitted::scene::{self, Limits, LoadedScene, ModelOptions, ShadingModel};
@@ -245,17 +245,6 @@ fn lit_floor(material: Value, lights: Value, light_nodes: Value) -> PathBuf {
         "model.gltf",
         gltf_support::lit_floor(material, lights, light_nodes),
     )
-}
-
-/// Where the ray through pixel `(x, y)`'s centre meets z = 0.
-fn floor_point(s: &whitted::scene::Scene, x: u32, y: u32) -> Option<Vec3> {
-    let r = s
-        .camera
-        .frame()
-        .unwrap()
-        .ray(x as f32 + 0.5, y as f32 + 0.5);
-    let t = -r.origin.z / r.dir.z;
-    (t > 0.0).then(|| r.at(t))
 }
 
 #[test]

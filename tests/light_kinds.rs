@@ -5,6 +5,7 @@
 //! everything.
 
 mod common;
+mod scene_support;
 
 use common::*;
 use glam::{DVec3, Vec3};
@@ -19,15 +20,9 @@ const BACKENDS: [BackendKind; 4] = [
     BackendKind::Brute,
 ];
 
-/// Where the ray through pixel `(x, y)`'s centre meets the plane `z = 0`.
+/// Where the ray through pixel `(x, y)`'s centre meets the plane `z = 0`, in f64.
 fn floor_point(s: &Scene, x: u32, y: u32) -> Option<DVec3> {
-    let r = s
-        .camera
-        .frame()
-        .unwrap()
-        .ray(x as f32 + 0.5, y as f32 + 0.5);
-    let t = -r.origin.z / r.dir.z;
-    (t > 0.0).then(|| r.at(t).as_dvec3())
+    scene_support::floor_point(s, x, y).map(|p| p.as_dvec3())
 }
 
 /// A Lambertian floor z = 0 (k_d O_d = ρ/π with ρ = 0.6, no ambient) seen from above by a

@@ -1,5 +1,6 @@
 //! Helpers shared by the scene tests: temporary folders with small OBJ/MTL fixtures written
-//! from strings, and the shared meshes beside the repository.
+//! from strings, the shared meshes beside the repository, and where a camera's pixel sees
+//! the floor.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -80,4 +81,16 @@ pub fn shared_meshes(test: &str) -> Option<PathBuf> {
         eprintln!("skipped: {test}: {} is absent", dir.display());
         None
     }
+}
+
+/// Where the ray through pixel `(x, y)`'s centre meets the plane `z = 0` (the floor of the
+/// lit test scenes), if ahead of the camera.
+pub fn floor_point(s: &whitted::scene::Scene, x: u32, y: u32) -> Option<glam::Vec3> {
+    let r = s
+        .camera
+        .frame()
+        .unwrap()
+        .ray(x as f32 + 0.5, y as f32 + 0.5);
+    let t = -r.origin.z / r.dir.z;
+    (t > 0.0).then(|| r.at(t))
 }
