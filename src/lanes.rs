@@ -63,6 +63,13 @@ impl F32s {
         Mask(lanes(|i| f(self.0[i])))
     }
 
+    /// `f32::is_finite` per lane, as `|x| < ∞` (the same answer, NaN included), which is one
+    /// vector comparison where `is_finite`'s integer test is not.
+    #[inline(always)]
+    pub(crate) fn is_finite(self) -> Mask {
+        self.abs().test(|a| a < f32::INFINITY)
+    }
+
     /// `f32::sqrt` per lane.
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
@@ -233,7 +240,7 @@ impl Vec3s {
     #[inline(always)]
     pub(crate) fn normalize_or_zero(self) -> Self {
         let rcp = 1.0 / self.length();
-        let ok = rcp.test(|r| r.is_finite() && r > 0.0);
+        let ok = rcp.test(|r| (r < f32::INFINITY) & (r > 0.0));
         Self::select(ok, self * rcp, Self::splat(Vec3::ZERO))
     }
 
@@ -292,7 +299,7 @@ impl Vec3s {
     /// Whether every coordinate of a lane is finite.
     #[inline(always)]
     pub(crate) fn is_finite(self) -> Mask {
-        self.x.test(f32::is_finite) & self.y.test(f32::is_finite) & self.z.test(f32::is_finite)
+        self.x.is_finite() & self.y.is_finite() & self.z.is_finite()
     }
 
     /// Whether every coordinate of a lane is zero.

@@ -119,7 +119,7 @@ pub(crate) fn refract_lanes(d: Vec3s, n: Vec3s, eta: F32s) -> (Vec3s, crate::lan
     let cos_i = (-d.dot(n)).map(|c| c.clamp(0.0, 1.0));
     let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * (cos_i * cos_i);
     // As `refract`'s `cos2_t <= 0.0` test: a NaN passes.
-    let some = cos2_t.test(|c| c > 0.0 || c.is_nan());
+    let some = cos2_t.test(|c| (c > 0.0) | c.is_nan());
     let cos_t = cos2_t.sqrt();
     let t = (d * eta + n * (eta * cos_i - cos_t)).normalize();
     (t, some)

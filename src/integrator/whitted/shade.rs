@@ -309,44 +309,72 @@ impl TileIntegrator<'_> {
         let (mut a, mut b, mut c) = (zero, zero, zero);
         let (mut na, mut nb, mut nc) = (zero, zero, zero);
         let mut smooth = Mask::splat(false);
-        // The triangles, one lane at a time: three vertex fetches each, and a mesh lookup
-        // unless every lane hit the same mesh (16 neighbouring hits mostly do).
-        for i in 0..lanes.n {
-            let r = lanes.ray[i] as usize;
-            let (h, l) = (&hits[r / LANES], r % LANES);
-            lanes.mesh[i] = h.geom_id[l];
-            lanes.prim[i] = h.prim_id[l];
-        }
-        let one_mesh = lanes.mesh[..lanes.n].iter().all(|&g| g == lanes.mesh[0]);
-        for i in 0..lanes.n {
-            let g = if one_mesh {
-                lanes.mesh[0]
-            } else {
-                lanes.mesh[i]
-            };
-            let mesh = &self.scene.meshes[g as usize];
-            let tri = mesh.triangles[lanes.prim[i] as usize];
-            lanes.tri[i] = tri;
-            lanes.material[i] = mesh.material;
-            a.set(i, mesh.positions[tri[0] as usize]);
-            b.set(i, mesh.positions[tri[1] as usize]);
-            c.set(i, mesh.positions[tri[2] as usize]);
-            if let Some(nrm) = &mesh.normals {
-                smooth.0[i] = true;
-                na.set(i, nrm[tri[0] as usize]);
-                nb.set(i, nrm[tri[1] as usize]);
-                nc.set(i, nrm[tri[2] as usize]);
+        let n = lanes.n;
+        let first = lanes.ray[0] as usize;
+        // A whole packet whose every ray hit (the common case for camera rays): its hits and
+        // rays are copied as arrays, not lane by lane.
+        let whole = n == LANES && first % LANES == 0 && lanes.ray[LANES - 1] as usize == first + 15;
+        if whole {
+            let h = &hits[first / LANES];
+            lanes.mesh = h.geom_id;
+            lanes.prim = h.prim_id;
+        } else {
+            for i in 0..n {
+                let r = lanes.ray[i] as usize;
+                let (h, l) = (&hits[r / LANES], r % LANES);
+                lanes.mesh[i] = h.geom_id[l];
+                lanes.prim[i] = h.prim_id[l];
             }
         }
-        lanes.one_material = lanes.material[..lanes.n]
+        // Neighbouring hits often share one triangle (large triangles, several samples per
+        // pixel): its vertices are then fetched once and splat, not fetched per lane.
+        let (g0, p0) = (lanes.mesh[0], lanes.prim[0]);
+        let one_triangle = lanes.mesh[..n]
             .iter()
-            .all(|&m| m == lanes.material[0]);
+            .zip(&lanes.prim[..n])
+            .fold(true, |same, (&g, &p)| same & (g == g0) & (p == p0));
+        if one_triangle {
+            let mesh = &self.scene.meshes[g0 as usize];
+            let tri = mesh.triangles[p0 as usize];
+            lanes.tri = [tri; LANES];
+            lanes.material = [mesh.material; LANES];
+            a = Vec3s::splat(mesh.positions[tri[0] as usize]);
+            b = Vec3s::splat(mesh.positions[tri[1] as usize]);
+            c = Vec3s::splat(mesh.positions[tri[2] as usize]);
+            if let Some(nrm) = &mesh.normals {
+                smooth = Mask::first(n);
+                na = Vec3s::splat(nrm[tri[0] as usize]);
+                nb = Vec3s::splat(nrm[tri[1] as usize]);
+                nc = Vec3s::splat(nrm[tri[2] as usize]);
+            }
+            lanes.one_material = true;
+        } else {
+            // The triangles, one lane at a time: three vertex fetches each, and a mesh
+            // lookup unless every lane hit the same mesh (16 neighbouring hits mostly do).
+            let one_mesh = lanes.mesh[..n].iter().all(|&g| g == g0);
+            for i in 0..n {
+                let g = if one_mesh { g0 } else { lanes.mesh[i] };
+                let mesh = &self.scene.meshes[g as usize];
+                let tri = mesh.triangles[lanes.prim[i] as usize];
+                lanes.tri[i] = tri;
+                lanes.material[i] = mesh.material;
+                a.set(i, mesh.positions[tri[0] as usize]);
+                b.set(i, mesh.positions[tri[1] as usize]);
+                c.set(i, mesh.positions[tri[2] as usize]);
+                if let Some(nrm) = &mesh.normals {
+                    smooth.0[i] = true;
+                    na.set(i, nrm[tri[0] as usize]);
+                    nb.set(i, nrm[tri[1] as usize]);
+                    nc.set(i, nrm[tri[2] as usize]);
+                }
+            }
+            lanes.one_material = lanes.material[..n].iter().all(|&m| m == lanes.material[0]);
+        }
         // The hits and their rays: a whole packet at once when every ray of it hit (the
         // common case for camera rays), otherwise lane by lane.
         let (mut hit_n, mut dir) = (zero, zero);
         let (mut u, mut v) = (F32s::splat(0.0), F32s::splat(0.0));
-        let first = lanes.ray[0] as usize;
-        if lanes.n == LANES && first % LANES == 0 && lanes.ray[LANES - 1] as usize == first + 15 {
+        if whole {
             let (h, ray) = (&hits[first / LANES], &wave.rays[first / LANES]);
             (u, v) = (F32s(h.u), F32s(h.v));
             hit_n = Vec3s {
