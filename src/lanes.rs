@@ -204,6 +204,25 @@ impl Vec3s {
         }
     }
 
+    /// `v[j[i]]` in every lane `i`, each index clamped to `v` (zero lanes when `v` is
+    /// empty). The clamp never changes an index in bounds, but it lets the compiler prove
+    /// every load in bounds, so the loop compiles to vector gathers and shuffles in
+    /// registers instead of a scalar load, a bounds check and three scalar stores per lane.
+    #[inline(always)]
+    pub(crate) fn gather(v: &[Vec3], j: &[u32; LANES]) -> Self {
+        let mut o = Self::splat(Vec3::ZERO);
+        let Some(last) = v.len().checked_sub(1) else {
+            return o;
+        };
+        for i in 0..LANES {
+            let p = v[(j[i] as usize).min(last)];
+            o.x.0[i] = p.x;
+            o.y.0[i] = p.y;
+            o.z.0[i] = p.z;
+        }
+        o
+    }
+
     /// Lane `i` as a `Vec3`.
     #[inline(always)]
     pub(crate) fn get(&self, i: usize) -> Vec3 {
@@ -240,7 +259,9 @@ impl Vec3s {
     #[inline(always)]
     pub(crate) fn normalize_or_zero(self) -> Self {
         let rcp = 1.0 / self.length();
-        let ok = rcp.test(|r| (r < f32::INFINITY) & (r > 0.0));
+        // `0 < r ≤ f32::MAX`, not `0 < r < ∞`: the same test, but LLVM turns the latter into
+        // a floating-point class test compiled to scalar code (see `F32s::is_finite`).
+        let ok = rcp.test(|r| (r > 0.0) & (r <= f32::MAX));
         Self::select(ok, self * rcp, Self::splat(Vec3::ZERO))
     }
 

@@ -271,7 +271,14 @@ fn render_in_pool(
     let tiles = tiles(&grid(scene, opts), indices);
     let total = tiles.len();
     let outputs = trace_tiles(&integrator, &tiles, opts);
-    let assembled = assemble(scene, &effects, opts.aovs, outputs);
+    let assembled = assemble(
+        scene,
+        &effects,
+        opts.aovs,
+        &grid(scene, opts),
+        indices,
+        outputs,
+    );
     Ok(RenderOutput {
         film: assembled.film,
         counts: assembled.counts,
@@ -327,11 +334,16 @@ struct Assembled {
 }
 
 /// Writes each finished tile's sums, divided by the samples traced, to its place in the film
-/// (with the AOV layers when `aovs`), and sums the counters and times.
+/// (with the AOV layers when `aovs`), and sums the counters and times. `outputs[j]` is grid
+/// tile `indices[j]`. The pixels are written in parallel, one band of tile rows per task:
+/// at a few milliseconds a frame, a serial copy of the film is a share of the render one
+/// thread alone would carry.
 fn assemble(
     scene: &Scene,
     effects: &Effects,
     aovs: bool,
+    grid: &TileGrid,
+    indices: &[usize],
     outputs: Vec<Option<TraceResult>>,
 ) -> Assembled {
     let (w, h) = (scene.camera.width, scene.camera.height);
@@ -344,24 +356,54 @@ fn assemble(
     });
     let mut counts = RayCounts::new(scene.lights.len());
     let (mut trace_time, mut tile_time, mut tiles_done) = (Duration::ZERO, Duration::ZERO, 0);
+    // Which output each grid tile has, if any.
+    let mut slot = vec![None; grid.count()];
+    for (&i, out) in indices.iter().zip(&outputs) {
+        if let Some((_, o, dt)) = out {
+            slot[i] = out.as_ref();
+            tiles_done += 1;
+            counts.add(&o.counts);
+            trace_time += o.trace_time;
+            tile_time += *dt;
+        }
+    }
     let inv_spp = 1.0 / effects.spp as f32;
-    for (tile, out, dt) in outputs.into_iter().flatten() {
-        tiles_done += 1;
-        counts.add(&out.counts);
-        trace_time += out.trace_time;
-        tile_time += dt;
-        for y in 0..tile.h {
-            for x in 0..tile.w {
-                let src = (y * tile.w + x) as usize;
-                let dst = ((tile.y0 + y) * w + tile.x0 + x) as usize;
-                film.rgb[dst] = out.radiance[src] * inv_spp;
-                if let Some(a) = aovs.as_mut() {
-                    a.depth[dst] = out.depth[src] * inv_spp;
-                    a.normal[dst] = out.normal[src].normalize_or_zero();
-                    a.albedo[dst] = out.albedo[src] * inv_spp;
+    let band = (grid.tile_size() * w).max(1) as usize;
+    let columns = grid.columns() as usize;
+    // One band of tile rows: each of its tiles' rows copied to the band's rows.
+    let write_band = |row: usize, rgb: &mut [Vec3], mut layers: Option<AovBand<'_>>| {
+        for t in slot[row * columns..(row + 1) * columns].iter().flatten() {
+            let (tile, out, _) = t;
+            for y in 0..tile.h as usize {
+                let src = y * tile.w as usize;
+                let dst = y * w as usize + tile.x0 as usize;
+                let n = tile.w as usize;
+                for (d, s) in rgb[dst..dst + n]
+                    .iter_mut()
+                    .zip(&out.radiance[src..src + n])
+                {
+                    *d = *s * inv_spp;
+                }
+                if let Some((depth, normal, albedo)) = layers.as_mut() {
+                    for x in 0..n {
+                        depth[dst + x] = out.depth[src + x] * inv_spp;
+                        normal[dst + x] = out.normal[src + x].normalize_or_zero();
+                        albedo[dst + x] = out.albedo[src + x] * inv_spp;
+                    }
                 }
             }
         }
+    };
+    let rgb = film.rgb.par_chunks_mut(band).enumerate();
+    match aovs.as_mut() {
+        Some(a) => rgb
+            .zip(a.depth.par_chunks_mut(band))
+            .zip(a.normal.par_chunks_mut(band))
+            .zip(a.albedo.par_chunks_mut(band))
+            .for_each(|((((row, rgb), depth), normal), albedo)| {
+                write_band(row, rgb, Some((depth, normal, albedo)))
+            }),
+        None => rgb.for_each(|(row, rgb)| write_band(row, rgb, None)),
     }
     film.aovs = aovs;
     Assembled {
@@ -372,3 +414,6 @@ fn assemble(
         tiles_done,
     }
 }
+
+/// A band's rows of the depth, normal and albedo layers.
+type AovBand<'a> = (&'a mut [f32], &'a mut [Vec3], &'a mut [Vec3]);

@@ -310,9 +310,10 @@ impl TileIntegrator<'_> {
         // overflows (a light 1e20 away would be skipped): tests/stability/extreme.rs. A light
         // at the shading point has no direction and contributes nothing.
         let big = to_light.abs_max_element();
-        // Written with `&` and `<`, not `&&` and `is_finite` (its integer test): one vector
-        // comparison each, where the short circuit and the bit test compiled to scalar code.
-        let apart = big.test(|b| (b > 0.0) & (b < f32::INFINITY));
+        // Written as `0 < b ≤ f32::MAX`, the same test as `b > 0 && b.is_finite()`: LLVM turns
+        // `0 < b < ∞` into a floating-point class test that it compiles to scalar code, lane
+        // by lane, but leaves these two vector comparisons alone.
+        let apart = big.test(|b| (b > 0.0) & (b <= f32::MAX));
         let u = to_light * (1.0 / big);
         let len = u.length();
         let d = big * len;

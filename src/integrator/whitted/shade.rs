@@ -348,12 +348,46 @@ impl TileIntegrator<'_> {
                 nc = Vec3s::splat(nrm[tri[2] as usize]);
             }
             lanes.one_material = true;
+        } else if let Some(last) = lanes.mesh[..n]
+            .iter()
+            .all(|&g| g == g0)
+            .then(|| {
+                self.scene.meshes[g0 as usize]
+                    .triangles
+                    .len()
+                    .checked_sub(1)
+            })
+            .flatten()
+        {
+            let mesh = &self.scene.meshes[g0 as usize];
+            // One mesh (16 neighbouring hits mostly hit one): the triangles' vertex indices,
+            // then each vertex's position and normal, gathered in lanes. The indices are
+            // clamped into their arrays (a hit's always are), so that the loads compile to
+            // vector gathers (`Vec3s::gather`).
+            let mut corner = [[0u32; LANES]; 3];
+            for i in 0..LANES {
+                let tri = mesh.triangles[(lanes.prim[i] as usize).min(last)];
+                lanes.tri[i] = tri;
+                for (k, c) in corner.iter_mut().enumerate() {
+                    c[i] = tri[k];
+                }
+            }
+            lanes.material = [mesh.material; LANES];
+            a = Vec3s::gather(&mesh.positions, &corner[0]);
+            b = Vec3s::gather(&mesh.positions, &corner[1]);
+            c = Vec3s::gather(&mesh.positions, &corner[2]);
+            if let Some(nrm) = &mesh.normals {
+                smooth = Mask::first(n);
+                na = Vec3s::gather(nrm, &corner[0]);
+                nb = Vec3s::gather(nrm, &corner[1]);
+                nc = Vec3s::gather(nrm, &corner[2]);
+            }
+            lanes.one_material = true;
         } else {
-            // The triangles, one lane at a time: three vertex fetches each, and a mesh
-            // lookup unless every lane hit the same mesh (16 neighbouring hits mostly do).
-            let one_mesh = lanes.mesh[..n].iter().all(|&g| g == g0);
+            // The triangles of several meshes, one lane at a time: a mesh lookup and three
+            // vertex fetches each.
             for i in 0..n {
-                let g = if one_mesh { g0 } else { lanes.mesh[i] };
+                let g = lanes.mesh[i];
                 let mesh = &self.scene.meshes[g as usize];
                 let tri = mesh.triangles[lanes.prim[i] as usize];
                 lanes.tri[i] = tri;
