@@ -63,11 +63,19 @@ impl F32s {
         Mask(lanes(|i| f(self.0[i])))
     }
 
-    /// `f32::is_finite` per lane, as `|x| < ∞` (the same answer, NaN included), which is one
-    /// vector comparison where `is_finite`'s integer test is not.
+    /// `f32::is_finite` per lane, as `|x| < ∞` (the same answer, NaN included): one vector
+    /// comparison, where LLVM compiles `is_finite` (a test of the bits) lane by lane.
     #[inline(always)]
     pub(crate) fn is_finite(self) -> Mask {
         self.abs().test(|a| a < f32::INFINITY)
+    }
+
+    /// `x > 0 && x.is_finite()` per lane, written `0 < x ≤ f32::MAX` (the same answer, NaN
+    /// included): LLVM folds `0 < x < ∞` into a floating-point class test that it compiles
+    /// to scalar code lane by lane, but leaves these two vector comparisons alone.
+    #[inline(always)]
+    pub(crate) fn positive_finite(self) -> Mask {
+        self.test(|x| (x > 0.0) & (x <= f32::MAX))
     }
 
     /// `f32::sqrt` per lane.
@@ -259,9 +267,7 @@ impl Vec3s {
     #[inline(always)]
     pub(crate) fn normalize_or_zero(self) -> Self {
         let rcp = 1.0 / self.length();
-        // `0 < r ≤ f32::MAX`, not `0 < r < ∞`: the same test, but LLVM turns the latter into
-        // a floating-point class test compiled to scalar code (see `F32s::is_finite`).
-        let ok = rcp.test(|r| (r > 0.0) & (r <= f32::MAX));
+        let ok = rcp.positive_finite();
         Self::select(ok, self * rcp, Self::splat(Vec3::ZERO))
     }
 
@@ -440,6 +446,54 @@ mod tests {
                 assert_eq!(fin.0[i], x.is_finite());
                 assert!(same((a * 3.5 - b).get(i), x * 3.5 - y));
             }
+        }
+    }
+
+    #[test]
+    fn gathers_read_each_lane_s_index_and_clamp_only_past_the_end() {
+        let v: Vec<Vec3> = (0..5)
+            .map(|k| Vec3::new(k as f32, -(k as f32), 0.5))
+            .collect();
+        let mut j = [0u32; LANES];
+        for (i, j) in j.iter_mut().enumerate() {
+            *j = (i as u32 * 7) % 5;
+        }
+        // Past the end: the last element, never a panic.
+        j[3] = 5;
+        j[9] = u32::MAX;
+        let g = Vec3s::gather(&v, &j);
+        for (i, &k) in j.iter().enumerate() {
+            assert_eq!(g.get(i), v[(k as usize).min(4)], "lane {i}");
+        }
+        assert_eq!(Vec3s::gather(&[], &j), Vec3s::splat(Vec3::ZERO));
+    }
+
+    #[test]
+    fn vector_tests_answer_as_the_scalar_tests_for_every_class() {
+        let xs = [
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+            1.0,
+            f32::MAX,
+            -f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            3.5,
+            -2.0,
+            1e30,
+            -1e-30,
+        ];
+        let a = F32s(xs);
+        let fin = a.is_finite();
+        let apart = a.positive_finite();
+        for (i, &x) in xs.iter().enumerate() {
+            assert_eq!(fin.0[i], x.is_finite(), "{x}");
+            assert_eq!(apart.0[i], x > 0.0 && x.is_finite(), "{x}");
         }
     }
 

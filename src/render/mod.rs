@@ -368,7 +368,8 @@ fn assemble(
         }
     }
     let inv_spp = 1.0 / effects.spp as f32;
-    let band = (grid.tile_size() * w).max(1) as usize;
+    // In usize, and the tile no taller than the image: a huge tile size must not overflow.
+    let band = (grid.tile_size().min(h) as usize * w as usize).max(1);
     let columns = grid.columns() as usize;
     // One band of tile rows: each of its tiles' rows copied to the band's rows.
     let write_band = |row: usize, rgb: &mut [Vec3], mut layers: Option<AovBand<'_>>| {

@@ -310,10 +310,7 @@ impl TileIntegrator<'_> {
         // overflows (a light 1e20 away would be skipped): tests/stability/extreme.rs. A light
         // at the shading point has no direction and contributes nothing.
         let big = to_light.abs_max_element();
-        // Written as `0 < b ≤ f32::MAX`, the same test as `b > 0 && b.is_finite()`: LLVM turns
-        // `0 < b < ∞` into a floating-point class test that it compiles to scalar code, lane
-        // by lane, but leaves these two vector comparisons alone.
-        let apart = big.test(|b| (b > 0.0) & (b <= f32::MAX));
+        let apart = big.positive_finite();
         let u = to_light * (1.0 / big);
         let len = u.length();
         let d = big * len;
