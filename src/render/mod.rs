@@ -268,17 +268,11 @@ fn render_in_pool(
             _ => RenderError::DegenerateCamera,
         })?;
     let isa = integrator.isa();
-    let tiles = tiles(&grid(scene, opts), indices);
+    let grid = grid(scene, opts);
+    let tiles = tiles(&grid, indices);
     let total = tiles.len();
     let outputs = trace_tiles(&integrator, &tiles, opts);
-    let assembled = assemble(
-        scene,
-        &effects,
-        opts.aovs,
-        &grid(scene, opts),
-        indices,
-        outputs,
-    );
+    let assembled = assemble(scene, &effects, opts.aovs, &grid, indices, outputs);
     Ok(RenderOutput {
         film: assembled.film,
         counts: assembled.counts,

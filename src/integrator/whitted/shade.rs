@@ -329,12 +329,10 @@ impl TileIntegrator<'_> {
         // Neighbouring hits often share one triangle (large triangles, several samples per
         // pixel): its vertices are then fetched once and splat, not fetched per lane.
         let (g0, p0) = (lanes.mesh[0], lanes.prim[0]);
-        let one_triangle = lanes.mesh[..n]
-            .iter()
-            .zip(&lanes.prim[..n])
-            .fold(true, |same, (&g, &p)| same & (g == g0) & (p == p0));
+        let one_mesh = lanes.mesh[..n].iter().all(|&g| g == g0);
+        let one_triangle = one_mesh && lanes.prim[..n].iter().all(|&p| p == p0);
+        let mesh = &self.scene.meshes[g0 as usize];
         if one_triangle {
-            let mesh = &self.scene.meshes[g0 as usize];
             let tri = mesh.triangles[p0 as usize];
             lanes.tri = [tri; LANES];
             lanes.material = [mesh.material; LANES];
@@ -348,18 +346,7 @@ impl TileIntegrator<'_> {
                 nc = Vec3s::splat(nrm[tri[2] as usize]);
             }
             lanes.one_material = true;
-        } else if let Some(last) = lanes.mesh[..n]
-            .iter()
-            .all(|&g| g == g0)
-            .then(|| {
-                self.scene.meshes[g0 as usize]
-                    .triangles
-                    .len()
-                    .checked_sub(1)
-            })
-            .flatten()
-        {
-            let mesh = &self.scene.meshes[g0 as usize];
+        } else if let (true, Some(last)) = (one_mesh, mesh.triangles.len().checked_sub(1)) {
             // One mesh (16 neighbouring hits mostly hit one): the triangles' vertex indices,
             // then each vertex's position and normal, gathered in lanes. The indices are
             // clamped into their arrays (a hit's always are), so that the loads compile to
