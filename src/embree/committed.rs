@@ -163,13 +163,21 @@ fn hit_from(t: f32, geom: u32, prim: u32, u: f32, v: f32, ng: Vec3) -> Option<Hi
 #[inline]
 fn single_hit(rh: &RayHitRows) -> Option<Hit> {
     let h = &rh.hit;
+    // Embree has just written these fields one 4-byte store at a time. A load that spans two
+    // of those stores cannot be forwarded from them and waits until both reach the cache,
+    // and the compiler would merge neighbouring fields (`Ng_x` and `Ng_y`, `u` and `v`) into
+    // such 8-byte loads. Volatile reads keep every load the width of its store.
+    let read = |f: &f32| {
+        // SAFETY: `f` is a reference to an initialised, aligned `f32` in `rh`.
+        unsafe { std::ptr::read_volatile(f) }
+    };
     hit_from(
         rh.ray.tfar(),
         h.geomID,
         h.primID,
-        h.u,
-        h.v,
-        Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z),
+        read(&h.u),
+        read(&h.v),
+        Vec3::new(read(&h.Ng_x), read(&h.Ng_y), read(&h.Ng_z)),
     )
 }
 

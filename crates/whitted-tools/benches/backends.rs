@@ -95,7 +95,7 @@ fn trace_group(
             let id = BenchmarkId::new(s.label(), mode.name());
             match b {
                 Built::Wrapped(a) => g.bench_function(id, |bench| {
-                    bench.iter(|| trace_wrapped(a.as_ref(), w, mode, rays, &mut out))
+                    bench.iter(|| black_box(trace_wrapped(a.as_ref(), w, mode, rays, &mut out)))
                 }),
                 Built::Raw(raw) => g.bench_function(id, |bench| {
                     bench.iter(|| black_box(trace_raw(raw, w, mode, &raw_rays)))

@@ -89,7 +89,7 @@ impl Built {
     }
 }
 
-/// The output buffers of one chunk, reused across passes.
+/// The output buffers of one chunk's batched calls, reused across passes.
 pub struct ChunkOutput {
     hits: Vec<Option<Hit>>,
     occluded: Vec<bool>,
@@ -103,41 +103,52 @@ impl ChunkOutput {
             occluded: vec![false; n],
         }
     }
-
-    /// The hits (or occluded rays) of the last trace of workload `w` into the buffers.
-    fn count(&self, w: Workload) -> u64 {
-        if w == Workload::Shadow {
-            self.occluded.iter().filter(|&&b| b).count() as u64
-        } else {
-            self.hits.iter().flatten().count() as u64
-        }
-    }
 }
 
-/// Traces one chunk of workload `w`'s rays through a wrapped intersector into `out`
-/// (occlusion for shadow rays, closest hit otherwise).
+/// Traces one chunk of workload `w`'s rays through a wrapped intersector (occlusion for
+/// shadow rays, closest hit otherwise) and tallies what it found as [`trace_raw`] does, so
+/// that a pass of either reads every result once and the two compare like for like.
+///
+/// Single-ray calls are tallied as they return, the way the raw loop reads Embree's result in
+/// place. Storing every `Option<Hit>` first and counting afterwards is the benchmark's work,
+/// not the wrapper's: it cost the wrapper 3–7% of a pass against raw Embree, which stores
+/// nothing. Batched calls fill `out` (their interface writes a slice) and are tallied from it.
 pub fn trace_wrapped(
     accel: &dyn Intersector,
     w: Workload,
     mode: Mode,
     rays: &[Ray],
     out: &mut ChunkOutput,
-) {
+) -> RawTally {
     let c = w.coherence();
+    let mut tally = RawTally::default();
     match (w, mode) {
-        (Workload::Shadow, Mode::Batch) => accel.occluded_batch(rays, &mut out.occluded, c),
+        (Workload::Shadow, Mode::Batch) => {
+            accel.occluded_batch(rays, &mut out.occluded, c);
+            tally.hits = out.occluded.iter().map(|&o| u64::from(o)).sum();
+        }
         (Workload::Shadow, Mode::Single) => {
-            for (r, o) in rays.iter().zip(out.occluded.iter_mut()) {
-                *o = accel.occluded(r);
+            for r in rays {
+                tally.hits += u64::from(accel.occluded(r));
             }
         }
-        (_, Mode::Batch) => accel.intersect_batch(rays, &mut out.hits, c),
+        (_, Mode::Batch) => {
+            accel.intersect_batch(rays, &mut out.hits, c);
+            for h in out.hits.iter().flatten() {
+                tally.hits += 1;
+                tally.t_sum += f64::from(h.t);
+            }
+        }
         (_, Mode::Single) => {
-            for (r, o) in rays.iter().zip(out.hits.iter_mut()) {
-                *o = accel.intersect(r);
+            for r in rays {
+                if let Some(h) = accel.intersect(r) {
+                    tally.hits += 1;
+                    tally.t_sum += f64::from(h.t);
+                }
             }
         }
     }
+    tally
 }
 
 /// Traces one chunk of workload `w`'s rays through raw Embree.
@@ -174,10 +185,7 @@ pub(super) fn pass(
             set.chunks(w)
                 .par_iter()
                 .zip(out.par_iter_mut())
-                .map(|(rays, out)| {
-                    trace_wrapped(accel, w, mode, rays, out);
-                    out.count(w)
-                })
+                .map(|(rays, out)| trace_wrapped(accel, w, mode, rays, out).hits)
                 .sum()
         }
         Built::Raw(raw) => {
