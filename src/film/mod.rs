@@ -231,6 +231,54 @@ pub fn linear_to_srgb(x: f32) -> f32 {
     }
 }
 
+/// The 8-bit sRGB code of a linear value: NaN as 0, clamped to [0, 1], encoded with
+/// [`linear_to_srgb`] and rounded.
+#[inline]
+pub fn srgb8(v: f32) -> u8 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    (linear_to_srgb(v) * 255.0 + 0.5) as u8
+}
+
+/// Where [`srgb8`] steps up: entry `k` is the least `f32` whose code exceeds `k`.
+///
+/// [`srgb8`] never decreases as its argument grows (the tests check every float near each step
+/// and a grid over the whole range), so a value's code is the number of steps at or below it, a search of 8 comparisons; the
+/// steps are found once by bisection over the bits of the floats in [0, 1], which order as
+/// the values do. The codes are [`srgb8`]'s, bit for bit.
+struct Srgb8Steps([f32; 255]);
+
+impl Srgb8Steps {
+    /// The steps, found on first use.
+    fn get() -> &'static Self {
+        static STEPS: std::sync::OnceLock<Srgb8Steps> = std::sync::OnceLock::new();
+        STEPS.get_or_init(|| {
+            let mut steps = [0f32; 255];
+            for (k, s) in steps.iter_mut().enumerate() {
+                // The least bit pattern in (0, 1] whose code exceeds k: codes(0) = 0, codes(1) = 255.
+                let (mut lo, mut hi) = (0u32, 1f32.to_bits());
+                while hi - lo > 1 {
+                    let mid = lo + (hi - lo) / 2;
+                    if usize::from(srgb8(f32::from_bits(mid))) > k {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                *s = f32::from_bits(hi);
+            }
+            Srgb8Steps(steps)
+        })
+    }
+
+    /// [`srgb8`] of `v`.
+    #[inline]
+    fn code(&self, v: f32) -> u8 {
+        // NaN counts no step (code 0), as does anything at or below 0; anything at or above
+        // 1 counts all 255.
+        self.0.partition_point(|&s| s <= v) as u8
+    }
+}
+
 impl Film {
     /// A black film.
     pub fn new(width: u32, height: u32) -> Self {
@@ -248,16 +296,17 @@ impl Film {
     }
 
     /// 8-bit sRGB bytes (RGB, row-major) after scaling by `2^exposure` and clamping to [0, 1].
+    ///
+    /// Each byte is [`srgb8`] of its scaled channel, found among that function's 255 steps
+    /// ([`Srgb8Steps`]) instead of through a power per channel.
     pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
         let scale = exposure.exp2();
+        let steps = Srgb8Steps::get();
         self.rgb
             .iter()
             .flat_map(|c| {
                 let c = *c * scale;
-                [c.x, c.y, c.z].map(|v| {
-                    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
-                    (linear_to_srgb(v) * 255.0 + 0.5) as u8
-                })
+                [c.x, c.y, c.z].map(|v| steps.code(v))
             })
             .collect()
     }
@@ -495,6 +544,44 @@ fn write_atomically(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The steps give `srgb8`'s code: at every float within 4096 ulps of each step, on a grid
+    /// of every 3001st float of [0, 1] (about 355,000 values; between steps the code is flat,
+    /// so a grid finer than the steps' spacing finds any place where it would go down), and
+    /// at values outside the range.
+    #[test]
+    fn srgb8_steps_agree_with_the_power() {
+        let steps = Srgb8Steps::get();
+        let check = |v: f32| assert_eq!(steps.code(v), srgb8(v), "{v:e} ({:#x})", v.to_bits());
+        for s in steps.0 {
+            let b = s.to_bits();
+            (b.saturating_sub(4096)..=(b + 4096).min(1f32.to_bits()))
+                .for_each(|b| check(f32::from_bits(b)));
+        }
+        (0..=1f32.to_bits())
+            .step_by(3001)
+            .for_each(|b| check(f32::from_bits(b)));
+        for v in [
+            0.0,
+            -0.0,
+            -1e-40,
+            -1.0,
+            1.0,
+            1.0 + f32::EPSILON,
+            2.0,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::MIN_POSITIVE,
+            1e-45,
+        ] {
+            check(v);
+        }
+        // Strictly increasing steps: every code from 0 to 255 is reached.
+        assert!(steps.0.windows(2).all(|w| w[0] < w[1]));
+    }
 
     #[test]
     fn srgb_endpoints_and_exposure() {

@@ -177,10 +177,14 @@ pub(crate) fn local_brdf_term_lanes(
                 }
                 ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
             };
-            // The power has no vector form: one call per lane that needs it.
+            // The power has no vector form: one call per lane that needs it. A base at or
+            // below zero with a positive exponent needs none: the power of ±0 is ±0, and a
+            // signed zero added to the non-negative diffuse sum leaves its bits as they are.
+            // About half the lit lanes of a point light face away from its mirror direction.
+            let dark = base.test(|b| b <= 0.0) & m.shininess.test(|s| s > 0.0);
             let mut lobe = F32s::splat(0.0);
             for i in 0..LANES {
-                if on.0[i] {
+                if on.0[i] && !dark.0[i] {
                     lobe.0[i] = base.0[i].clamp(0.0, 1.0).powf(m.shininess.0[i]);
                 }
             }

@@ -329,8 +329,13 @@ impl TileIntegrator<'_> {
         // Neighbouring hits often share one triangle (large triangles, several samples per
         // pixel): its vertices are then fetched once and splat, not fetched per lane.
         let (g0, p0) = (lanes.mesh[0], lanes.prim[0]);
-        let one_mesh = lanes.mesh[..n].iter().all(|&g| g == g0);
-        let one_triangle = one_mesh && lanes.prim[..n].iter().all(|&p| p == p0);
+        // Every lane compared, without an early exit: one vector comparison, not a branch per
+        // lane.
+        let all = |ids: &[u32; LANES], id: u32| {
+            (0..LANES).fold(true, |all, i| all & (i >= n || ids[i] == id))
+        };
+        let one_mesh = all(&lanes.mesh, g0);
+        let one_triangle = one_mesh && all(&lanes.prim, p0);
         let mesh = &self.scene.meshes[g0 as usize];
         if one_triangle {
             let tri = mesh.triangles[p0 as usize];
