@@ -110,10 +110,11 @@ impl TileIntegrator<'_> {
                     y[i] = corner[i][1] + cell[i][1];
                 }
             }
-            // The last packet's unused lanes get rays too; they are never traced.
-            let mut packet = RayPacket::default();
-            self.frame.packet_unnormalized(&x, &y, &mut packet);
-            s.wave.rays.push(packet);
+            // The last packet's unused lanes get rays too; they are never traced. The packet
+            // is written where the wave keeps it, not built aside and copied in (512 bytes).
+            s.wave.rays.push(RayPacket::default());
+            let packet = s.wave.rays.last_mut().expect("a packet was just pushed");
+            self.frame.packet_unnormalized(&x, &y, packet);
             s.wave.pixel.extend_from_slice(&pixel[..len]);
             s.wave.weight.extend_from_slice(&[1.0; LANES][..len]);
             s.wave.key.extend_from_slice(&key[..len]);
