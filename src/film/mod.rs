@@ -298,7 +298,7 @@ impl Film {
     /// 8-bit sRGB bytes (RGB, row-major) after scaling by `2^exposure` and clamping to [0, 1].
     ///
     /// Each byte is [`srgb8`] of its scaled channel, found among that function's 255 steps
-    /// ([`Srgb8Steps`]) instead of through a power per channel.
+    /// (computed once) instead of through a power per channel.
     pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
         let scale = exposure.exp2();
         let steps = Srgb8Steps::get();
