@@ -165,8 +165,10 @@ fn single_hit(rh: &RayHitRows) -> Option<Hit> {
     let h = &rh.hit;
     // Embree has just written these fields one 4-byte store at a time. A load that spans two
     // of those stores cannot be forwarded from them and waits until both reach the cache,
-    // and the compiler would merge neighbouring fields (`Ng_x` and `Ng_y`, `u` and `v`) into
-    // such 8-byte loads. Volatile reads keep every load the width of its store.
+    // and the compiler merged `Ng_x` with `Ng_y` and `u` with `v` into such 8-byte loads (the
+    // `u, v` load held a fifth of the wrapper's own samples). Volatile reads keep those five
+    // loads 4 bytes wide. `tfar`, `geomID` and `primID` are read with 4-byte loads as they
+    // are (the compiled code was checked), and a single-ray caller uses every field anyway.
     let read = |f: &f32| {
         // SAFETY: `f` is a reference to an initialised, aligned `f32` in `rh`.
         unsafe { std::ptr::read_volatile(f) }

@@ -239,22 +239,30 @@ pub fn srgb8(v: f32) -> u8 {
     (linear_to_srgb(v) * 255.0 + 0.5) as u8
 }
 
-/// Where [`srgb8`] steps up: entry `k` is the least `f32` whose code exceeds `k`.
+/// [`srgb8`] by table: where it steps up, and its code at the start of each run of floats that
+/// share their top 16 bits.
 ///
-/// [`srgb8`] never decreases as its argument grows (the tests check every float near each step
-/// and a grid over the whole range), so a value's code is the number of steps at or below it, a search of 8 comparisons; the
-/// steps are found once by bisection over the bits of the floats in [0, 1], which order as
-/// the values do. The codes are [`srgb8`]'s, bit for bit.
-struct Srgb8Steps([f32; 255]);
+/// [`srgb8`] never decreases as its argument grows (the tests check every float near each
+/// step and a grid over the whole range), so it is fixed by its 255 steps: `steps[k]` is the
+/// least float whose code exceeds `k`, found once by bisection over the bits of the floats in
+/// [0, 1] (which order as the values do). No run of the floats of [0, 1) that share their top
+/// 16 bits holds more than one step (checked when the table is made), so the code of a float
+/// of run `b` is `base[b]`, plus one if the next step is at or below it: a load and a
+/// comparison. The codes are [`srgb8`]'s, bit for bit.
+struct Srgb8Steps {
+    steps: [f32; 255],
+    base: Vec<u8>,
+}
 
 impl Srgb8Steps {
-    /// The steps, found on first use.
+    /// The table, made on first use.
     fn get() -> &'static Self {
-        static STEPS: std::sync::OnceLock<Srgb8Steps> = std::sync::OnceLock::new();
-        STEPS.get_or_init(|| {
+        static TABLE: std::sync::OnceLock<Srgb8Steps> = std::sync::OnceLock::new();
+        TABLE.get_or_init(|| {
             let mut steps = [0f32; 255];
             for (k, s) in steps.iter_mut().enumerate() {
-                // The least bit pattern in (0, 1] whose code exceeds k: codes(0) = 0, codes(1) = 255.
+                // The least bit pattern in (0, 1] whose code exceeds k (the code of 0 is 0, that
+                // of 1 is 255).
                 let (mut lo, mut hi) = (0u32, 1f32.to_bits());
                 while hi - lo > 1 {
                     let mid = lo + (hi - lo) / 2;
@@ -266,16 +274,33 @@ impl Srgb8Steps {
                 }
                 *s = f32::from_bits(hi);
             }
-            Srgb8Steps(steps)
+            let runs = (1f32.to_bits() >> 16) as usize;
+            let base: Vec<u8> = (0..runs)
+                .map(|b| srgb8(f32::from_bits((b as u32) << 16)))
+                .collect();
+            for (b, &c) in base.iter().enumerate() {
+                let last = f32::from_bits(((b as u32) << 16) | 0xFFFF);
+                assert!(
+                    srgb8(last) <= c.saturating_add(1),
+                    "two sRGB steps among the floats {b:#x}xxxx"
+                );
+            }
+            Srgb8Steps { steps, base }
         })
     }
 
     /// [`srgb8`] of `v`.
     #[inline]
     fn code(&self, v: f32) -> u8 {
-        // NaN counts no step (code 0), as does anything at or below 0; anything at or above
-        // 1 counts all 255.
-        self.0.partition_point(|&s| s <= v) as u8
+        // NaN and anything at or below 0 has code 0; anything at or above 1, 255.
+        if v >= 1.0 {
+            255
+        } else if v > 0.0 {
+            let c = self.base[(v.to_bits() >> 16) as usize];
+            c + u8::from(c < 255 && self.steps[usize::from(c)] <= v)
+        } else {
+            0
+        }
     }
 }
 
@@ -297,8 +322,8 @@ impl Film {
 
     /// 8-bit sRGB bytes (RGB, row-major) after scaling by `2^exposure` and clamping to [0, 1].
     ///
-    /// Each byte is [`srgb8`] of its scaled channel, found among that function's 255 steps
-    /// (computed once) instead of through a power per channel.
+    /// Each byte is [`srgb8`] of its scaled channel, read from a table of that function's steps
+    /// (made once) instead of computed through a power per channel.
     pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
         let scale = exposure.exp2();
         let steps = Srgb8Steps::get();
@@ -545,15 +570,15 @@ fn write_atomically(
 mod tests {
     use super::*;
 
-    /// The steps give `srgb8`'s code: at every float within 4096 ulps of each step, on a grid
-    /// of every 3001st float of [0, 1] (about 355,000 values; between steps the code is flat,
-    /// so a grid finer than the steps' spacing finds any place where it would go down), and
-    /// at values outside the range.
+    /// The steps give `srgb8`'s code: at every float within 4096 ulps of each step (where a
+    /// rounding glitch of the power would put the code out of order), on a grid of every
+    /// 3001st float of [0, 1] (about 355,000 values, several between any two steps), and at
+    /// values outside the range.
     #[test]
     fn srgb8_steps_agree_with_the_power() {
         let steps = Srgb8Steps::get();
         let check = |v: f32| assert_eq!(steps.code(v), srgb8(v), "{v:e} ({:#x})", v.to_bits());
-        for s in steps.0 {
+        for s in steps.steps {
             let b = s.to_bits();
             (b.saturating_sub(4096)..=(b + 4096).min(1f32.to_bits()))
                 .for_each(|b| check(f32::from_bits(b)));
@@ -580,7 +605,7 @@ mod tests {
             check(v);
         }
         // Strictly increasing steps: every code from 0 to 255 is reached.
-        assert!(steps.0.windows(2).all(|w| w[0] < w[1]));
+        assert!(steps.steps.windows(2).all(|w| w[0] < w[1]));
     }
 
     #[test]

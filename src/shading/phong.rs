@@ -178,9 +178,10 @@ pub(crate) fn local_brdf_term_lanes(
                 ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
             };
             // The power has no vector form: one call per lane that needs it. A base at or
-            // below zero with a positive exponent needs none: the power of ±0 is ±0, and a
-            // signed zero added to the non-negative diffuse sum leaves its bits as they are.
-            // About half the lit lanes of a point light face away from its mirror direction.
+            // below zero with a positive exponent needs none: its power is +0 or -0, and the
+            // sum it is added to is never -0 (it starts at +0 and only non-negative terms are
+            // added), so either zero leaves the sum's bits. With Phong's R·V about half of a
+            // point light's lit lanes are such lanes; with Blinn's N·H almost none are.
             let dark = base.test(|b| b <= 0.0) & m.shininess.test(|s| s > 0.0);
             let mut lobe = F32s::splat(0.0);
             for i in 0..LANES {
@@ -197,8 +198,80 @@ pub(crate) fn local_brdf_term_lanes(
 #[cfg(test)]
 mod tests {
     use super::single::specular_lobe;
-    use crate::scene::ShadingModel;
+    use super::{local_brdf_term_lanes, single, MaterialLanes, Terms};
+    use crate::lanes::{F32s, Mask, Vec3s};
+    use crate::ray::LANES;
+    use crate::scene::{Material, ShadingModel};
     use glam::Vec3;
+
+    /// The lanes give the scalar bracket bit for bit, above all where the lane code skips the
+    /// specular power (a base at or below zero, exactly -0 included, whose power would be -0
+    /// for an odd integer exponent): with and without a diffuse term (without one the sum is
+    /// +0 before the lobe is added), for exponents 0, 0.5, 1, 3 and 40, in both models.
+    #[test]
+    fn lanes_match_the_scalar_bracket_where_the_power_is_skipped() {
+        let y = Vec3::Y;
+        // (n, l, v): with n = l = Y the Phong mirror direction R is Y, so R·V is v.y, and
+        // v = (-1, -0, -0) makes it exactly -0 (every product of the dot is -0).
+        let cases = [
+            (y, y, Vec3::new(-1.0, -0.0, -0.0)),
+            (y, y, Vec3::X),
+            (y, y, Vec3::new(0.6, -0.8, 0.0)),
+            (y, y, Vec3::new(0.0, 0.6, 0.8)),
+            (y, Vec3::new(0.6, 0.8, 0.0), Vec3::new(0.6, 0.8, 0.0)),
+            (y, Vec3::new(0.6, 0.8, 0.0), Vec3::new(-0.6, 0.8, 0.0)),
+            (y, Vec3::new(0.0, 0.6, 0.8), Vec3::new(0.0, -1.0, 0.0)),
+            (y, y, Vec3::new(f32::NAN, 0.0, 0.0)),
+        ];
+        for model in [ShadingModel::Phong, ShadingModel::Blinn] {
+            for kd in [0.0, 0.5] {
+                for shininess in [0.0, 0.5, 1.0, 3.0, 40.0] {
+                    let m = Material {
+                        kd,
+                        ks: 0.3,
+                        shininess,
+                        specular_color: Vec3::new(1.0, 0.5, 0.25),
+                        ..Material::default()
+                    };
+                    let terms = Terms {
+                        diffuse: true,
+                        specular: true,
+                    };
+                    let zero = Vec3s::splat(Vec3::ZERO);
+                    let (mut n, mut l, mut v) = (zero, zero, zero);
+                    let mut n_dot_l = F32s::splat(0.0);
+                    for i in 0..LANES {
+                        let (cn, cl, cv) = cases[i % cases.len()];
+                        n.set(i, cn);
+                        l.set(i, cl);
+                        v.set(i, cv);
+                        n_dot_l.0[i] = cn.dot(cl);
+                    }
+                    let live = Mask::first(LANES);
+                    let c = local_brdf_term_lanes(
+                        &MaterialLanes::splat(&m),
+                        model,
+                        terms,
+                        live,
+                        (n, l, v),
+                        n_dot_l,
+                    );
+                    for i in 0..LANES {
+                        let (cn, cl, cv) = cases[i % cases.len()];
+                        let want =
+                            single::local_brdf_term(&m, model, terms, cn, cl, cv, n_dot_l.0[i]);
+                        let got = c.get(i);
+                        assert_eq!(
+                            got.to_array().map(f32::to_bits),
+                            want.to_array().map(f32::to_bits),
+                            "{model:?} kd {kd} n {shininess} case {}: {got} against {want}",
+                            i % cases.len()
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn specular_lobe_is_finite_for_extreme_exponents() {

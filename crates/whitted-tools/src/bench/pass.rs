@@ -111,7 +111,7 @@ impl ChunkOutput {
 ///
 /// Single-ray calls are tallied as they return, the way the raw loop reads Embree's result in
 /// place. Storing every `Option<Hit>` first and counting afterwards is the benchmark's work,
-/// not the wrapper's: it cost the wrapper 3–7% of a pass against raw Embree, which stores
+/// not the wrapper's: it cost the wrapper 3–8% of a pass against raw Embree, which stores
 /// nothing. Batched calls fill `out` (their interface writes a slice) and are tallied from it.
 pub fn trace_wrapped(
     accel: &dyn Intersector,
@@ -185,7 +185,11 @@ pub(super) fn pass(
             set.chunks(w)
                 .par_iter()
                 .zip(out.par_iter_mut())
-                .map(|(rays, out)| trace_wrapped(accel, w, mode, rays, out).hits)
+                // The whole tally is kept, as the raw pass's is (its loops are compiled apart),
+                // so that the sum of distances is not optimised away on this side only.
+                .map(|(rays, out)| {
+                    std::hint::black_box(trace_wrapped(accel, w, mode, rays, out)).hits
+                })
                 .sum()
         }
         Built::Raw(raw) => {
