@@ -5,8 +5,8 @@
 //! Written once as a macro and instantiated in single ([`single`]) and double ([`double`])
 //! precision.
 
+use super::power::lobe_power_lanes;
 use crate::lanes::{F32s, Mask, Vec3s};
-use crate::ray::LANES;
 use crate::scene::{Material, ShadingModel};
 use glam::Vec3;
 
@@ -22,7 +22,7 @@ pub struct Terms {
 
 /// The Phong terms in one precision; instantiated for f32 ([`single`]) and f64 ([`double`]).
 macro_rules! phong_terms {
-    ($module:ident, $V:ty, $F:ty, $doc:literal) => {
+    ($module:ident, $V:ty, $F:ty, $pow:path, $doc:literal) => {
         #[doc = $doc]
         pub mod $module {
             use super::Terms;
@@ -49,7 +49,7 @@ macro_rules! phong_terms {
                     }
                     ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
                 };
-                base.clamp(0.0, 1.0).powf(shininess)
+                $pow(base.clamp(0.0, 1.0), shininess)
             }
 
             /// The bracket `k_d O_d (N·L) + k_s O_s (lobe)^n` of one light, per channel,
@@ -91,12 +91,15 @@ phong_terms!(
     single,
     glam::Vec3,
     f32,
-    "The Phong terms in single precision."
+    crate::shading::power::lobe_power,
+    "The Phong terms in single precision; the lobe's power is `shading::power`'s, which the \
+     lanes share."
 );
 phong_terms!(
     double,
     glam::DVec3,
     f64,
+    f64::powf,
     "The Phong terms in double precision."
 );
 
@@ -177,18 +180,10 @@ pub(crate) fn local_brdf_term_lanes(
                 }
                 ShadingModel::Blinn => n.dot((l + v).normalize_or_zero()),
             };
-            // The power has no vector form: one call per lane that needs it. A base at or
-            // below zero with a positive exponent needs none: its power is +0 or -0, and the
-            // sum it is added to is never -0 (it starts at +0 and only non-negative terms are
-            // added), so either zero leaves the sum's bits. With Phong's R·V about half of a
-            // point light's lit lanes are such lanes; with Blinn's N·H almost none are.
-            let dark = base.test(|b| b <= 0.0) & m.shininess.test(|s| s > 0.0);
-            let mut lobe = F32s::splat(0.0);
-            for i in 0..LANES {
-                if on.0[i] && !dark.0[i] {
-                    lobe.0[i] = base.0[i].clamp(0.0, 1.0).powf(m.shininess.0[i]);
-                }
-            }
+            // Every lane's power in vector instructions; the sum it is added to is never -0
+            // (it starts at +0 and only non-negative terms are added), so a zero lobe leaves
+            // the sum's bits whatever its sign.
+            let lobe = lobe_power_lanes(base.map(|b| b.clamp(0.0, 1.0)), m.shininess, on);
             c = Vec3s::select(on, c + m.specular_color * (m.ks * lobe), c);
         }
     }
@@ -204,12 +199,12 @@ mod tests {
     use crate::scene::{Material, ShadingModel};
     use glam::Vec3;
 
-    /// The lanes give the scalar bracket bit for bit, above all where the lane code skips the
-    /// specular power (a base at or below zero, exactly -0 included, whose power would be -0
-    /// for an odd integer exponent): with and without a diffuse term (without one the sum is
-    /// +0 before the lobe is added), for exponents 0, 0.5, 1, 3 and 40, in both models.
+    /// The lanes give the scalar bracket bit for bit, above all at bases at or below zero
+    /// (exactly -0 included, whose library power would be -0 for an odd integer exponent),
+    /// and at a NaN base: with and without a diffuse term (without one the sum is +0 before
+    /// the lobe is added), for exponents 0, 0.5, 1, 3 and 40, in both models.
     #[test]
-    fn lanes_match_the_scalar_bracket_where_the_power_is_skipped() {
+    fn lanes_match_the_scalar_bracket_at_zero_negative_and_nan_bases() {
         let y = Vec3::Y;
         // (n, l, v): with n = l = Y the Phong mirror direction R is Y, so R·V is v.y, and
         // v = (-1, -0, -0) makes it exactly -0 (every product of the dot is -0).
