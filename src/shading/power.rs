@@ -63,8 +63,10 @@ const EXP_SERIES: [f64; 14] = {
 
 /// Whether [`lobe_power`] takes its own arithmetic for `(x, y)` rather than the C library's
 /// `powf`: both finite and non-negative, the lobe's case (a clamped cosine and a validated
-/// exponent). Written with comparisons alone so that it stays one vector compare per test.
+/// exponent). Written as four comparisons joined by `&`, not ranges joined by `&&`: LLVM
+/// folds some range tests into floating-point class tests, which it compiles lane by lane.
 #[inline(always)]
+#[allow(clippy::manual_range_contains)]
 fn in_domain(x: f32, y: f32) -> bool {
     (x >= 0.0) & (x <= f32::MAX) & (y >= 0.0) & (y <= f32::MAX)
 }
