@@ -4,9 +4,12 @@
 //! bounding box touches (widened by a margin for rounding) are marked. A camera ray through
 //! an unmarked block cannot hit anything, so it is not traced: with a black background its
 //! pixel is known to be black. This is exact (conservative), and on frames where the
-//! objects cover a small part of the image it removes most of the camera rays.
+//! objects cover a small part of the image it removes most of the camera rays. Large meshes
+//! are projected and marked in parallel tasks whose masks are joined: the same mask, since
+//! marking is an OR.
 
 use crate::scene::{CameraFrame, Scene};
+use rayon::prelude::*;
 
 /// Edge of a coverage block in pixels: the renderer's packet block.
 pub const BLOCK: u32 = 4;
@@ -14,6 +17,41 @@ pub const BLOCK: u32 = 4;
 /// Pixels of margin around each triangle's projected box: covers the rounding of the
 /// projection and of ray generation (well under a pixel) with room to spare.
 const MARGIN: f32 = 2.0;
+
+/// Triangles a task of [`Coverage::build`] marks: a mesh with fewer is marked serially.
+const TRIANGLES_PER_TASK: usize = 8192;
+
+/// The image's blocks, for marking projected triangles.
+#[derive(Clone, Copy)]
+struct Grid {
+    cols: u32,
+    rows: u32,
+    w: f32,
+    h: f32,
+}
+
+impl Grid {
+    /// Marks in `mask` the blocks the screen-space bounding box of the projected triangle
+    /// `[a, b, c]` touches, widened by [`MARGIN`].
+    #[inline]
+    fn mark(&self, mask: &mut [bool], [a, b, c]: [(f32, f32); 3]) {
+        let x0 = a.0.min(b.0).min(c.0) - MARGIN;
+        let x1 = a.0.max(b.0).max(c.0) + MARGIN;
+        let y0 = a.1.min(b.1).min(c.1) - MARGIN;
+        let y1 = a.1.max(b.1).max(c.1) + MARGIN;
+        if x1 < 0.0 || y1 < 0.0 || x0 >= self.w || y0 >= self.h {
+            return;
+        }
+        let bx0 = (x0.max(0.0) as u32 / BLOCK).min(self.cols - 1);
+        let bx1 = (x1.min(self.w - 1.0) as u32 / BLOCK).min(self.cols - 1);
+        let by0 = (y0.max(0.0) as u32 / BLOCK).min(self.rows - 1);
+        let by1 = (y1.min(self.h - 1.0) as u32 / BLOCK).min(self.rows - 1);
+        for by in by0..=by1 {
+            let row = &mut mask[(by * self.cols) as usize..((by + 1) * self.cols) as usize];
+            row[bx0 as usize..=bx1 as usize].fill(true);
+        }
+    }
+}
 
 /// Per 4×4 block of the image: can a camera ray through it hit a triangle?
 #[derive(Clone, Debug)]
@@ -29,35 +67,62 @@ impl Coverage {
     /// covered.
     pub fn build(scene: &Scene, frame: &CameraFrame) -> Option<Self> {
         let (w, h) = (scene.camera.width, scene.camera.height);
-        let cols = w.div_ceil(BLOCK);
-        let rows = h.div_ceil(BLOCK);
-        let mut mask = vec![false; (cols * rows) as usize];
-        let mut projected = Vec::new();
+        let grid = Grid {
+            cols: w.div_ceil(BLOCK),
+            rows: h.div_ceil(BLOCK),
+            w: w as f32,
+            h: h as f32,
+        };
+        let blocks = (grid.cols * grid.rows) as usize;
+        let mut mask = vec![false; blocks];
         for m in &scene.meshes {
-            projected.clear();
-            for p in &m.positions {
-                projected.push(frame.project(*p)?);
+            // Serial below a task's worth: the render's first step, it runs alone, and on
+            // large meshes it was the one serial part of a frame's shading besides the film.
+            if m.triangles.len() < TRIANGLES_PER_TASK {
+                let projected: Option<Vec<_>> =
+                    m.positions.iter().map(|p| frame.project(*p)).collect();
+                let projected = projected?;
+                for t in &m.triangles {
+                    grid.mark(&mut mask, t.map(|i| projected[i as usize]));
+                }
+                continue;
             }
-            for t in &m.triangles {
-                let [a, b, c] = t.map(|i| projected[i as usize]);
-                let x0 = a.0.min(b.0).min(c.0) - MARGIN;
-                let x1 = a.0.max(b.0).max(c.0) + MARGIN;
-                let y0 = a.1.min(b.1).min(c.1) - MARGIN;
-                let y1 = a.1.max(b.1).max(c.1) + MARGIN;
-                if x1 < 0.0 || y1 < 0.0 || x0 >= w as f32 || y0 >= h as f32 {
-                    continue;
-                }
-                let bx0 = (x0.max(0.0) as u32 / BLOCK).min(cols - 1);
-                let bx1 = (x1.min(w as f32 - 1.0) as u32 / BLOCK).min(cols - 1);
-                let by0 = (y0.max(0.0) as u32 / BLOCK).min(rows - 1);
-                let by1 = (y1.min(h as f32 - 1.0) as u32 / BLOCK).min(rows - 1);
-                for by in by0..=by1 {
-                    let row = &mut mask[(by * cols) as usize..((by + 1) * cols) as usize];
-                    row[bx0 as usize..=bx1 as usize].fill(true);
-                }
+            let projected: Option<Vec<_>> =
+                m.positions.par_iter().map(|p| frame.project(*p)).collect();
+            let projected = projected?;
+            let part = m
+                .triangles
+                .par_chunks(TRIANGLES_PER_TASK)
+                .fold(
+                    || None,
+                    |part: Option<Vec<bool>>, tris| {
+                        let mut part = part.unwrap_or_else(|| vec![false; blocks]);
+                        for t in tris {
+                            grid.mark(&mut part, t.map(|i| projected[i as usize]));
+                        }
+                        Some(part)
+                    },
+                )
+                .reduce(
+                    || None,
+                    |a, b| match (a, b) {
+                        (Some(mut a), Some(b)) => {
+                            a.iter_mut().zip(&b).for_each(|(a, b)| *a |= b);
+                            Some(a)
+                        }
+                        (a, None) => a,
+                        (None, b) => b,
+                    },
+                );
+            if let Some(part) = part {
+                mask.iter_mut().zip(&part).for_each(|(a, b)| *a |= b);
             }
         }
-        Some(Self { cols, rows, mask })
+        Some(Self {
+            cols: grid.cols,
+            rows: grid.rows,
+            mask,
+        })
     }
 
     /// Whether any pixel of `[x0, x1) × [y0, y1)` lies in a block that can see geometry.
@@ -85,11 +150,11 @@ mod tests {
     use crate::scene::{Camera, Material, Mesh, RenderSettings};
     use glam::Vec3;
 
-    /// Every camera ray that hits a triangle passes through a covered block.
-    #[test]
-    fn coverage_is_conservative() {
-        let m = scattered_spheres(12, 1, 3).transformed(0.5, Vec3::new(0.3, -0.2, 0.0));
-        let scene = Scene {
+    /// Twelve scattered icospheres of subdivision `level` (`240 · 4^level` triangles) in front
+    /// of a camera.
+    fn spheres_scene(level: u32) -> Scene {
+        let m = scattered_spheres(12, level, 3).transformed(0.5, Vec3::new(0.3, -0.2, 0.0));
+        Scene {
             camera: Camera {
                 position: Vec3::new(0.0, 0.0, 4.0),
                 look_at: Vec3::ZERO,
@@ -110,7 +175,42 @@ mod tests {
                 material: 0,
             }],
             render: RenderSettings::default(),
+        }
+    }
+
+    /// A mesh marked in parallel tasks gives the mask of marking its triangles one by one.
+    #[test]
+    fn parallel_marking_equals_serial_marking() {
+        // 15 360 triangles: a task's worth and a part.
+        let scene = spheres_scene(3);
+        assert!(scene.meshes[0].triangles.len() > TRIANGLES_PER_TASK);
+        let frame = scene.camera.frame().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let cov = pool.install(|| Coverage::build(&scene, &frame)).unwrap();
+        let grid = Grid {
+            cols: cov.cols,
+            rows: cov.rows,
+            w: 97.0,
+            h: 61.0,
         };
+        let mut serial = vec![false; cov.mask.len()];
+        let m = &scene.meshes[0];
+        for t in &m.triangles {
+            grid.mark(
+                &mut serial,
+                t.map(|i| frame.project(m.positions[i as usize]).unwrap()),
+            );
+        }
+        assert_eq!(cov.mask, serial);
+    }
+
+    /// Every camera ray that hits a triangle passes through a covered block.
+    #[test]
+    fn coverage_is_conservative() {
+        let scene = spheres_scene(1);
         let frame = scene.camera.frame().unwrap();
         let cov = Coverage::build(&scene, &frame).unwrap();
         assert!(
