@@ -1,9 +1,10 @@
 //! Micro benchmarks of the intersectors, single-threaded, with criterion: build time, and one
 //! 4096-ray batch (from the middle of the image) of camera, bounce and shadow rays through
-//! each backend, single-ray and batched, with raw Embree (`whitted::embree::raw`) as the
-//! ceiling. The scene is the Stanford bunny from `../shared/scenes/meshes/` when present, else
-//! 100k triangles of procedural spheres. The whole comparison (all scenes, threads, renders,
-//! plots) is `whitted bench`; this is for quick, statistically careful looks at one figure.
+//! each backend, single-ray, batched and (the wrapped Embree) in packets, with raw Embree
+//! (`whitted::embree::raw`) as the ceiling. The scene is the Stanford bunny from
+//! `../shared/scenes/meshes/` when present, else 100k triangles of procedural spheres. The
+//! whole comparison (all scenes, threads, renders, plots) is `whitted bench`; this is for
+//! quick, statistically careful looks at one figure.
 //!
 //! `cargo bench --bench backends` (filter with e.g. `-- incoherent`).
 
@@ -19,8 +20,8 @@ use whitted::embree::raw::RawRays;
 use whitted::ray::Ray;
 use whitted::scene::Scene;
 use whitted_tools::bench::{
-    make_rays, series_scene, trace_raw, trace_wrapped, Built, ChunkOutput, Mode, RaySet, Subject,
-    Workload,
+    make_rays, series_scene, trace_raw, trace_wrapped, Built, ChunkOutput, Mode, PacketRays,
+    RaySet, Subject, Workload,
 };
 
 /// Rays per measured batch.
@@ -86,16 +87,19 @@ fn trace_group(
     rays: &[Ray],
 ) {
     let raw_rays = RawRays::new(rays);
+    let packets = PacketRays::new(rays);
     let mut out = ChunkOutput::new(rays.len());
     for (s, b) in built {
-        for mode in [Mode::Batch, Mode::Single] {
+        for mode in Mode::ALL {
             if !mode.measured_for(*s) {
                 continue;
             }
             let id = BenchmarkId::new(s.label(), mode.name());
             match b {
                 Built::Wrapped(a) => g.bench_function(id, |bench| {
-                    bench.iter(|| black_box(trace_wrapped(a.as_ref(), w, mode, rays, &mut out)))
+                    bench.iter(|| {
+                        black_box(trace_wrapped(a.as_ref(), w, mode, rays, &packets, &mut out))
+                    })
                 }),
                 Built::Raw(raw) => g.bench_function(id, |bench| {
                     bench.iter(|| black_box(trace_raw(raw, w, mode, &raw_rays)))

@@ -42,17 +42,22 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
     };
     let r = bench::run_scene("builtin", &scene, &subjects, &opts, 24 * 24, &|_| {}).unwrap();
     assert_eq!(r.builds.len(), 3);
-    // Embree subjects: 3 workloads × 2 modes; obvhs: 3 × 1; on each of 2 thread counts.
-    assert_eq!(r.throughput.len(), 2 * (6 + 6 + 3));
+    // Wrapped Embree: 3 workloads × 3 modes; raw Embree: 3 × 2 (its batch stands for
+    // packets); obvhs: 3 × 1; on each of 2 thread counts.
+    assert_eq!(r.throughput.len(), 2 * (9 + 6 + 3));
     for t in &r.throughput {
         assert!(t.seconds > 0.0 && t.rays > 0, "{t:?}");
     }
     for w in Workload::ALL {
-        for m in [Mode::Single, Mode::Batch] {
+        for m in Mode::ALL {
             let a = r.find(medium, w, m, 2).unwrap().hits;
-            let b = r.find(raw, w, m, 2).unwrap().hits;
+            let b = r.find(raw, w, m.raw_counterpart(), 2).unwrap().hits;
             assert_eq!(a, b, "{w:?} {m:?}: wrapper {a} hits, raw {b}");
+            // Paired with raw Embree in every mode the wrapper has.
+            assert!(r.paired(medium, w, m, 2).is_some(), "{w:?} {m:?}");
         }
+        assert!(r.find(raw, w, Mode::Packets, 2).is_none());
+        assert!(r.find(cw, w, Mode::Packets, 2).is_none());
         let a = r.find(medium, w, Mode::Batch, 1).unwrap().hits as f64;
         let c = r.find(cw, w, Mode::Batch, 1).unwrap().hits as f64;
         // Camera rays agree closely. Bounce and shadow rays start on surfaces and graze the
@@ -125,6 +130,8 @@ fn harness_measures_every_case_and_raw_agrees_with_the_wrapper() {
     let md = report::markdown(&rep);
     assert!(md.contains("### builtin"), "{md}");
     assert!(md.contains("Wrapper over raw Embree"));
+    assert!(md.contains("| camera batched | camera packets | camera single |"));
+    assert!(md.contains("| embree-medium | packets (16-wide) |"), "{md}");
     assert!(md.contains("### Thread scaling (2 threads over 1)"));
     assert!(md.contains("### Scaling, scattered icospheres"));
     assert!(md.contains("### Scaling, one bumpy sphere"));

@@ -220,10 +220,7 @@ impl SceneRun<'_> {
         let mut cases = Vec::new();
         for (subject, &s) in self.subjects.iter().enumerate() {
             for workload in Workload::ALL {
-                let modes = Mode::ALL
-                    .into_iter()
-                    .filter(|&m| m.measured_for(s) && (self.opts.single_rays || m == Mode::Batch));
-                for mode in modes {
+                for mode in self.modes(s) {
                     cases.push(Case {
                         subject,
                         workload,
@@ -233,6 +230,14 @@ impl SceneRun<'_> {
             }
         }
         cases
+    }
+
+    /// The modes measured of subject `s`: those asked for that it has, in [`Mode::ALL`]'s
+    /// order.
+    fn modes(&self, s: Subject) -> impl Iterator<Item = Mode> + '_ {
+        Mode::ALL
+            .into_iter()
+            .filter(move |&m| m.measured_for(s) && self.opts.calls.contains(&m))
     }
 
     /// How disturbed samples are retried.
@@ -332,8 +337,10 @@ impl SceneRun<'_> {
     }
 
     /// Wrapper against raw Embree, paired: for each wrapped Embree subject whose raw
-    /// counterpart is measured too, and each case, back-to-back passes of the two in
-    /// alternating order; the per-pair ratio is insensitive to drift slower than a pass.
+    /// counterpart is measured too, and each of its cases, back-to-back passes of the two in
+    /// alternating order (the wrapper's packets against raw Embree's batch,
+    /// [`Mode::raw_counterpart`]); the per-pair ratio is insensitive to drift slower than a
+    /// pass.
     fn paired(
         &self,
         built: &[Built],
@@ -350,7 +357,7 @@ impl SceneRun<'_> {
             };
             for (threads, pool) in &self.pools {
                 for workload in Workload::ALL {
-                    for mode in [Mode::Batch, Mode::Single] {
+                    for mode in self.modes(wrapper) {
                         let out = &mut outs[workload as usize];
                         let (w, r, opts) = (&built[wi], &built[ri], self.opts);
                         let ratios =
@@ -518,7 +525,7 @@ fn pairs(opts: &BenchOptions) -> usize {
 
 /// [`pairs`] ratios `t_raw / t_wrapper` of one case, each from back-to-back samples of the
 /// two (a third of the minimum sample time each), the first of each pair alternating; on the
-/// current pool.
+/// current pool. Raw Embree runs `mode`'s counterpart ([`trace_raw`](super::trace_raw)).
 fn paired_ratios(
     opts: &BenchOptions,
     wrapper: &Built,

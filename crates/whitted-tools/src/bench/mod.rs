@@ -3,15 +3,16 @@
 //! For each scene, every subject ([`Subject`]: Embree at each build quality with and without
 //! `robust`, obvhs BVH2 / CWBVH at several presets, and raw Embree as the ceiling) is built,
 //! then the same three ray sets ([`Workload`]: coherent camera rays, incoherent diffuse-bounce
-//! rays, shadow rays) are pushed through it with single-ray and batched calls ([`Mode`]), on
-//! one thread and on all threads. Finally each subject renders the scene's own Whitted frame.
-//! Everything is *interleaved*: each repetition visits every subject once (in a rotated
-//! order), so that machine drift and a noisy neighbour hit them all alike, and the figure
-//! reported is the median over repetitions.
+//! rays, shadow rays) are pushed through it with single-ray, batched and packet calls
+//! ([`Mode`]), on one thread and on all threads. Finally each subject renders the scene's own
+//! Whitted frame. Everything is *interleaved*: each repetition visits every subject once (in a
+//! rotated order), so that machine drift and a noisy neighbour hit them all alike, and the
+//! figure reported is the median over repetitions.
 //!
 //! The ray sets are generated once per scene and shared by every subject, chunked into
-//! [`CHUNK`]-ray pieces that the threads take in turn; the raw-Embree path gets the same
-//! chunks converted to Embree's own layout beforehand ([`whitted::embree::raw`]).
+//! [`CHUNK`]-ray pieces that the threads take in turn; the packet calls get the same chunks in
+//! the wrapper's ray packets, and the raw-Embree path in Embree's own layout
+//! ([`whitted::embree::raw`]), both converted beforehand.
 //!
 //! The parts: [`subject`] (what is measured, and the default sets), [`options`] (how often,
 //! at which sizes), [`rays`] (the ray sets), [`pass`] (one timed pass through a built
@@ -36,7 +37,7 @@ pub use error::BenchError;
 pub use measure::run_scene;
 pub use options::BenchOptions;
 pub use pass::{trace_raw, trace_wrapped, Built, ChunkOutput, Mode, Retry, Sample};
-pub use rays::{make_rays, RaySet, Workload};
+pub use rays::{make_rays, PacketRays, RaySet, Workload};
 pub use results::{
     BenchReport, BuildResult, Environment, PairedRatio, RenderResult, RenderSample, RunTime,
     Scaling, SceneResult, Series, SeriesKind, ThroughputResult,

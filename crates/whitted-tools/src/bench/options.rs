@@ -1,7 +1,7 @@
 //! How a benchmark run is set up: [`BenchOptions`], which subjects it measures, how often and
 //! at which sizes.
 
-use super::{BenchError, Subject};
+use super::{BenchError, Mode, Subject};
 use crate::machine::default_threads;
 use std::time::Duration;
 
@@ -36,9 +36,9 @@ pub struct BenchOptions {
     pub series_camera_rays: usize,
     /// Camera rays per size of the tessellation series.
     pub tessellation_camera_rays: usize,
-    /// Whether single-ray calls are measured besides batches (for the subjects where they
-    /// are a different code path); the tessellation series measures batches only.
-    pub single_rays: bool,
+    /// The calls measured, each of the subjects that have it ([`Mode::measured_for`]): by
+    /// default all of [`Mode::ALL`]; the tessellation series measures batches only.
+    pub calls: Vec<Mode>,
     /// A timed sample repeats its pass until at least this long, then divides.
     pub min_sample: Duration,
     /// Attempts per timed sample and render: one whose threads waited for a CPU more than
@@ -65,7 +65,7 @@ impl Default for BenchOptions {
             max_camera_rays: 256 * 512,
             series_camera_rays: 256 * 256,
             tessellation_camera_rays: 256 * 256,
-            single_rays: true,
+            calls: Mode::ALL.to_vec(),
             min_sample: Duration::from_millis(30),
             tries: 3,
             seed: 7,

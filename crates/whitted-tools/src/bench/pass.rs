@@ -1,42 +1,62 @@
-//! One timed pass of a workload's rays through a built subject ([`Built`]): single-ray or
-//! batched calls ([`Mode`]), through the wrapper's [`Intersector`] or raw Embree, over the
-//! chunks of a [`RaySet`] on the current rayon pool; and a sample, passes repeated until a
-//! minimum time has elapsed.
+//! One timed pass of a workload's rays through a built subject ([`Built`]): single-ray,
+//! batched or packet calls ([`Mode`]), through the wrapper's [`Intersector`] or raw Embree,
+//! over the chunks of a [`RaySet`] on the current rayon pool; and a sample, passes repeated
+//! until a minimum time has elapsed.
 
+use super::rays::PacketRays;
 use super::{BenchError, RaySet, Subject, Workload};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 use whitted::accel::{self, Intersector};
 use whitted::embree::raw::{RawRays, RawScene, RawTally};
 use whitted::mesh::Geometry;
-use whitted::ray::{Hit, Ray};
+use whitted::ray::{lanes_in, packets_for, Hit, HitPacket, LaneMask, Ray};
 
-/// Single-ray calls or batched calls.
+/// Single-ray calls, batched calls over rays, or calls over ray packets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Mode {
+    /// `intersect_batch` / `occluded_batch` per chunk of [`Ray`]s (Embree: converted to
+    /// 16-wide packets and back inside the call; raw: `rtcIntersect16` / `rtcOccluded16`).
+    Batch,
+    /// `intersect_packets` / `occluded_packets` per chunk of ray packets built beforehand
+    /// ([`PacketRays`]), the calls the renderer traces with (Embree through the wrapper only,
+    /// [`Subject::has_packet_mode`]; its raw counterpart is raw Embree's batch).
+    Packets,
     /// One `intersect` / `occluded` call per ray (raw: `rtcIntersect1` / `rtcOccluded1`).
     Single,
-    /// `intersect_batch` / `occluded_batch` per chunk (Embree: 16-wide packets; raw:
-    /// `rtcIntersect16` / `rtcOccluded16`).
-    Batch,
 }
 
 impl Mode {
     /// Short name for tables and CSV.
     pub fn name(self) -> &'static str {
         match self {
-            Self::Single => "single",
             Self::Batch => "batch",
+            Self::Packets => "packets",
+            Self::Single => "single",
         }
     }
 
-    /// Both, in the order throughput figures are measured and listed.
-    pub const ALL: [Mode; 2] = [Self::Single, Self::Batch];
+    /// Every mode, in the order throughput figures are measured and listed.
+    pub const ALL: [Mode; 3] = [Self::Batch, Self::Packets, Self::Single];
 
-    /// Whether this mode is measured of `subject`: batches always, single rays where they
-    /// are a different code path ([`Subject::has_single_mode`]).
+    /// Whether this mode is measured of `subject`: batches always, single rays and packets
+    /// where they are a different code path ([`Subject::has_single_mode`],
+    /// [`Subject::has_packet_mode`]).
     pub fn measured_for(self, subject: Subject) -> bool {
-        self == Self::Batch || subject.has_single_mode()
+        match self {
+            Self::Batch => true,
+            Self::Packets => subject.has_packet_mode(),
+            Self::Single => subject.has_single_mode(),
+        }
+    }
+
+    /// The mode of raw Embree that does the same work as this mode of the wrapper: raw
+    /// Embree's batch already reads packets built beforehand, so it stands for packets too.
+    pub fn raw_counterpart(self) -> Mode {
+        match self {
+            Self::Packets => Self::Batch,
+            m => m,
+        }
     }
 }
 
@@ -89,10 +109,12 @@ impl Built {
     }
 }
 
-/// The output buffers of one chunk's batched calls, reused across passes.
+/// The output buffers of one chunk's batched and packet calls, reused across passes.
 pub struct ChunkOutput {
     hits: Vec<Option<Hit>>,
     occluded: Vec<bool>,
+    hit_packets: Vec<HitPacket>,
+    occluded_masks: Vec<LaneMask>,
 }
 
 impl ChunkOutput {
@@ -101,6 +123,8 @@ impl ChunkOutput {
         Self {
             hits: vec![None; n],
             occluded: vec![false; n],
+            hit_packets: vec![HitPacket::default(); packets_for(n)],
+            occluded_masks: vec![0; packets_for(n)],
         }
     }
 }
@@ -112,12 +136,16 @@ impl ChunkOutput {
 /// Single-ray calls are tallied as they return, the way the raw loop reads Embree's result in
 /// place. Storing every `Option<Hit>` first and counting afterwards is the benchmark's work,
 /// not the wrapper's: it cost the wrapper 3–8% of a pass against raw Embree, which stores
-/// nothing. Batched calls fill `out` (their interface writes a slice) and are tallied from it.
+/// nothing. Batched and packet calls fill `out` (their interfaces write a slice) and are
+/// tallied from it, in ray order, so that every mode sums the same distances in the same
+/// order. Packet calls read `packets`, the same rays as `rays` converted beforehand (as raw
+/// Embree's are), and are given every lane of them ([`PacketRays::active`]).
 pub fn trace_wrapped(
     accel: &dyn Intersector,
     w: Workload,
     mode: Mode,
     rays: &[Ray],
+    packets: &PacketRays,
     out: &mut ChunkOutput,
 ) -> RawTally {
     let c = w.coherence();
@@ -126,6 +154,11 @@ pub fn trace_wrapped(
         (Workload::Shadow, Mode::Batch) => {
             accel.occluded_batch(rays, &mut out.occluded, c);
             tally.hits = out.occluded.iter().map(|&o| u64::from(o)).sum();
+        }
+        (Workload::Shadow, Mode::Packets) => {
+            let masks = &mut out.occluded_masks;
+            accel.occluded_packets(&packets.packets, &packets.active, masks, c);
+            tally.hits = masks.iter().map(|m| u64::from(m.count_ones())).sum();
         }
         (Workload::Shadow, Mode::Single) => {
             for r in rays {
@@ -137,6 +170,18 @@ pub fn trace_wrapped(
             for h in out.hits.iter().flatten() {
                 tally.hits += 1;
                 tally.t_sum += f64::from(h.t);
+            }
+        }
+        (_, Mode::Packets) => {
+            let n = packets.len;
+            accel.intersect_packets(&packets.packets, n, &mut out.hit_packets, c);
+            for (k, h) in out.hit_packets.iter().enumerate() {
+                for i in 0..lanes_in(k, n) {
+                    if h.geom_id[i] != HitPacket::MISS {
+                        tally.hits += 1;
+                        tally.t_sum += f64::from(h.t[i]);
+                    }
+                }
             }
         }
         (_, Mode::Single) => {
@@ -151,14 +196,15 @@ pub fn trace_wrapped(
     tally
 }
 
-/// Traces one chunk of workload `w`'s rays through raw Embree.
+/// Traces one chunk of workload `w`'s rays through raw Embree. Packets are its batch
+/// ([`Mode::raw_counterpart`]): its rays are in packets before any call.
 pub fn trace_raw(raw: &RawScene, w: Workload, mode: Mode, rays: &RawRays) -> RawTally {
     let c = w.coherence();
-    match (w, mode) {
+    match (w, mode.raw_counterpart()) {
         (Workload::Shadow, Mode::Single) => raw.occluded1(rays),
-        (Workload::Shadow, Mode::Batch) => raw.occluded16(rays, c),
+        (Workload::Shadow, _) => raw.occluded16(rays, c),
         (_, Mode::Single) => raw.intersect1(rays),
-        (_, Mode::Batch) => raw.intersect16(rays, c),
+        (_, _) => raw.intersect16(rays, c),
     }
 }
 
@@ -184,11 +230,12 @@ pub(super) fn pass(
             let accel = accel.as_ref();
             set.chunks(w)
                 .par_iter()
+                .zip(set.packet_chunks(w))
                 .zip(out.par_iter_mut())
                 // The whole tally is kept, as the raw pass's is (its loops are compiled apart),
                 // so that the sum of distances is not optimised away on this side only.
-                .map(|(rays, out)| {
-                    std::hint::black_box(trace_wrapped(accel, w, mode, rays, out)).hits
+                .map(|((rays, packets), out)| {
+                    std::hint::black_box(trace_wrapped(accel, w, mode, rays, packets, out)).hits
                 })
                 .sum()
         }
@@ -286,6 +333,86 @@ pub(super) fn sample(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
+    use whitted::mesh::procedural::{scattered_spheres, SplitMix64};
+
+    /// On the same rays, in chunks of which some are not a multiple of 16 rays long, the
+    /// wrapper's packet pass finds exactly the hits and the sum of distances of its single and
+    /// batched passes, and of raw Embree's; for closest hits with either hint, and occlusion.
+    #[test]
+    fn every_mode_tallies_the_same_hits_and_distances() {
+        let mesh = scattered_spheres(20, 2, 3);
+        let geoms = [Geometry {
+            filter: None,
+            name: "spheres",
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+        }];
+        let wrapped = Built::build(Subject::EMBREE_MEDIUM, &geoms, "spheres").unwrap();
+        let raw = Built::build(Subject::RAW_EMBREE_MEDIUM, &geoms, "spheres").unwrap();
+        let (Built::Wrapped(accel), Built::Raw(raw)) = (&wrapped, &raw) else {
+            panic!("an Embree build and a raw one");
+        };
+        let mut rng = SplitMix64(9);
+        // Half the rays are short segments, so that occlusion finds some blocked and some not.
+        let rays: Vec<Ray> = (0..1200)
+            .map(|i| {
+                let o = rng.in_box(Vec3::splat(-2.0), Vec3::splat(2.0));
+                let d = rng.direction();
+                if i % 2 == 0 {
+                    Ray::new(o, d)
+                } else {
+                    Ray::segment(o, d, 0.0, 0.5)
+                }
+            })
+            .collect();
+        // 1024, 163 (ten packets and three lanes), 13 (one partial packet).
+        let chunks = [&rays[..1024], &rays[1024..1187], &rays[1187..]];
+        for w in Workload::ALL {
+            let tally = |mode: Mode| {
+                let mut all = RawTally::default();
+                for c in chunks {
+                    let packets = PacketRays::new(c);
+                    let mut out = ChunkOutput::new(c.len());
+                    all.add(trace_wrapped(
+                        accel.as_ref(),
+                        w,
+                        mode,
+                        c,
+                        &packets,
+                        &mut out,
+                    ));
+                }
+                all
+            };
+            let raw_tally = |mode: Mode| {
+                let mut all = RawTally::default();
+                for c in chunks {
+                    all.add(trace_raw(raw, w, mode, &RawRays::new(c)));
+                }
+                all
+            };
+            let packets = tally(Mode::Packets);
+            assert!(
+                packets.hits > 50 && packets.hits < 1150,
+                "{w:?}: {packets:?}"
+            );
+            assert_eq!(
+                packets.t_sum > 0.0,
+                w != Workload::Shadow,
+                "{w:?}: {packets:?}"
+            );
+            for (what, other) in [
+                ("batch", tally(Mode::Batch)),
+                ("single", tally(Mode::Single)),
+                ("raw rtc*16", raw_tally(Mode::Batch)),
+                ("raw packets", raw_tally(Mode::Packets)),
+                ("raw rtc*1", raw_tally(Mode::Single)),
+            ] {
+                assert_eq!(packets, other, "{w:?}: packets against {what}");
+            }
+        }
+    }
 
     #[test]
     fn the_least_disturbed_attempt_is_kept() {

@@ -1,6 +1,7 @@
 //! The rays every subject traces: the three workloads ([`Workload`]), generated once per scene
-//! ([`make_rays`]) and chunked for the threads ([`RaySet`]); and the scaling of a scene's image
-//! to a number of pixels, which sizes both the camera rays and the renders.
+//! ([`make_rays`]) and chunked for the threads ([`RaySet`]), each chunk also in packets
+//! ([`PacketRays`]); and the scaling of a scene's image to a number of pixels, which sizes
+//! both the camera rays and the renders.
 
 use super::CHUNK;
 use glam::Vec3;
@@ -8,7 +9,7 @@ use std::borrow::Cow;
 use whitted::accel::Intersector;
 use whitted::embree::raw::RawRays;
 use whitted::mesh::procedural::SplitMix64;
-use whitted::ray::{Coherence, Ray};
+use whitted::ray::{lane_masks, Coherence, LaneMask, Ray, RayPacket, LANES};
 use whitted::scene::{Camera, CameraFrame, Scene};
 use whitted::shading::offset_ray_origin;
 
@@ -45,6 +46,39 @@ impl Workload {
     }
 }
 
+/// One chunk of rays in the wrapper's packets, as [`Mode::Packets`](super::Mode::Packets)
+/// reads them: converted once, outside any timing, as raw Embree's rays are ([`RawRays`]),
+/// since the renderer generates its rays in packets and never converts them.
+pub struct PacketRays {
+    /// Ray `i` in lane `i % LANES` of packet `i / LANES`; the last packet may be partial.
+    pub packets: Vec<RayPacket>,
+    /// The lanes in use of each packet ([`lane_masks`]).
+    pub active: Vec<LaneMask>,
+    /// How many rays.
+    pub len: usize,
+}
+
+impl PacketRays {
+    /// Packs `rays` in order.
+    pub fn new(rays: &[Ray]) -> Self {
+        let packets = rays
+            .chunks(LANES)
+            .map(|c| {
+                let mut p = RayPacket::default();
+                for (i, r) in c.iter().enumerate() {
+                    p.set(i, r);
+                }
+                p
+            })
+            .collect();
+        Self {
+            packets,
+            active: lane_masks(rays.len()),
+            len: rays.len(),
+        }
+    }
+}
+
 /// The rays of one scene, chunked for the threads.
 pub struct RaySet {
     /// Camera-ray image size.
@@ -52,6 +86,7 @@ pub struct RaySet {
     /// Camera-ray image size.
     pub height: u32,
     chunks: [Vec<Vec<Ray>>; 3],
+    packets: [Vec<PacketRays>; 3],
     raw: Option<[Vec<RawRays>; 3]>,
 }
 
@@ -59,6 +94,11 @@ impl RaySet {
     /// The chunks of one workload.
     pub(super) fn chunks(&self, w: Workload) -> &[Vec<Ray>] {
         &self.chunks[w as usize]
+    }
+
+    /// The chunks of one workload in packets.
+    pub(super) fn packet_chunks(&self, w: Workload) -> &[PacketRays] {
+        &self.packets[w as usize]
     }
 
     /// The chunks of one workload in Embree's own layout.
@@ -178,7 +218,8 @@ fn secondary_rays(
 /// scene's camera scaled down to at most `max_camera_rays` pixels (aspect kept), in 4×4 pixel
 /// blocks; and from every camera hit (found with `reference`), one cosine-distributed bounce
 /// ray and one shadow ray to the first light (or, without lights, to a point above the scene).
-/// With `with_raw`, the chunks are also converted to Embree's layout for raw Embree.
+/// Every chunk is also put in packets for the wrapper's packet calls; with `with_raw`, also
+/// converted to Embree's layout for raw Embree.
 /// The same seed gives the same rays; `None` when the camera is degenerate.
 pub fn make_rays(
     scene: &Scene,
@@ -199,6 +240,9 @@ pub fn make_rays(
     let (incoherent, shadow) = secondary_rays(scene, &camera, reference, seed);
     let chunk = |v: Vec<Ray>| -> Vec<Vec<Ray>> { v.chunks(CHUNK).map(<[Ray]>::to_vec).collect() };
     let chunks = [chunk(camera), chunk(incoherent), chunk(shadow)];
+    let packets = chunks
+        .each_ref()
+        .map(|c| c.iter().map(|c| PacketRays::new(c)).collect());
     let raw = with_raw.then(|| {
         chunks
             .each_ref()
@@ -208,6 +252,7 @@ pub fn make_rays(
         width,
         height,
         chunks,
+        packets,
         raw,
     })
 }

@@ -46,7 +46,7 @@ pub struct ThroughputResult {
     pub subject: Subject,
     /// Which rays.
     pub workload: Workload,
-    /// Single or batched calls.
+    /// Single-ray, batched or packet calls.
     pub mode: Mode,
     /// Threads.
     pub threads: usize,
@@ -146,7 +146,8 @@ pub struct PairedRatio {
     pub raw: Subject,
     /// Which rays.
     pub workload: Workload,
-    /// Single or batched calls on both sides.
+    /// The wrapper's calls; raw Embree's are their counterpart ([`Mode::raw_counterpart`]:
+    /// its batch for the wrapper's packets).
     pub mode: Mode,
     /// Threads.
     pub threads: usize,
@@ -374,7 +375,7 @@ impl SceneResult {
         })
     }
 
-    /// How much faster batched calls ran on the most threads than on one, from the samples
+    /// How much faster `mode`'s calls ran on the most threads than on one, from the samples
     /// of each repetition (taken back to back).
     pub fn thread_scaling(
         &self,

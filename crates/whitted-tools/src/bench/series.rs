@@ -12,7 +12,7 @@
 //! out, with a message, what would not fit ([`plan`]).
 
 use super::tessellation::{bumpy_sphere, frequency_for, subdivide};
-use super::{run_scene, BenchError, BenchOptions, SceneResult, Series, SeriesKind, Subject};
+use super::{run_scene, BenchError, BenchOptions, Mode, SceneResult, Series, SeriesKind, Subject};
 use crate::machine::{bytes_text, mem_available};
 use glam::Vec3;
 use std::collections::HashMap;
@@ -303,7 +303,7 @@ pub fn run_series(
 /// about), no renders.
 fn tessellation_options(opts: &BenchOptions) -> BenchOptions {
     BenchOptions {
-        single_rays: false,
+        calls: vec![Mode::Batch],
         ..without_renders(opts)
     }
 }

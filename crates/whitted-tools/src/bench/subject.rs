@@ -159,6 +159,15 @@ impl Subject {
         self.is_embree()
     }
 
+    /// Whether packet calls (`intersect_packets` / `occluded_packets` over packets built
+    /// beforehand) are measured besides batches: Embree through the wrapper only. The other
+    /// backends' packet calls are a loop over single rays, like their batch; raw Embree's
+    /// batch already reads packets built beforehand (`rtcIntersect16` / `rtcOccluded16`), so
+    /// it is the counterpart of the wrapper's packets and is not measured twice.
+    pub fn has_packet_mode(&self) -> bool {
+        self.is_embree() && !self.is_raw()
+    }
+
     /// For Embree through the wrapper, raw Embree with the same options: the pair whose
     /// throughput ratio is the wrapper's overhead.
     pub fn raw_counterpart(&self) -> Option<Subject> {
@@ -264,5 +273,8 @@ mod tests {
         assert_eq!(Subject::CWBVH_MEDIUM.raw_counterpart(), None);
         assert!(!Subject::CWBVH_MEDIUM.has_single_mode());
         assert!(Subject::RAW_EMBREE_MEDIUM.has_single_mode());
+        assert!(Subject::EMBREE_MEDIUM.has_packet_mode());
+        assert!(!Subject::RAW_EMBREE_MEDIUM.has_packet_mode());
+        assert!(!Subject::CWBVH_MEDIUM.has_packet_mode());
     }
 }

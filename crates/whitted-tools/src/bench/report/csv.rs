@@ -147,7 +147,7 @@ pub fn scaling_csv(r: &BenchReport) -> String {
         };
     for s in r.all_scenes() {
         for c in s.subjects() {
-            for m in [Mode::Batch, Mode::Single] {
+            for m in Mode::ALL {
                 for w in Workload::ALL {
                     if let Some(k) = s.thread_scaling(c, w, m) {
                         line(s, &c.label(), w.name(), m.name(), k);

@@ -31,6 +31,8 @@ fn fmt_range(r: Option<(f64, f64)>, digits: usize, suffix: &str) -> String {
 struct Gathered {
     /// Paired wrapper/raw medians of embree-medium, batched calls.
     wrapper: Vec<f64>,
+    /// The same, packet calls (against raw Embree's batch).
+    wrapper_packets: Vec<f64>,
     /// The same, single-ray calls.
     wrapper_single: Vec<f64>,
     /// embree-medium over obvhs-bvh2-medium, per workload (all threads, batched).
@@ -52,6 +54,9 @@ impl Gathered {
                 for w in Workload::ALL {
                     if let Some(p) = s.paired(Subject::EMBREE_MEDIUM, w, Mode::Batch, t) {
                         g.wrapper.push(p.median);
+                    }
+                    if let Some(p) = s.paired(Subject::EMBREE_MEDIUM, w, Mode::Packets, t) {
+                        g.wrapper_packets.push(p.median);
                     }
                     if let Some(p) = s.paired(Subject::EMBREE_MEDIUM, w, Mode::Single, t) {
                         g.wrapper_single.push(p.median);
@@ -106,12 +111,24 @@ pub fn findings(r: &BenchReport) -> String {
     let mut o = String::new();
     let all = r.env.threads.max(1);
     let g = Gathered::of(r);
+    // A run recorded before packet calls were measured has none: it says nothing of them.
+    let packets = if g.wrapper_packets.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; packet calls over packets built beforehand (the renderer's, against the same \
+             `rtc*16` passes) {} ({})",
+            fmt_opt(Some(median(&g.wrapper_packets)), 3),
+            fmt_range(range(&g.wrapper_packets), 3, "")
+        )
+    };
     let _ = writeln!(
         o,
         "- **Wrapper overhead** (embree-medium through the safe wrapper over raw-embree-medium, \
          same rays, throughput ratio from paired passes; median over every scene, workload and \
          thread count, with the range of the per-case medians): batched (16-wide packets) {} \
-         ({}); single-ray calls {} ({}). 1.000 means no overhead; 0.970 is the 3% target.",
+         ({}){packets}; single-ray calls {} ({}). 1.000 means no overhead; 0.970 is the 3% \
+         target.",
         fmt_opt(Some(median(&g.wrapper)), 3),
         fmt_range(range(&g.wrapper), 3, ""),
         fmt_opt(Some(median(&g.wrapper_single)), 3),
@@ -208,7 +225,7 @@ fn thread_scaling(o: &mut String, r: &BenchReport) {
     let mut cpu = Vec::new();
     for s in &r.scenes {
         for c in s.subjects() {
-            for m in [Mode::Batch, Mode::Single] {
+            for m in Mode::ALL {
                 for w in Workload::ALL {
                     if let Some(k) = s.thread_scaling(c, w, m) {
                         rays.cases.push((

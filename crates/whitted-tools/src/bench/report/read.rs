@@ -177,7 +177,7 @@ impl Row<'_> {
         Mode::ALL
             .into_iter()
             .find(|m| m.name() == v)
-            .ok_or_else(|| self.error("calls", format!("'{v}' is not single or batch")))
+            .ok_or_else(|| self.error("calls", format!("'{v}' is not batch, packets or single")))
     }
 
     /// Seconds, from a column of seconds or (`scale` 1e-3) milliseconds.

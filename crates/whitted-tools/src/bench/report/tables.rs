@@ -32,17 +32,17 @@ pub(super) fn wrapper_table(o: &mut String, r: &BenchReport) {
     );
     let _ = writeln!(
         o,
-        "Batched: `intersect_batch`/`occluded_batch` against `rtcIntersect16`/`rtcOccluded16`; \
-         single: `intersect`/`occluded` against `rtcIntersect1`/`rtcOccluded1`. Each cell is the \
-         median of `t_raw / t_wrapper` over back-to-back pairs of passes (alternating which goes \
+        "Batched: `intersect_batch`/`occluded_batch` (rays converted to packets and back inside \
+         the call) against `rtcIntersect16`/`rtcOccluded16` (packets built beforehand); \
+         packets: `intersect_packets`/`occluded_packets` (packets built beforehand, the \
+         renderer's calls) against the same `rtcIntersect16`/`rtcOccluded16` passes; single: \
+         `intersect`/`occluded` against `rtcIntersect1`/`rtcOccluded1`. Each cell is the median \
+         of `t_raw / t_wrapper` over back-to-back pairs of passes (alternating which goes \
          first), with the interquartile range of the pairs in brackets.\n"
     );
-    let columns = Workload::ALL.iter().flat_map(|w| {
-        [
-            format!("{} batched", w.name()),
-            format!("{} single", w.name()),
-        ]
-    });
+    let columns = Workload::ALL
+        .iter()
+        .flat_map(|w| Mode::ALL.map(|m| format!("{} {}", w.name(), column_name(m))));
     head(
         o,
         ["scene".to_string(), "threads".to_string()]
@@ -53,7 +53,7 @@ pub(super) fn wrapper_table(o: &mut String, r: &BenchReport) {
         for t in s.thread_counts() {
             let mut cells = vec![s.name.clone(), t.to_string()];
             for w in Workload::ALL {
-                for m in [Mode::Batch, Mode::Single] {
+                for m in Mode::ALL {
                     cells.push(wrapper_cell(s, w, m, t));
                 }
             }
@@ -63,8 +63,17 @@ pub(super) fn wrapper_table(o: &mut String, r: &BenchReport) {
     o.push('\n');
 }
 
+/// A mode as the wrapper table's columns name it.
+fn column_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Batch => "batched",
+        Mode::Packets => "packets",
+        Mode::Single => "single",
+    }
+}
+
 /// The paired ratio with its quartiles, or (without pairs) the ratio of the throughput
-/// figures.
+/// figures, raw Embree's in the mode that does the same work ([`Mode::raw_counterpart`]).
 fn wrapper_cell(s: &SceneResult, w: Workload, m: Mode, t: usize) -> String {
     match s.paired(Subject::EMBREE_MEDIUM, w, m, t) {
         Some(p) => format!(
@@ -74,7 +83,7 @@ fn wrapper_cell(s: &SceneResult, w: Workload, m: Mode, t: usize) -> String {
         None => fmt_opt(
             ratio(
                 mrays(s, Subject::EMBREE_MEDIUM, w, m, t),
-                mrays(s, Subject::RAW_EMBREE_MEDIUM, w, m, t),
+                mrays(s, Subject::RAW_EMBREE_MEDIUM, w, m.raw_counterpart(), t),
             ),
             3,
         ),
@@ -171,10 +180,11 @@ fn builds_table(o: &mut String, s: &SceneResult) {
 /// What a subject's calls are, in a mode, for the throughput table.
 fn calls(c: Subject, m: Mode) -> &'static str {
     match (c.is_raw(), m) {
-        (true, Mode::Batch) => "rtc*16",
         (true, Mode::Single) => "rtc*1",
+        (true, _) => "rtc*16",
         _ if !c.has_single_mode() => "batch (loop)",
         (_, Mode::Batch) => "batch (16-wide)",
+        (_, Mode::Packets) => "packets (16-wide)",
         (_, Mode::Single) => "single",
     }
 }
@@ -189,7 +199,7 @@ fn throughput_table(o: &mut String, s: &SceneResult) {
     }
     head(o, columns);
     for c in s.subjects() {
-        for m in [Mode::Batch, Mode::Single] {
+        for m in Mode::ALL {
             if !s.throughput.iter().any(|t| t.subject == c && t.mode == m) {
                 continue;
             }
@@ -238,7 +248,7 @@ pub(super) fn scaling_table(o: &mut String, r: &BenchReport) {
             .chain(scene_cols),
     );
     for c in r.scene_subjects() {
-        for m in [Mode::Batch, Mode::Single] {
+        for m in Mode::ALL {
             if !first
                 .throughput
                 .iter()
