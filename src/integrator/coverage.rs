@@ -75,18 +75,22 @@ impl Coverage {
         };
         let blocks = (grid.cols * grid.rows) as usize;
         let mut mask = vec![false; blocks];
+        let mut projected = Vec::new();
         for m in &scene.meshes {
-            // Serial below a task's worth: the render's first step, it runs alone, and on
-            // large meshes it was the one serial part of a frame's shading besides the film.
+            // Below a task's worth, a mesh is not worth the tasks (scenes of many small
+            // meshes, such as the kitchen's hundreds): one buffer serves them all.
             if m.triangles.len() < TRIANGLES_PER_TASK {
-                let projected: Option<Vec<_>> =
-                    m.positions.iter().map(|p| frame.project(*p)).collect();
-                let projected = projected?;
+                projected.clear();
+                for p in &m.positions {
+                    projected.push(frame.project(*p)?);
+                }
                 for t in &m.triangles {
                     grid.mark(&mut mask, t.map(|i| projected[i as usize]));
                 }
                 continue;
             }
+            // The render's first step, before any tile: serial, it was the one serial step of
+            // a render besides the film, 1.5% of a one-thread frame of a 70k-triangle mesh.
             let projected: Option<Vec<_>> =
                 m.positions.par_iter().map(|p| frame.project(*p)).collect();
             let projected = projected?;
@@ -193,8 +197,8 @@ mod tests {
         let grid = Grid {
             cols: cov.cols,
             rows: cov.rows,
-            w: 97.0,
-            h: 61.0,
+            w: scene.camera.width as f32,
+            h: scene.camera.height as f32,
         };
         let mut serial = vec![false; cov.mask.len()];
         let m = &scene.meshes[0];

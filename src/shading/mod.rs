@@ -1,8 +1,9 @@
 //! Local illumination and the geometry of spawned rays: the lecture's Phong model (`phong`),
-//! the specular power it takes in vector lanes (`power`), and reflection, refraction and the robust ray-origin offset (`rays`).
+//! the specular power it takes in vector lanes (`power`), and reflection, refraction and the
+//! robust ray-origin offset (`rays`).
 
 mod phong;
-pub mod power;
+mod power;
 mod rays;
 
 pub use phong::single::{local_brdf_term, specular_lobe};

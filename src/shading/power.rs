@@ -7,13 +7,17 @@
 //! vector instructions: `log2 x` from the exponent of `x` and a series in
 //! `s = (m − 1)/(m + 1)` for its mantissa `m`, then `2^(y log2 x)` from an integer power of two
 //! and a Taylor series, all in double precision, rounded to `f32` once at the end. Its
-//! double-precision error (a few units in 2^-52 of `y log2 x`, at most 130 in size) is far
-//! below half an `f32` unit, so the result is the correctly rounded `x^y` except where the
-//! exact value lies that close to a rounding boundary; the tests check it against the
-//! double-precision `pow` of the C library. Like the library's `powf` it differs from the
-//! correctly rounded result there by at most one unit in the last place, so the two disagree
-//! in the last bit now and then, and renders with a specular term differ from the library
-//! power's by that much.
+//! double-precision error (a few units in 2^-52 of `y log2 x`, which is at most 160 in size
+//! where it matters, so about 2^-44 of the result) is far below half an `f32` unit, so the
+//! result is the correctly rounded `x^y` except where the exact value lies that close to a
+//! rounding boundary; the tests check it against the double-precision `pow` of the C library
+//! rounded to `f32`, and each series against the library's `log2` and `exp2`. Like the
+//! library's `powf` it is within one unit in the last place of the correctly rounded result,
+//! so the two disagree in the last bit now and then, and renders with a specular term differ
+//! from the library power's by that much.
+//!
+//! The results assume the default floating-point environment (subnormals kept, not flushed
+//! to zero), which nothing in the crate changes.
 //!
 //! No fused multiply-add is used: the compiler never contracts Rust's `a * b + c`, so every
 //! instruction set computes the same bits.
@@ -32,9 +36,10 @@ const TWO_64: f32 = 18_446_744_073_709_551_616.0;
 /// and `|s| ≤ 0.172`.
 const SQRT_2: f32 = std::f32::consts::SQRT_2;
 
-/// `y log2 x` is clamped to `[LOW, HIGH]`: `2^LOW` rounds to `+0` and `2^HIGH` to `+∞` in
-/// `f32`, and the integer part stays a small exponent of a normal double.
+/// `y log2 x` is clamped to `[LOW, HIGH]`: `2^LOW` rounds to `+0` in `f32`, and the integer
+/// part stays a small exponent of a normal double.
 const LOW: f64 = -160.0;
+/// The upper end of the clamp: `2^HIGH` rounds to `+∞` in `f32`.
 const HIGH: f64 = 130.0;
 
 /// The coefficients of `log2 m = s · Σ_k c_k s^(2k)`, `c_k = 2 / ((2k + 1) ln 2)`, for
@@ -61,20 +66,27 @@ const EXP_SERIES: [f64; 14] = {
     c
 };
 
-/// Whether [`lobe_power`] takes its own arithmetic for `(x, y)` rather than the C library's
-/// `powf`: both finite and non-negative, the lobe's case (a clamped cosine and a validated
-/// exponent). Written as four comparisons joined by `&`, not ranges joined by `&&`: LLVM
-/// folds some range tests into floating-point class tests, which it compiles lane by lane.
+/// `0 ≤ v ≤ f32::MAX`: finite and non-negative (NaN excluded). Two comparisons joined by
+/// `&`, not a range test joined by `&&`: LLVM folds some range tests into floating-point class
+/// tests, which it compiles lane by lane (as `F32s::positive_finite` says of its test).
 #[inline(always)]
 #[allow(clippy::manual_range_contains)]
-fn in_domain(x: f32, y: f32) -> bool {
-    (x >= 0.0) & (x <= f32::MAX) & (y >= 0.0) & (y <= f32::MAX)
+fn non_negative_finite(v: f32) -> bool {
+    (v >= 0.0) & (v <= f32::MAX)
 }
 
-/// `x^y` for `x, y` in the domain of [`in_domain`], without branches, so that a loop over
-/// lanes of it vectorises.
+/// Whether [`lobe_power`] takes its own arithmetic for `(x, y)` rather than the C library's
+/// `powf`: both finite and non-negative, the lobe's case (a clamped cosine and a validated
+/// exponent).
 #[inline(always)]
-fn power_in_domain(x: f32, y: f32) -> f32 {
+fn in_domain(x: f32, y: f32) -> bool {
+    non_negative_finite(x) & non_negative_finite(y)
+}
+
+/// `log2 x` in double precision for a finite `x > 0` (`f32` subnormals included), without
+/// branches.
+#[inline(always)]
+fn log2(x: f32) -> f64 {
     // x = m · 2^e with m in [1, 2), subnormals scaled up first.
     let tiny = x < f32::MIN_POSITIVE;
     let xs = if tiny { x * TWO_64 } else { x };
@@ -91,9 +103,12 @@ fn power_in_domain(x: f32, y: f32) -> f32 {
     for &c in LOG2_SERIES[..9].iter().rev() {
         p = p * s2 + c;
     }
-    let t = y as f64 * (e as f64 + s * p);
-    let t = if t < LOW { LOW } else { t };
-    let t = if t > HIGH { HIGH } else { t };
+    e as f64 + s * p
+}
+
+/// `2^t` in double precision for `t` in `[LOW, HIGH]`, without branches.
+#[inline(always)]
+fn exp2(t: f64) -> f64 {
     // 2^t = 2^k · e^(f ln 2), k = round(t), |f| ≤ 1/2.
     let shifted = t + ROUND;
     let k = shifted - ROUND;
@@ -105,7 +120,17 @@ fn power_in_domain(x: f32, y: f32) -> f32 {
     // The low bits of `shifted` hold k (two's complement); k + 1023 is in [863, 1153], so the
     // shift leaves exactly the biased exponent of 2^k.
     let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
-    let r = (q * scale) as f32;
+    q * scale
+}
+
+/// `x^y` for `x, y` in the domain of [`in_domain`], without branches, so that a loop over
+/// lanes of it vectorises.
+#[inline(always)]
+fn power_in_domain(x: f32, y: f32) -> f32 {
+    let t = y as f64 * log2(x);
+    let t = if t < LOW { LOW } else { t };
+    let t = if t > HIGH { HIGH } else { t };
+    let r = exp2(t) as f32;
     // 0^y = +0 for y > 0 (the lobe's zero bases; the sign of a zero base is dropped), x^0 = 1.
     let r = if x == 0.0 { 0.0 } else { r };
     if y == 0.0 {
@@ -136,7 +161,7 @@ pub(crate) fn lobe_power_lanes(x: F32s, y: F32s, on: Mask) -> F32s {
     for i in 0..LANES {
         out.0[i] = power_in_domain(x.0[i], y.0[i]);
     }
-    let outside = Mask(std::array::from_fn(|i| !in_domain(x.0[i], y.0[i]))) & on;
+    let outside = !(x.test(non_negative_finite) & y.test(non_negative_finite)) & on;
     if outside.any() {
         for i in 0..LANES {
             if outside.0[i] {
@@ -150,6 +175,7 @@ pub(crate) fn lobe_power_lanes(x: F32s, y: F32s, on: Mask) -> F32s {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::SplitMix64;
 
     /// The correctly rounded `x^y` but for double rounding: the C library's double-precision
     /// `pow` (within one unit of 2^-52) rounded to `f32`.
@@ -162,31 +188,62 @@ mod tests {
         a.to_bits().abs_diff(b.to_bits())
     }
 
-    /// A small deterministic generator (xorshift64*), so the sample is the same every run.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    /// Each series alone, in double precision, against the C library's `log2` and `exp2`
+    /// (each within about one unit of 2^-52): the `f32` results cannot show an error in the
+    /// last terms of a series, these can. `log2` within 2^-51 of its value's size plus 2^-56
+    /// absolute (for `x` near 1, where the value is near 0), `exp2` within 2^-51 relative: two
+    /// units of 2^-52 or so, what the evaluation's roundings and the library's own error
+    /// make. Leaving out the last term of either series fails it (checked when written).
+    #[test]
+    fn each_series_matches_the_library_in_double_precision() {
+        let mut rng = SplitMix64(3);
+        for _ in 0..200_000 {
+            // Every float in (0, ∞): all exponents, subnormals included.
+            let x = f32::from_bits((rng.next_u64() % 0x7f7f_ffff) as u32 + 1);
+            let (got, want) = (log2(x), (x as f64).log2());
+            assert!(
+                (got - want).abs() <= want.abs() * 2f64.powi(-51) + 2f64.powi(-56),
+                "log2({x:e}) = {got} against {want}"
+            );
+            let t = LOW + (HIGH - LOW) * rng.next_f32() as f64;
+            let (got, want) = (exp2(t), t.exp2());
+            assert!(
+                (got - want).abs() <= want * 2f64.powi(-51),
+                "exp2({t}) = {got:e} against {want:e}"
+            );
         }
-        fn unit(&mut self) -> f32 {
-            (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        // Near the reduction's ends and at whole exponents, where a mistake in the reduction
+        // would show.
+        for x in [
+            1.0f32,
+            2.0,
+            0.5,
+            std::f32::consts::SQRT_2,
+            1.414_213_4,
+            1.414_213_7,
+        ] {
+            let (got, want) = (log2(x), (x as f64).log2());
+            assert!(
+                (got - want).abs() <= want.abs() * 2f64.powi(-51) + 2f64.powi(-56),
+                "log2({x}) = {got} against {want}"
+            );
+        }
+        for k in -150..=127 {
+            assert_eq!(exp2(k as f64), 2f64.powi(k), "2^{k}");
         }
     }
 
     /// Over 2.1 million cases of the lobe's range (bases in (0, 1] drawn both by value and by
     /// bit pattern, so that tiny and subnormal bases come up; exponents from 0 to 10^4, whole
     /// and fractional) and of bases above 1, the power is never more than one unit in the last
-    /// place from the reference and equals it in all but a handful of cases (none, when this
-    /// was written). The allowance of 1 in 10^5 is far above what the arithmetic's error
-    /// allows (about 2^-40 relative against half a unit of 2^-24) and below the C library
-    /// `powf`'s own rate of disagreement with the same reference (about 1 in 1000 here),
-    /// which the test prints for comparison.
+    /// place from the reference and equals it in all but a handful of cases: none when this
+    /// was written. An error of about 2^-44 of the result (module docs) makes a case differ
+    /// when the exact value lies within that of a rounding boundary, about 2^-19 of the time:
+    /// some 4 cases expected here, 21 allowed (1 in 10^5). The C library's `powf` differs from
+    /// the same reference in about 1 case in 1000, which the test prints for comparison.
     #[test]
     fn power_is_correctly_rounded_but_for_rare_cases() {
-        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut rng = SplitMix64(0x9e37_79b9_7f4a_7c15);
         let (mut cases, mut off, mut libm_off) = (0u64, 0u64, 0u64);
         let mut check = |x: f32, y: f32| {
             let (got, want) = (lobe_power(x, y), reference(x, y));
@@ -199,27 +256,29 @@ mod tests {
             libm_off += u64::from(x.powf(y) != want);
         };
         for _ in 0..600_000 {
-            let x = rng.unit().max(f32::MIN_POSITIVE);
-            let y = (rng.next() % 2000) as f32 * 0.5;
+            let x = rng.next_f32().max(f32::MIN_POSITIVE);
+            let y = (rng.next_u64() % 2000) as f32 * 0.5;
             check(x, y);
         }
         for _ in 0..600_000 {
             // Any float in (0, 1]: bases spread over every exponent, subnormals included.
-            let x = f32::from_bits((rng.next() % 0x3f80_0000) as u32 + 1);
-            let y = rng.unit() * 4.0;
+            let x = f32::from_bits((rng.next_u64() % 0x3f80_0000) as u32 + 1);
+            let y = rng.next_f32() * 4.0;
             check(x, y);
         }
         for _ in 0..600_000 {
-            let x = 1.0 - rng.unit() * 1e-3;
-            let y = rng.unit() * 1e4;
+            let x = 1.0 - rng.next_f32() * 1e-3;
+            let y = rng.next_f32() * 1e4;
             check(x, y);
         }
         for _ in 0..300_000 {
-            let x = 1.0 + rng.unit() * 1e6;
-            let y = rng.unit() * 6.0;
+            let x = 1.0 + rng.next_f32() * 1e6;
+            let y = rng.next_f32() * 6.0;
             check(x, y);
         }
-        println!("{off} of {cases} differ from the reference by one unit (the C library's powf: {libm_off})");
+        println!(
+            "{off} of {cases} differ from the reference by one unit (the C library's powf: {libm_off})"
+        );
         assert!(off * 100_000 <= cases, "{off} of {cases} off by one unit");
     }
 
@@ -281,27 +340,33 @@ mod tests {
         }
     }
 
-    /// The lanes give the scalar function bit for bit, special lanes included, and leave
-    /// lanes outside `on` to the vector arithmetic alone.
+    /// The lanes give the scalar function bit for bit, special lanes included, whether every
+    /// lane is in `on` or only some (lanes outside `on` are not checked: unspecified).
     #[test]
     fn lanes_match_the_scalar_power() {
-        let mut rng = Rng(7);
+        let mut rng = SplitMix64(7);
         let specials = [0.0f32, -0.0, 1.0, f32::NAN, -0.25, f32::INFINITY, 1e-40];
-        for round in 0..2000 {
+        for round in 0..4000 {
             let x = F32s(std::array::from_fn(|i| {
                 if (round + i) % 5 == 0 {
                     specials[(round + i) % specials.len()]
                 } else {
-                    rng.unit()
+                    rng.next_f32()
                 }
             }));
             let y = F32s(std::array::from_fn(|i| match (round + i) % 7 {
                 0 => 0.0,
-                1 => rng.unit(),
-                _ => (rng.next() % 1000) as f32,
+                1 => rng.next_f32(),
+                _ => (rng.next_u64() % 1000) as f32,
             }));
-            let out = lobe_power_lanes(x, y, Mask::splat(true));
-            for i in 0..LANES {
+            let on = if round % 2 == 0 {
+                Mask::splat(true)
+            } else {
+                let bits = rng.next_u64();
+                Mask(std::array::from_fn(|i| (bits >> i) & 1 == 1))
+            };
+            let out = lobe_power_lanes(x, y, on);
+            for i in (0..LANES).filter(|&i| on.0[i]) {
                 let want = lobe_power(x.0[i], y.0[i]);
                 assert!(
                     out.0[i].to_bits() == want.to_bits() || (out.0[i].is_nan() && want.is_nan()),
