@@ -242,7 +242,10 @@ impl TileIntegrator<'_> {
         };
         let al = &self.area_lights[e];
         // An emitter does not light itself (its own points lie in its plane).
-        let not_self = Mask(std::array::from_fn(|i| s.mesh[i] as usize != al.mesh));
+        let mut not_self = Mask::splat(true);
+        for (i, m) in not_self.0.iter_mut().enumerate() {
+            *m = s.mesh[i] as usize != al.mesh;
+        }
         let live = s.live & not_self;
         if !live.any() {
             return None;
@@ -333,7 +336,10 @@ impl TileIntegrator<'_> {
                 let cd = -Vec3s::splat(cone.axis).dot(dir);
                 let a = (cd * cone.scale + cone.offset).map(|a| a.clamp(0.0, 1.0));
                 let k = a * a;
-                Some(range.map_or(k, |r| k * d.map(|d| window(d, r))))
+                Some(match range {
+                    Some(r) => k * d.map(|d| window(d, r)),
+                    None => k,
+                })
             }
             (_, Some(r)) => Some(d.map(|d| window(d, r))),
             _ => None,

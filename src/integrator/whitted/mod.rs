@@ -491,7 +491,12 @@ pub enum IntegratorError {
 // The tile loop once per instruction set: everything it calls is `#[inline(always)]`, so the
 // lane code is compiled for the target's vector width. Each copy checks its target once more
 // and falls back to the baseline copy on a CPU without it (never the case: `Isa::resolve`
-// caps the request at the CPU).
+// caps the request at the CPU). A function the compiler keeps out of line is compiled for the
+// baseline instead, whatever calls it: in lane code that is how a closure given to a library
+// helper (`bool::then`, `Option::map_or`, `std::array::from_fn`, `Iterator::fold` over a
+// range) ends up, so lane code uses `if`, `match` and `for` loops there. Only the deliberate
+// calls stay out of line: the intersector, `resolve_shadows`, the texture lookups and the
+// double-precision lights.
 #[multiversion(targets(
     "x86_64+avx512f+avx512vl+avx512bw+avx512dq+avx2+fma+bmi1+bmi2+lzcnt+popcnt"
 ))]

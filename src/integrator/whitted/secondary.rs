@@ -39,15 +39,15 @@ impl TileIntegrator<'_> {
         let r = Vec3s::select(r.dot(s.ng).test(|d| d <= 0.0), reflect_lanes(dir, s.ng), r);
         // Inside or outside is decided by the geometric normal: entering when the ray meets
         // the front (winding) side.
-        let ior = F32s(std::array::from_fn(|i| {
-            materials[s.material[if s.one_material { 0 } else { i }] as usize].ior
-        }));
+        let mut ior = F32s::splat(0.0);
+        for (i, x) in ior.0.iter_mut().enumerate() {
+            *x = materials[s.material[if s.one_material { 0 } else { i }] as usize].ior;
+        }
         let eta = F32s::select(s.front, 1.0 / ior, ior);
-        let into = |t: Vec3s| t.dot(s.ng).test(|d| d < 0.0);
         let (t, ok) = refract_lanes(dir, s.ns, eta);
-        let ok = ok & into(t);
+        let ok = ok & t.dot(s.ng).test(|d| d < 0.0);
         let (tg, okg) = refract_lanes(dir, s.ng, eta);
-        let okg = okg & into(tg);
+        let okg = okg & tg.dot(s.ng).test(|d| d < 0.0);
         SecondaryLanes {
             reflected: r.normalize(),
             outside: offset_ray_origin_lanes(s.p, s.ng, s.offset),

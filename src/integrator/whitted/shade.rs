@@ -251,7 +251,13 @@ impl TileIntegrator<'_> {
         if !per_lane {
             return;
         }
-        let secondary = spawns.then(|| self.secondary_lanes(lanes));
+        // `if`, not `bool::then` with a closure: see `trace_avx512` on calls that leave the
+        // instruction set's copy.
+        let secondary = if spawns {
+            Some(self.secondary_lanes(lanes))
+        } else {
+            None
+        };
         for i in 0..lanes.n {
             let m = &materials[lanes.material[i] as usize];
             let lane_material = textured.as_ref().and_then(|t| t.material(i, m));
@@ -330,9 +336,13 @@ impl TileIntegrator<'_> {
         // pixel): its vertices are then fetched once and splat, not fetched per lane.
         let (g0, p0) = (lanes.mesh[0], lanes.prim[0]);
         // Every lane compared, without an early exit: one vector comparison, not a branch per
-        // lane.
+        // lane. A loop, not `Iterator::fold`, which the compiler kept out of line.
         let all = |ids: &[u32; LANES], id: u32| {
-            (0..LANES).fold(true, |all, i| all & (i >= n || ids[i] == id))
+            let mut all = true;
+            for (i, &x) in ids.iter().enumerate() {
+                all &= i >= n || x == id;
+            }
+            all
         };
         let one_mesh = all(&lanes.mesh, g0);
         let one_triangle = one_mesh && all(&lanes.prim, p0);
