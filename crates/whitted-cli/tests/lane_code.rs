@@ -14,10 +14,12 @@
 use std::process::Command;
 
 /// Callees a tile loop may call out of line, by a part of their mangled name: the scalar
-/// and double-precision work kept out of the lane code on purpose, and the standard
-/// library's cold paths (growing a vector, dropping a wave, unwinding).
+/// and double-precision work kept out of the lane code on purpose, the rare saturation of
+/// non-finite light, and the standard library's cold paths (growing a vector, dropping a
+/// wave, unwinding).
 const ALLOWED: &[&str] = &[
     "15resolve_shadows",
+    "21saturate_needed_lanes",
     "13direct_double",
     "13texture_lanes",
     "11record_aovs",

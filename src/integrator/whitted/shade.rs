@@ -39,9 +39,21 @@ pub(super) fn saturate(c: Vec3, counts: &mut RayCounts) -> Vec3 {
 #[inline(always)]
 fn saturate_lanes(c: Vec3s, needs: Mask, lanes: Mask, counts: &mut RayCounts) -> Vec3s {
     let needs = needs & lanes;
-    if !needs.any() {
-        return c;
+    if needs.any() {
+        saturate_needed_lanes(c, needs, counts)
+    } else {
+        c
     }
+}
+
+/// The rare part of [`saturate_lanes`]: some lane of `c` is not finite or too large. Out of
+/// line and cold on purpose: inlined, it leaves `c` as it is when no lane needs it, so the
+/// compiler may drop the test before it, and a profile of the bunny scene (where no lane
+/// needs it) did sample its scalar lane-by-lane code. Side by side the two builds timed
+/// the same, but the rare path should not be the compiler's to run.
+#[cold]
+#[inline(never)]
+fn saturate_needed_lanes(c: Vec3s, needs: Mask, counts: &mut RayCounts) -> Vec3s {
     counts.nonfinite += needs.bits().count_ones() as u64;
     let fixed = Vec3s {
         x: c.x.map(saturate_channel),
