@@ -16,10 +16,25 @@ pub enum Isa {
     /// Baseline x86-64 (SSE2, 4 lanes per instruction), or any other architecture: the
     /// scalar fallback, which runs everywhere.
     Baseline,
-    /// AVX2 with FMA (8 lanes per instruction; the FMA units are not used for shading).
+    /// AVX2 with FMA (8 lanes per instruction; the FMA units are not used for shading):
+    /// [`Isa::AVX2_FEATURES`].
     Avx2,
-    /// AVX-512 F/VL/BW/DQ (16 lanes per instruction, one per packet lane).
+    /// AVX-512 as Ice Lake and later CPUs have it (16 lanes per instruction, one per packet
+    /// lane): [`Isa::AVX512_FEATURES`]. A CPU with only the first AVX-512 subset (F, VL,
+    /// BW, DQ, CD: Skylake and Cascade Lake servers) takes the AVX2 path.
     Avx512,
+}
+
+/// A list of target features and, on x86-64, a function telling whether this CPU has them
+/// all, from one list of literals (the detection macro takes only literals).
+macro_rules! features {
+    ($list:ident, $detected:ident: $($f:tt),+ $(,)?) => {
+        const $list: &[&str] = &[$($f),+];
+        #[cfg(target_arch = "x86_64")]
+        fn $detected() -> bool {
+            true $(&& std::is_x86_feature_detected!($f))+
+        }
+    };
 }
 
 named_enum!(Isa, "instruction set", [
@@ -28,33 +43,58 @@ named_enum!(Isa, "instruction set", [
     Avx512 => "avx512",
 ]);
 
+// What the AVX2 copy needs: the `multiversion` target of `trace_avx2`, in name order.
+features!(AVX2, avx2_detected: "avx2", "bmi1", "bmi2", "fma", "lzcnt", "popcnt");
+
+// What the AVX-512 copy needs: the `multiversion` target of `trace_avx512` with what the
+// crate adds to it, in name order.
+features!(
+    AVX512,
+    avx512_detected: "avx2",
+    "avx512bitalg",
+    "avx512bw",
+    "avx512cd",
+    "avx512dq",
+    "avx512f",
+    "avx512ifma",
+    "avx512vbmi",
+    "avx512vbmi2",
+    "avx512vl",
+    "avx512vnni",
+    "avx512vpopcntdq",
+    "bmi1",
+    "bmi2",
+    "fma",
+    "gfni",
+    "lzcnt",
+    "popcnt",
+    "vaes",
+    "vpclmulqdq",
+);
+
 /// The environment variable that asks for a path.
 pub const ISA_VARIABLE: &str = "WHITTED_ISA";
 
 impl Isa {
+    /// The target features the AVX2 copy of the tile loop is compiled with (its bit
+    /// manipulation too: a CPU, or a virtual machine, that hides those gets the baseline).
+    pub const AVX2_FEATURES: &'static [&'static str] = AVX2;
+
+    /// The target features the AVX-512 copy is compiled with. The `multiversion` crate adds
+    /// Ice Lake's AVX-512 extensions (and GFNI, VAES, VPCLMULQDQ) to any AVX-512 target it
+    /// is given, and its copy checks for all of them at run time, falling back to the
+    /// baseline copy on a CPU without one. So the path is chosen by the same list: a CPU with
+    /// only the first AVX-512 subset is told it runs AVX2, and does.
+    pub const AVX512_FEATURES: &'static [&'static str] = AVX512;
+
     /// The best path this CPU runs.
     pub fn detected() -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
-            // The bit-manipulation features the vector copies are compiled with too: a CPU
-            // (or a virtual machine) that hides them gets the baseline copy, and says so.
-            let bits = std::is_x86_feature_detected!("bmi1")
-                && std::is_x86_feature_detected!("bmi2")
-                && std::is_x86_feature_detected!("lzcnt")
-                && std::is_x86_feature_detected!("popcnt");
-            if !bits {
-                return Isa::Baseline;
-            }
-            if std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("avx512vl")
-                && std::is_x86_feature_detected!("avx512bw")
-                && std::is_x86_feature_detected!("avx512dq")
-                && std::is_x86_feature_detected!("avx2")
-                && std::is_x86_feature_detected!("fma")
-            {
+            if avx512_detected() {
                 return Isa::Avx512;
             }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            if avx2_detected() {
                 return Isa::Avx2;
             }
         }

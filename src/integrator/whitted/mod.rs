@@ -490,13 +490,16 @@ pub enum IntegratorError {
 
 // The tile loop once per instruction set: everything it calls is `#[inline(always)]`, so the
 // lane code is compiled for the target's vector width. Each copy checks its target once more
-// and falls back to the baseline copy on a CPU without it (never the case: `Isa::resolve`
-// caps the request at the CPU). A function the compiler keeps out of line is compiled for the
-// baseline instead, whatever calls it: in lane code that is how a closure given to a library
-// helper (`bool::then`, `Option::map_or`, `std::array::from_fn`, `Iterator::fold` over a
-// range) ends up, so lane code uses `if`, `match` and `for` loops there. Only the deliberate
-// calls stay out of line: the intersector, `resolve_shadows`, the texture lookups and the
-// double-precision lights.
+// and falls back to the baseline copy on a CPU without it (never the case: `Isa::detected`
+// asks the CPU for the same features, `Isa::AVX512_FEATURES` and `Isa::AVX2_FEATURES`: the
+// `multiversion` crate adds Ice Lake's AVX-512 extensions to the AVX-512 target below).
+// A function the compiler keeps out of line is compiled for the baseline instead, whatever
+// calls it: in lane code that is how closures end up, given to a library helper
+// (`bool::then`, `Option::map_or`, `Iterator::fold` over a range) or called from two places,
+// so lane code uses `if`, `match` and `for` loops there. The test `lane_code` of the command
+// line's crate lists the calls out of both copies and allows only the expected ones: the
+// intersector, `resolve_shadows`, the texture lookups, AOVs and double-precision lights,
+// splitting a wave, the rare saturation path, timing, and the standard library's cold paths.
 #[multiversion(targets(
     "x86_64+avx512f+avx512vl+avx512bw+avx512dq+avx2+fma+bmi1+bmi2+lzcnt+popcnt"
 ))]

@@ -47,10 +47,10 @@ fn saturate_lanes(c: Vec3s, needs: Mask, lanes: Mask, counts: &mut RayCounts) ->
 }
 
 /// The rare part of [`saturate_lanes`]: some lane of `c` is not finite or too large. Out of
-/// line and cold on purpose: inlined, it leaves `c` as it is when no lane needs it, so the
-/// compiler may drop the test before it, and a profile of the bunny scene (where no lane
-/// needs it) did sample its scalar lane-by-lane code. Side by side the two builds timed
-/// the same, but the rare path should not be the compiler's to run.
+/// line and cold, so that the common case stays one test: inlined, this body changes nothing
+/// when no lane needs it, so the compiler may drop the test and run it for every
+/// contribution (a profile of the bunny scene, where no lane needs it, sampled its scalar
+/// lane-by-lane code).
 #[cold]
 #[inline(never)]
 fn saturate_needed_lanes(c: Vec3s, needs: Mask, counts: &mut RayCounts) -> Vec3s {
