@@ -347,17 +347,8 @@ impl TileIntegrator<'_> {
         // Neighbouring hits often share one triangle (large triangles, several samples per
         // pixel): its vertices are then fetched once and splat, not fetched per lane.
         let (g0, p0) = (lanes.mesh[0], lanes.prim[0]);
-        // Every lane compared, without an early exit: one vector comparison, not a branch per
-        // lane. A loop, not `Iterator::fold`, which the compiler kept out of line.
-        let all = |ids: &[u32; LANES], id: u32| {
-            let mut all = true;
-            for (i, &x) in ids.iter().enumerate() {
-                all &= i >= n || x == id;
-            }
-            all
-        };
-        let one_mesh = all(&lanes.mesh, g0);
-        let one_triangle = one_mesh && all(&lanes.prim, p0);
+        let one_mesh = all_in_use_equal(&lanes.mesh, n, g0);
+        let one_triangle = one_mesh && all_in_use_equal(&lanes.prim, n, p0);
         let mesh = &self.scene.meshes[g0 as usize];
         if one_triangle {
             let tri = mesh.triangles[p0 as usize];
@@ -510,6 +501,19 @@ impl TileIntegrator<'_> {
         out.normal[pixel] += n;
         out.albedo[pixel] += self.albedo(hit);
     }
+}
+
+/// Whether the first `n` of `ids` all equal `id`. Every lane is compared, without an early
+/// exit: one vector comparison, not a branch per lane. A function and a loop, not a closure
+/// called twice over `Iterator::fold`, which the compiler kept out of line (see
+/// `trace_avx512`).
+#[inline(always)]
+fn all_in_use_equal(ids: &[u32; LANES], n: usize, id: u32) -> bool {
+    let mut all = true;
+    for (i, &x) in ids.iter().enumerate() {
+        all &= i >= n || x == id;
+    }
+    all
 }
 
 /// Adds lane `i`'s light contributions that no shadow ray decides, in light order.
