@@ -361,7 +361,7 @@ fn raw_error(call: &'static str, device: sys::RTCDevice) -> Error {
 mod tests {
     use super::*;
     use crate::embree::{Device, SceneBuilder};
-    use crate::mesh::procedural::{scattered_spheres, SplitMix64};
+    use crate::mesh::procedural::{scattered_rays, scattered_spheres};
     use glam::Vec3;
 
     /// The raw path finds what the wrapper finds, single and packet, hit and occluded.
@@ -380,19 +380,8 @@ mod tests {
             .attach_triangle_mesh("spheres", &mesh.positions, &mesh.triangles)
             .unwrap();
         let wrapped = builder.commit().unwrap();
-        let mut rng = SplitMix64(9);
         // 1003 rays: the last packet is partial.
-        let rays: Vec<Ray> = (0..1003)
-            .map(|i| {
-                let o = rng.in_box(Vec3::splat(-2.0), Vec3::splat(2.0));
-                let d = rng.direction();
-                if i % 2 == 0 {
-                    Ray::new(o, d)
-                } else {
-                    Ray::segment(o, d, 0.0, 0.5)
-                }
-            })
-            .collect();
+        let rays = scattered_rays(1003, 9);
         let rr = RawRays::new(&rays);
         assert_eq!(rr.len(), 1003);
         let mut hits = vec![None; rays.len()];

@@ -1,6 +1,7 @@
-//! Procedural meshes for tests and benchmarks: reproducible at every size, no files needed,
-//! and the deterministic generator ([`SplitMix64`]) they are made with.
+//! Procedural meshes, and rays through them, for tests and benchmarks: reproducible at every
+//! size, no files needed, and the deterministic generator ([`SplitMix64`]) they are made with.
 
+use crate::ray::Ray;
 use glam::Vec3;
 use std::collections::HashMap;
 
@@ -197,6 +198,24 @@ pub fn scattered_spheres(count: u32, level: u32, seed: u64) -> TriMesh {
         out.append(&unit.clone().transformed(r, c));
     }
     out
+}
+
+/// `count` rays in and around the cube of [`scattered_spheres`], for tests that trace the
+/// same rays two ways: origins uniform in `[-2, 2]³`, uniform directions, and every other ray
+/// a segment of length 0.5 (so that occlusion finds some blocked and some not).
+pub fn scattered_rays(count: usize, seed: u64) -> Vec<Ray> {
+    let mut rng = SplitMix64(seed);
+    (0..count)
+        .map(|i| {
+            let o = rng.in_box(Vec3::splat(-2.0), Vec3::splat(2.0));
+            let d = rng.direction();
+            if i % 2 == 0 {
+                Ray::new(o, d)
+            } else {
+                Ray::segment(o, d, 0.0, 0.5)
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -333,8 +333,7 @@ pub(super) fn sample(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3;
-    use whitted::mesh::procedural::{scattered_spheres, SplitMix64};
+    use whitted::mesh::procedural::{scattered_rays, scattered_spheres};
 
     /// On the same rays, in chunks of which some are not a multiple of 16 rays long, the
     /// wrapper's packet pass finds exactly the hits and the sum of distances of its single and
@@ -353,19 +352,8 @@ mod tests {
         let (Built::Wrapped(accel), Built::Raw(raw)) = (&wrapped, &raw) else {
             panic!("an Embree build and a raw one");
         };
-        let mut rng = SplitMix64(9);
         // Half the rays are short segments, so that occlusion finds some blocked and some not.
-        let rays: Vec<Ray> = (0..1200)
-            .map(|i| {
-                let o = rng.in_box(Vec3::splat(-2.0), Vec3::splat(2.0));
-                let d = rng.direction();
-                if i % 2 == 0 {
-                    Ray::new(o, d)
-                } else {
-                    Ray::segment(o, d, 0.0, 0.5)
-                }
-            })
-            .collect();
+        let rays = scattered_rays(1200, 9);
         // 1024, 163 (ten packets and three lanes), 13 (one partial packet).
         let chunks = [&rays[..1024], &rays[1024..1187], &rays[1187..]];
         for w in Workload::ALL {
